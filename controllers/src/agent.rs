@@ -1,0 +1,389 @@
+//! One robot's tick: observer -> behaviour -> heading control -> allocation -> servo commands.
+//!
+//! No global state, no wall clock: everything arrives in [`AgentInput`] and leaves in
+//! [`AgentOutput`]. The same `Agent` runs on a robot and in the twin.
+
+use crate::agent_config::{AgentConfig, AgentConfigError};
+use crate::allocation::{Allocation, BodyVelocity, saturate_wheels};
+use crate::formation::{LocalLink, formation_feedback};
+use crate::geometry::{Pose2, Vec2, body_to_world, saturate, world_to_body, wrap_angle};
+use crate::leader::group_extent;
+use crate::messages::{AgentMessage, MissionBroadcast};
+use crate::mission::{GroupView, MissionCommand, MissionRunner, MissionState};
+use crate::nsb::{AvoidanceTask, FormationTask, MoveToTargetTask, PrioritisedTask, resolve};
+use crate::observer::PoseObserver;
+use serde::{Deserialize, Serialize};
+
+/// Most obstacles that take part in one tick's chain (the closest ones in sensing range).
+pub const MAX_OBSTACLE_TASKS: usize = 8;
+
+/// What a robot receives for one tick.
+#[derive(Clone, Copy, Debug)]
+pub struct AgentInput<'a> {
+    /// The robot's own clock (s).
+    pub time: f64,
+    /// A camera pose received since the last tick, if any.
+    pub camera: Option<Pose2>,
+    /// The latest message heard from each other robot (any order; own messages ignored).
+    pub neighbours: &'a [AgentMessage],
+    /// Obstacle centres the robot knows of (m).
+    pub obstacles: &'a [Vec2],
+    /// A tracked target (m), overriding the configured one.
+    pub target: Option<Vec2>,
+}
+
+/// One tick's log record: what the robot received and computed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AgentRecord {
+    /// Tick time (s).
+    pub time: f64,
+    /// Robot (0-based).
+    pub robot: usize,
+    /// The camera pose used, if one arrived.
+    pub camera: Option<Pose2>,
+    /// Observer estimate after correction.
+    pub estimate: Pose2,
+    /// Number of neighbour messages used.
+    pub neighbours_heard: usize,
+    /// Mission state followed.
+    pub mission_state: MissionState,
+    /// Formation shape in use.
+    pub formation: usize,
+    /// `v(t)` (m/s).
+    pub mission_velocity: [f64; 2],
+    /// Lowest task's velocity: formation `u_i` (+ `v` if in chain) or go-to (m/s).
+    pub lowest_velocity: [f64; 2],
+    /// Index of the highest-priority active obstacle task's obstacle.
+    pub obstacle_active: Option<usize>,
+    /// The robot the active collision task avoids.
+    pub collision_with: Option<usize>,
+    /// The leader's group obstacle task was active (leader only).
+    pub group_obstacle_active: bool,
+    /// Commanded world velocity after saturation (m/s).
+    pub velocity: [f64; 2],
+    /// Commanded yaw rate (rad/s).
+    pub yaw_rate: f64,
+    /// Shaft speeds (rad/s).
+    pub wheel_speeds: [f64; 3],
+    /// Servo commands (table units).
+    pub servo_commands: [f64; 3],
+}
+
+/// What a robot does after one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentOutput {
+    /// Shaft speeds to realise (rad/s).
+    pub wheel_speeds: [f64; 3],
+    /// Commands for the servos (table units).
+    pub servo_commands: [f64; 3],
+    /// The world velocity these wheel speeds give without slip (m/s).
+    pub velocity: Vec2,
+    /// The yaw rate they give (rad/s).
+    pub yaw_rate: f64,
+    /// The broadcast for the other robots.
+    pub message: AgentMessage,
+    /// The log record.
+    pub record: AgentRecord,
+}
+
+/// One robot's controller.
+#[derive(Clone, Debug)]
+pub struct Agent {
+    config: AgentConfig,
+    allocation: Allocation,
+    observer: PoseObserver,
+    /// This robot's links in each formation shape.
+    local_links: Vec<Vec<LocalLink>>,
+    mission: Option<MissionRunner>,
+    followed: MissionBroadcast,
+    last_message: AgentMessage,
+    /// Scratch: known positions by robot at this tick.
+    known: Vec<Option<Vec2>>,
+    /// Scratch: obstacle tasks with their obstacle index and distance.
+    obstacle_tasks: Vec<(usize, f64, AvoidanceTask)>,
+}
+
+impl Agent {
+    /// Starts an agent at pose `initial` (its belief before the first camera pose) at time `t0`.
+    pub fn new(config: AgentConfig, initial: Pose2, t0: f64) -> Result<Self, AgentConfigError> {
+        config.validate()?;
+        let allocation = Allocation::new(&config.geometry).map_err(AgentConfigError::Allocation)?;
+        let observer = PoseObserver::new(initial, config.observer, config.period);
+        let (local_links, robots, leader_offsets) = match &config.formation {
+            Some(f) => (
+                f.shapes
+                    .iter()
+                    .map(|s| LocalLink::of(&f.graph, s, config.robot))
+                    .collect(),
+                f.graph.robots(),
+                f.shapes
+                    .iter()
+                    .map(|s| s.positions()[config.leader])
+                    .collect(),
+            ),
+            None => (Vec::new(), config.robot.max(config.leader) + 1, Vec::new()),
+        };
+        let initial_state = config.mission.initial_state();
+        let mission = (config.robot == config.leader)
+            .then(|| MissionRunner::new(config.mission, t0, leader_offsets));
+        let followed = MissionBroadcast {
+            state: initial_state,
+            formation: config.mission.formation_for(initial_state),
+            velocity: [0.0; 2],
+        };
+        let last_message = AgentMessage {
+            robot: config.robot,
+            stamp: t0,
+            position: [initial.x, initial.y],
+            velocity: [0.0; 2],
+            mission: mission.as_ref().map(|_| followed),
+        };
+        Ok(Self {
+            allocation,
+            observer,
+            local_links,
+            mission,
+            followed,
+            last_message,
+            known: vec![None; robots],
+            obstacle_tasks: Vec::with_capacity(MAX_OBSTACLE_TASKS),
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &AgentConfig {
+        &self.config
+    }
+
+    /// The last message this robot broadcast (its announcement before the first tick).
+    pub fn last_message(&self) -> AgentMessage {
+        self.last_message
+    }
+
+    /// The leader's mission runner (leader only).
+    pub fn mission(&self) -> Option<&MissionRunner> {
+        self.mission.as_ref()
+    }
+
+    /// Runs one tick.
+    pub fn tick(&mut self, input: &AgentInput) -> AgentOutput {
+        let t = input.time;
+        let estimate = self.observer.update(t, input.camera);
+        let p = estimate.position();
+
+        // Where everyone is now, extrapolated from their last broadcasts.
+        let (me, leader, robots) = (self.config.robot, self.config.leader, self.known.len());
+        self.known.iter_mut().for_each(|k| *k = None);
+        let mut heard = 0;
+        for m in input
+            .neighbours
+            .iter()
+            .filter(|m| m.robot != me && m.robot < robots)
+        {
+            self.known[m.robot] = Some(m.position_at(t));
+            heard += 1;
+            if m.robot == leader
+                && let Some(b) = m.mission
+            {
+                self.followed = b;
+            }
+        }
+        if me < robots {
+            self.known[me] = Some(p);
+        }
+
+        let command = self.mission_command(t, p, input);
+        let cfg = &self.config;
+        let mv = Vec2::from(command.velocity);
+
+        // Lowest task: formation (+ mission velocity in the chain) or own go-to.
+        let (lowest, after_chain) = match &cfg.formation {
+            Some(f) => {
+                let links = self
+                    .local_links
+                    .get(command.formation)
+                    .map_or(&[][..], |l| &l[..]);
+                let u = if cfg.robot == cfg.leader && !f.leader_feedback {
+                    Vec2::zeros()
+                } else {
+                    formation_feedback(p, links, |j| self.known.get(j).copied().flatten())
+                };
+                if f.mission_velocity_in_chain {
+                    (u + mv, Vec2::zeros())
+                } else {
+                    (u, mv)
+                }
+            }
+            None => match cfg.target {
+                Some(tp) => {
+                    let goal = input.target.unwrap_or(Vec2::from(tp.position));
+                    (
+                        MoveToTargetTask::new(p, goal, tp.gain, tp.speed_limit).velocity(),
+                        Vec2::zeros(),
+                    )
+                }
+                None => (Vec2::zeros(), Vec2::zeros()),
+            },
+        };
+        let lowest_task = FormationTask::new(p, lowest);
+
+        // Higher tasks: obstacles (closest first), then the closest robot.
+        self.obstacle_tasks.clear();
+        if let Some(op) = cfg.obstacle {
+            let range = op.distance * op.sensing_factor;
+            for (i, o) in input.obstacles.iter().enumerate() {
+                let d = (p - o).norm();
+                if d <= range {
+                    self.obstacle_tasks
+                        .push((i, d, AvoidanceTask::with_params(p, *o, &op)));
+                }
+            }
+            self.obstacle_tasks
+                .sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            self.obstacle_tasks.truncate(MAX_OBSTACLE_TASKS);
+        }
+        let closest = cfg.collision.and_then(|cp| {
+            self.known
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != cfg.robot)
+                .filter_map(|(j, k)| k.map(|q| (j, q, (p - q).norm())))
+                .min_by(|a, b| a.2.total_cmp(&b.2))
+                .map(|(j, q, _)| (j, AvoidanceTask::with_params(p, q, &cp)))
+        });
+        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] =
+            [&lowest_task; MAX_OBSTACLE_TASKS + 1];
+        let mut n = 0;
+        for (_, _, task) in &self.obstacle_tasks {
+            higher[n] = task;
+            n += 1;
+        }
+        if let Some((_, task)) = &closest {
+            higher[n] = task;
+            n += 1;
+        }
+        let chain = resolve(&higher[..n], &lowest_task);
+        let obstacle_active = (0..self.obstacle_tasks.len())
+            .find(|&i| chain.is_active(i))
+            .map(|i| self.obstacle_tasks[i].0);
+        let collision_with = closest
+            .as_ref()
+            .filter(|_| chain.is_active(self.obstacle_tasks.len()))
+            .map(|c| c.0);
+
+        // Saturate, hold heading, allocate.
+        let wanted = saturate(chain.velocity + after_chain, cfg.speed_limit);
+        let yaw_rate = -cfg.heading_gain * wrap_angle(estimate.psi);
+        let body = world_to_body(estimate.psi, wanted);
+        let omega = self.allocation.wheel_speeds(BodyVelocity {
+            vx: body.x,
+            vy: body.y,
+            r: yaw_rate,
+        });
+        let (omega, _) = saturate_wheels(omega, cfg.max_shaft_speed);
+        let servo_commands = omega.map(|w| cfg.servo.command_for(w));
+        let achieved = self.allocation.body_velocity(omega);
+        let velocity = body_to_world(estimate.psi, Vec2::new(achieved.vx, achieved.vy));
+        self.observer.set_command(velocity, achieved.r);
+
+        let broadcast = MissionBroadcast {
+            state: command.state,
+            formation: command.formation,
+            velocity: command.velocity,
+        };
+        let message = AgentMessage {
+            robot: cfg.robot,
+            stamp: t,
+            position: [p.x, p.y],
+            velocity: [velocity.x, velocity.y],
+            mission: self.mission.as_ref().map(|_| broadcast),
+        };
+        self.last_message = message;
+        let record = AgentRecord {
+            time: t,
+            robot: cfg.robot,
+            camera: input.camera,
+            estimate,
+            neighbours_heard: heard,
+            mission_state: command.state,
+            formation: command.formation,
+            mission_velocity: command.velocity,
+            lowest_velocity: [lowest.x, lowest.y],
+            obstacle_active,
+            collision_with,
+            group_obstacle_active: command.group_obstacle_active,
+            velocity: [velocity.x, velocity.y],
+            yaw_rate: achieved.r,
+            wheel_speeds: omega,
+            servo_commands,
+        };
+        AgentOutput {
+            wheel_speeds: omega,
+            servo_commands,
+            velocity,
+            yaw_rate: achieved.r,
+            message,
+            record,
+        }
+    }
+
+    /// The leader runs the mission; the others follow the leader's last broadcast.
+    fn mission_command(&mut self, t: f64, p: Vec2, input: &AgentInput) -> MissionBroadcastCommand {
+        let Some(runner) = self.mission.as_mut() else {
+            return MissionBroadcastCommand::from(self.followed);
+        };
+        let cfg = &self.config;
+        let state = runner.machine().state();
+        let formation_error = match &cfg.formation {
+            Some(f) => {
+                let shape = &f.shapes[cfg.mission.formation_for(state).min(f.shapes.len() - 1)];
+                let all: Option<Vec<Vec2>> = self.known.iter().copied().collect();
+                all.map_or(f64::INFINITY, |x| shape.error(&f.graph, &x))
+            }
+            None => 0.0,
+        };
+        let (barycentre, farthest) = group_extent(self.known.iter().flatten().copied());
+        let view = GroupView {
+            time: t,
+            leader: p,
+            barycentre,
+            farthest,
+            formation_error,
+            obstacles: input.obstacles,
+            target: input.target,
+        };
+        MissionBroadcastCommand::from_command(runner.step(&view))
+    }
+}
+
+/// The mission command as carried in a broadcast.
+#[derive(Clone, Copy, Debug)]
+struct MissionBroadcastCommand {
+    state: MissionState,
+    formation: usize,
+    velocity: [f64; 2],
+    group_obstacle_active: bool,
+}
+
+impl MissionBroadcastCommand {
+    fn from_command(c: MissionCommand) -> Self {
+        Self {
+            state: c.state,
+            formation: c.formation,
+            velocity: [c.velocity.x, c.velocity.y],
+            group_obstacle_active: c.group_obstacle_active,
+        }
+    }
+}
+
+impl From<MissionBroadcast> for MissionBroadcastCommand {
+    fn from(b: MissionBroadcast) -> Self {
+        Self {
+            state: b.state,
+            formation: b.formation,
+            velocity: b.velocity,
+            group_obstacle_active: false,
+        }
+    }
+}

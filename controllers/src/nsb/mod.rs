@@ -1,0 +1,15 @@
+//! Null-space-based behavioural control (thesis 3.2-3.5): tasks, activators and the chain.
+
+pub mod activator;
+pub mod avoidance_task;
+pub mod chain;
+pub mod formation_task;
+pub mod target_task;
+pub mod task;
+
+pub use activator::CircleActivator;
+pub use avoidance_task::{AvoidanceParams, AvoidanceTask};
+pub use chain::{ChainOutput, resolve};
+pub use formation_task::FormationTask;
+pub use target_task::MoveToTargetTask;
+pub use task::{PrioritisedTask, TaskEvaluation};
