@@ -116,16 +116,12 @@ impl Agent {
                     .map(|s| LocalLink::of(&f.graph, s, config.robot))
                     .collect(),
                 f.graph.robots(),
-                f.shapes
-                    .iter()
-                    .map(|s| s.positions()[config.leader])
-                    .collect(),
+                f.shapes.iter().map(|s| s.positions()[config.leader]).collect(),
             ),
             None => (Vec::new(), config.robot.max(config.leader) + 1, Vec::new()),
         };
         let initial_state = config.mission.initial_state();
-        let mission = (config.robot == config.leader)
-            .then(|| MissionRunner::new(config.mission, t0, leader_offsets));
+        let mission = (config.robot == config.leader).then(|| MissionRunner::new(config.mission, t0, leader_offsets));
         let followed = MissionBroadcast {
             state: initial_state,
             formation: config.mission.formation_for(initial_state),
@@ -176,11 +172,7 @@ impl Agent {
         let (me, leader, robots) = (self.config.robot, self.config.leader, self.known.len());
         self.known.iter_mut().for_each(|k| *k = None);
         let mut heard = 0;
-        for m in input
-            .neighbours
-            .iter()
-            .filter(|m| m.robot != me && m.robot < robots)
-        {
+        for m in input.neighbours.iter().filter(|m| m.robot != me && m.robot < robots) {
             self.known[m.robot] = Some(m.position_at(t));
             heard += 1;
             if m.robot == leader
@@ -200,10 +192,7 @@ impl Agent {
         // Lowest task: formation (+ mission velocity in the chain) or own go-to.
         let (lowest, after_chain) = match &cfg.formation {
             Some(f) => {
-                let links = self
-                    .local_links
-                    .get(command.formation)
-                    .map_or(&[][..], |l| &l[..]);
+                let links = self.local_links.get(command.formation).map_or(&[][..], |l| &l[..]);
                 let u = if cfg.robot == cfg.leader && !f.leader_feedback {
                     Vec2::zeros()
                 } else {
@@ -235,8 +224,7 @@ impl Agent {
             for (i, o) in input.obstacles.iter().enumerate() {
                 let d = (p - o).norm();
                 if d <= range {
-                    self.obstacle_tasks
-                        .push((i, d, AvoidanceTask::with_params(p, *o, &op)));
+                    self.obstacle_tasks.push((i, d, AvoidanceTask::with_params(p, *o, &op)));
                 }
             }
             self.obstacle_tasks
@@ -252,8 +240,7 @@ impl Agent {
                 .min_by(|a, b| a.2.total_cmp(&b.2))
                 .map(|(j, q, _)| (j, AvoidanceTask::with_params(p, q, &cp)))
         });
-        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] =
-            [&lowest_task; MAX_OBSTACLE_TASKS + 1];
+        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
         let mut n = 0;
         for (_, _, task) in &self.obstacle_tasks {
             higher[n] = task;

@@ -70,10 +70,7 @@ pub struct AgentConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub enum AgentConfigError {
     /// A parameter is out of range: its name and the rule.
-    Parameter {
-        name: &'static str,
-        rule: &'static str,
-    },
+    Parameter { name: &'static str, rule: &'static str },
     /// The base geometry cannot be allocated.
     Allocation(AllocationError),
 }
@@ -111,10 +108,8 @@ impl AgentConfig {
                 rule: "must be >= 0",
             });
         }
-        let w = |k: f64| self.period * k;
-        if !(w(self.observer.k_pos) > 0.0 && w(self.observer.k_pos) <= 1.0 + 1e-9)
-            || !(w(self.observer.k_heading) > 0.0 && w(self.observer.k_heading) <= 1.0 + 1e-9)
-        {
+        let weight_ok = |k: f64| (0.0..=1.0 + 1e-9).contains(&(self.period * k)) && k > 0.0;
+        if !weight_ok(self.observer.k_pos) || !weight_ok(self.observer.k_heading) {
             return Err(AgentConfigError::Parameter {
                 name: "observer",
                 rule: "the corrector weight period * k must be in (0, 1]: k <= rate_hz",
@@ -124,7 +119,7 @@ impl AgentConfig {
             if let Some(p) = p {
                 positive(name, p.distance)?;
                 positive(name, p.gain)?;
-                if !(p.sensing_factor >= 1.0) {
+                if p.sensing_factor.is_nan() || p.sensing_factor < 1.0 {
                     return Err(AgentConfigError::Parameter {
                         name,
                         rule: "sensing_factor must be >= 1",

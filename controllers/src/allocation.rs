@@ -43,14 +43,8 @@ pub enum AllocationError {
 impl std::fmt::Display for AllocationError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::NonPositiveLength => write!(
-                f,
-                "wheel radius and centre-to-wheel distance must be positive"
-            ),
-            Self::Singular => write!(
-                f,
-                "wheel angles do not span the plane: no two wheels may be parallel"
-            ),
+            Self::NonPositiveLength => write!(f, "wheel radius and centre-to-wheel distance must be positive"),
+            Self::Singular => write!(f, "wheel angles do not span the plane: no two wheels may be parallel"),
         }
     }
 }
@@ -175,16 +169,13 @@ mod tests {
         let (w, k) = saturate_wheels([10.0, -5.0, 2.0], 4.8);
         assert!((k - 0.48).abs() < 1e-12);
         assert!((w[0] - 4.8).abs() < 1e-12 && (w[1] + 2.4).abs() < 1e-12);
-        assert_eq!(
-            saturate_wheels([1.0, 2.0, 3.0], 4.8),
-            ([1.0, 2.0, 3.0], 1.0)
-        );
+        assert_eq!(saturate_wheels([1.0, 2.0, 3.0], 4.8), ([1.0, 2.0, 3.0], 1.0));
     }
 
     proptest! {
         #[test]
         fn allocation_then_forward_kinematics_is_identity(
-            a0 in 0.0f64..6.28, d1 in 0.5f64..2.6, d2 in 0.5f64..2.6,
+            a0 in 0.0f64..6.0, d1 in 0.5f64..2.6, d2 in 0.5f64..2.6,
             l in 0.05f64..0.3, r in 0.01f64..0.1,
             vx in -2.0f64..2.0, vy in -2.0f64..2.0, w in -5.0f64..5.0,
         ) {

@@ -42,11 +42,7 @@ pub fn perp(v: Vec2) -> Vec2 {
 /// Scales `v` down so that its norm is at most `limit` (m/s); direction is kept.
 pub fn saturate(v: Vec2, limit: f64) -> Vec2 {
     let n = v.norm();
-    if n > limit && n > 0.0 {
-        v * (limit / n)
-    } else {
-        v
-    }
+    if n > limit && n > 0.0 { v * (limit / n) } else { v }
 }
 
 /// A planar pose: position (m) and yaw `psi` (rad, wrapped to (-pi, pi]).

@@ -38,14 +38,7 @@ pub struct MissionVelocity {
 impl MissionVelocityGenerator {
     /// `v(t)` for the leader at `leader` (m) going to `goal` (m), with the group's barycentre
     /// and `d_farthest` (m) and the obstacle centres (m).
-    pub fn velocity(
-        &self,
-        leader: Vec2,
-        goal: Vec2,
-        bary: Vec2,
-        farthest: f64,
-        obstacles: &[Vec2],
-    ) -> MissionVelocity {
+    pub fn velocity(&self, leader: Vec2, goal: Vec2, bary: Vec2, farthest: f64, obstacles: &[Vec2]) -> MissionVelocity {
         let goto = MoveToTargetTask::new(leader, goal, self.gain, self.speed_limit);
         let closest = obstacles
             .iter()

@@ -134,9 +134,7 @@ impl MissionPlan {
     pub fn formation_for(&self, state: MissionState) -> usize {
         match (self, state) {
             (Self::SearchRescue(p), MissionState::Init | MissionState::Move) => p.formations[0],
-            (Self::SearchRescue(p), MissionState::InitSearch | MissionState::Search) => {
-                p.formations[1]
-            }
+            (Self::SearchRescue(p), MissionState::InitSearch | MissionState::Search) => p.formations[1],
             (Self::SearchRescue(p), MissionState::Enclose) => p.formations[2],
             _ => 0,
         }
@@ -241,18 +239,10 @@ impl MissionRunner {
         let area = Vec2::from(p.search_area);
         let target = g.target.unwrap_or(Vec2::from(p.target));
         match self.machine.state() {
-            Init if g.formation_error < p.formation_tolerance => {
-                self.machine.transition(Move, g.time)
-            }
-            Move if (g.leader - area).norm() < p.arrive_tolerance => {
-                self.machine.transition(InitSearch, g.time)
-            }
-            InitSearch if g.formation_error < p.formation_tolerance => {
-                self.machine.transition(Search, g.time)
-            }
-            Search if (g.leader - target).norm() < p.detection_radius => {
-                self.machine.transition(Enclose, g.time)
-            }
+            Init if g.formation_error < p.formation_tolerance => self.machine.transition(Move, g.time),
+            Move if (g.leader - area).norm() < p.arrive_tolerance => self.machine.transition(InitSearch, g.time),
+            InitSearch if g.formation_error < p.formation_tolerance => self.machine.transition(Search, g.time),
+            Search if (g.leader - target).norm() < p.detection_radius => self.machine.transition(Enclose, g.time),
             _ => {}
         }
         let state = self.machine.state();
@@ -261,14 +251,7 @@ impl MissionRunner {
             Move | InitSearch => area,
             Search => Vec2::from(p.search_end),
             // Put the enclosing formation's centroid on the target.
-            _ => {
-                target
-                    + self
-                        .leader_offsets
-                        .get(p.formations[2])
-                        .copied()
-                        .unwrap_or_default()
-            }
+            _ => target + self.leader_offsets.get(p.formations[2]).copied().unwrap_or_default(),
         };
         let generator = MissionVelocityGenerator {
             gain: p.gain,
@@ -333,11 +316,7 @@ mod tests {
             group_obstacle: None,
             formations: [0, 1, 2],
         });
-        let mut m = MissionRunner::new(
-            plan,
-            0.0,
-            vec![Vec2::zeros(), Vec2::zeros(), Vec2::new(-1.0, 0.0)],
-        );
+        let mut m = MissionRunner::new(plan, 0.0, vec![Vec2::zeros(), Vec2::zeros(), Vec2::new(-1.0, 0.0)]);
         m.step(&view(0.0, Vec2::zeros(), 0.01));
         m.step(&view(1.0, Vec2::new(15.0, 0.01), 0.5));
         m.step(&view(2.0, Vec2::new(15.0, 0.0), 0.01));

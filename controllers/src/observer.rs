@@ -95,11 +95,7 @@ mod tests {
         o.update(0.0, None);
         o.set_command(Vec2::new(0.1, -0.2), 0.5);
         let e = o.update(0.3, None);
-        assert!(
-            (e.x - 0.03).abs() < 1e-12
-                && (e.y + 0.06).abs() < 1e-12
-                && (e.psi - 0.15).abs() < 1e-12
-        );
+        assert!((e.x - 0.03).abs() < 1e-12 && (e.y + 0.06).abs() < 1e-12 && (e.psi - 0.15).abs() < 1e-12);
     }
 
     #[test]

@@ -31,10 +31,7 @@ pub enum ServoCurveError {
 impl std::fmt::Display for ServoCurveError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::TooShort => write!(
-                f,
-                "a servo curve needs at least two [command, speed] points"
-            ),
+            Self::TooShort => write!(f, "a servo curve needs at least two [command, speed] points"),
             Self::MustStartAtZero => write!(f, "a servo curve must start at [0, 0]"),
             Self::BadPoint(i) => write!(f, "point {i} has a negative or non-finite value"),
             Self::NotMonotonic(i) => write!(
@@ -121,9 +118,7 @@ impl ServoCurve {
 
 /// Piecewise-linear lookup of column `to` at `x` in column `from` (ascending).
 fn interpolate(points: &[[f64; 2]], x: f64, from: usize, to: usize) -> f64 {
-    let i = points
-        .partition_point(|p| p[from] < x)
-        .clamp(1, points.len() - 1);
+    let i = points.partition_point(|p| p[from] < x).clamp(1, points.len() - 1);
     let (a, b) = (points[i - 1], points[i]);
     let t = (x - a[from]) / (b[from] - a[from]);
     a[to] + t.clamp(0.0, 1.0) * (b[to] - a[to])
@@ -135,14 +130,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn curve() -> ServoCurve {
-        ServoCurve::new(vec![
-            [0.0, 0.0],
-            [4.0, 0.0],
-            [6.0, 1.0],
-            [10.0, 3.0],
-            [20.0, 4.8],
-        ])
-        .unwrap()
+        ServoCurve::new(vec![[0.0, 0.0], [4.0, 0.0], [6.0, 1.0], [10.0, 3.0], [20.0, 4.8]]).unwrap()
     }
 
     #[test]
@@ -172,10 +160,7 @@ mod tests {
 
     #[test]
     fn bad_tables_are_refused() {
-        assert_eq!(
-            ServoCurve::new(vec![[0.0, 0.0]]),
-            Err(ServoCurveError::TooShort)
-        );
+        assert_eq!(ServoCurve::new(vec![[0.0, 0.0]]), Err(ServoCurveError::TooShort));
         assert_eq!(
             ServoCurve::new(vec![[1.0, 0.0], [2.0, 1.0]]),
             Err(ServoCurveError::MustStartAtZero)

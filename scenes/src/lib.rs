@@ -1,1 +1,12 @@
+//! omnitwin's scenes and runner: scene files, the bevy app that runs them, logs, plots, CLI.
 //!
+//! This is the only crate that wires the robot code (`omni-controllers`) to the world
+//! (`omni-twin`), and the only one that uses bevy.
+
+pub mod cli;
+pub mod output;
+pub mod runner;
+pub mod scene;
+
+pub use runner::{RunOptions, RunReport, run_scene};
+pub use scene::Scene;

@@ -32,24 +32,14 @@ pub enum GraphError {
 impl std::fmt::Display for GraphError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::UnknownRobot { link, robot } => write!(
-                f,
-                "link {} names robot {}, which does not exist",
-                link + 1,
-                robot + 1
-            ),
+            Self::UnknownRobot { link, robot } => {
+                write!(f, "link {} names robot {}, which does not exist", link + 1, robot + 1)
+            }
             Self::SelfLoop { link } => write!(f, "link {} joins a robot to itself", link + 1),
-            Self::Duplicate { first, second } => write!(
-                f,
-                "links {} and {} join the same robots",
-                first + 1,
-                second + 1
-            ),
-            Self::BadGain { link } => write!(
-                f,
-                "link {} has a gain that is not a positive number",
-                link + 1
-            ),
+            Self::Duplicate { first, second } => {
+                write!(f, "links {} and {} join the same robots", first + 1, second + 1)
+            }
+            Self::BadGain { link } => write!(f, "link {} has a gain that is not a positive number", link + 1),
             Self::Disconnected { unreachable } => {
                 let list: Vec<String> = unreachable.iter().map(|r| (r + 1).to_string()).collect();
                 write!(
@@ -211,19 +201,10 @@ mod tests {
         );
         assert_eq!(
             FormationGraph::new(2, vec![l(0, 1), l(1, 0)]),
-            Err(GraphError::Duplicate {
-                first: 0,
-                second: 1
-            })
+            Err(GraphError::Duplicate { first: 0, second: 1 })
         );
         assert_eq!(
-            FormationGraph::new(
-                2,
-                vec![Link {
-                    gain: -1.0,
-                    ..l(0, 1)
-                }]
-            ),
+            FormationGraph::new(2, vec![Link { gain: -1.0, ..l(0, 1) }]),
             Err(GraphError::BadGain { link: 0 })
         );
     }

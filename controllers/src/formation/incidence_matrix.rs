@@ -46,11 +46,7 @@ mod tests {
             0.0, 0.0, 1.0, -1.0,
         ]);
         assert_eq!(IncidenceMatrix::of(&ring).0, expected);
-        let full = FormationGraph::new(
-            4,
-            vec![l(1, 2), l(2, 3), l(3, 4), l(4, 1), l(1, 3), l(4, 2)],
-        )
-        .unwrap();
+        let full = FormationGraph::new(4, vec![l(1, 2), l(2, 3), l(3, 4), l(4, 1), l(1, 3), l(4, 2)]).unwrap();
         #[rustfmt::skip]
         let expected = DMatrix::from_row_slice(4, 6, &[
             -1.0, 0.0, 0.0, 1.0, -1.0, 0.0,

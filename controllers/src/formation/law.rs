@@ -46,11 +46,7 @@ impl LocalLink {
 
 /// `u_i` (m/s) for robot at `own` given a lookup of neighbour positions (m). A link whose
 /// neighbour is unknown (no message yet) contributes nothing.
-pub fn formation_feedback(
-    own: Vec2,
-    links: &[LocalLink],
-    neighbour: impl Fn(usize) -> Option<Vec2>,
-) -> Vec2 {
+pub fn formation_feedback(own: Vec2, links: &[LocalLink], neighbour: impl Fn(usize) -> Option<Vec2>) -> Vec2 {
     let mut u = Vec2::zeros();
     for l in links {
         if let Some(other) = neighbour(l.neighbour) {

@@ -151,11 +151,7 @@ mod tests {
             head: h - 1,
             gain: 1.0,
         };
-        FormationGraph::new(
-            4,
-            vec![l(1, 2), l(2, 3), l(3, 4), l(4, 1), l(1, 3), l(4, 2)],
-        )
-        .unwrap()
+        FormationGraph::new(4, vec![l(1, 2), l(2, 3), l(3, 4), l(4, 1), l(1, 3), l(4, 2)]).unwrap()
     }
 
     #[test]
@@ -177,15 +173,7 @@ mod tests {
     #[test]
     fn thesis_4_41_as_printed_is_infeasible_and_the_erratum_fixes_it() {
         // Regression for the typo in (4.41): z_3^d is printed [0.4, 0], must be [-0.4, 0].
-        let printed = [
-            [0.4, 0.0],
-            [0.0, 0.4],
-            [0.4, 0.0],
-            [0.0, -0.4],
-            [0.4, 0.4],
-            [0.4, -0.4],
-        ]
-        .map(Vec2::from);
+        let printed = [[0.4, 0.0], [0.0, 0.4], [0.4, 0.0], [0.0, -0.4], [0.4, 0.4], [0.4, -0.4]].map(Vec2::from);
         let err = FormationShape::from_link_offsets(&full4(), &printed).unwrap_err();
         assert!(matches!(err, ShapeError::Infeasible { .. }), "{err}");
         let fixed = [

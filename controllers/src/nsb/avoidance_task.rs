@@ -37,11 +37,7 @@ impl AvoidanceTask {
         let offset = position - centre;
         let dist = offset.norm();
         // At the centre itself the direction is undefined; pick +x so the agent is pushed out.
-        let dir = if dist > 1e-12 {
-            offset / dist
-        } else {
-            Vec2::x()
-        };
+        let dir = if dist > 1e-12 { offset / dist } else { Vec2::x() };
         let eval = TaskEvaluation {
             value: Vector1::new(dist),
             desired: Vector1::new(distance),
@@ -101,11 +97,7 @@ impl PrioritisedTask for AvoidanceTask {
         // side the lower velocity already leans to (CCW when exactly aligned), deterministically.
         let radial = self.eval.jacobian.transpose();
         let tangent = perp(radial);
-        let side = if cross(radial, lower) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
+        let side = if cross(radial, lower) < 0.0 { -1.0 } else { 1.0 };
         self.velocity() + tangent * (side * MIN_TANGENTIAL_FRACTION * speed)
     }
 }

@@ -41,9 +41,7 @@ impl<const M: usize> TaskEvaluation<M> {
     /// The null-space projector `N = I - J^+ J` (3.7); identity if singular.
     pub fn null_space_projector(&self) -> Matrix2<f64> {
         self.pseudo_inverse()
-            .map_or_else(Matrix2::identity, |pinv| {
-                Matrix2::identity() - pinv * self.jacobian
-            })
+            .map_or_else(Matrix2::identity, |pinv| Matrix2::identity() - pinv * self.jacobian)
     }
 }
 

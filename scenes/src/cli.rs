@@ -1,0 +1,201 @@
+//! The `omnitwin` command line.
+
+use crate::output::Summary;
+use crate::runner::{RunOptions, run_scene};
+use crate::scene::Scene;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// omnitwin: a digital twin of a lab of cooperative omniwheel robots.
+#[derive(Debug, Parser)]
+#[command(name = "omnitwin", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scene; write poses.csv, agents.csv, summary.json and trajectories.png.
+    Run(RunArgs),
+    /// Validate scene files without running them (exit code 2 on the first bad one).
+    Check {
+        /// Scene files.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+    },
+    /// List the scene files in a folder with their descriptions.
+    List {
+        /// Folder to look in.
+        #[arg(default_value = "scenes/thesis")]
+        dir: PathBuf,
+    },
+}
+
+/// How faithfully the lab is simulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Fidelity {
+    /// `x' = u` with speed saturation and ideal sensing (the thesis' simulations).
+    Kinematic,
+}
+
+/// Arguments of `omnitwin run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Fidelity level.
+    #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
+    pub fidelity: Fidelity,
+    /// Output folder [default: runs/<scene name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Simulated seconds, overriding the scene's `duration`.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Seed, overriding the scene's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Skip trajectories.png.
+    #[arg(long)]
+    pub no_plot: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Parses the command line and runs it.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run(args) => run(args),
+        Command::Check { scenes } => {
+            for s in scenes {
+                match Scene::load(&s) {
+                    Ok(scene) => println!(
+                        "{}: ok ({} robots, {} s)",
+                        s.display(),
+                        scene.robots.len(),
+                        scene.duration
+                    ),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Command::List { dir } => list(&dir),
+    }
+}
+
+fn list(dir: &std::path::Path) -> ExitCode {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        eprintln!("error: {}: cannot read the folder", dir.display());
+        return ExitCode::from(2);
+    };
+    let mut files: Vec<PathBuf> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    for f in files {
+        match Scene::load(&f) {
+            Ok(s) => println!("{:<40} {}", f.display(), s.description),
+            Err(e) => println!("{:<40} INVALID: {e}", f.display()),
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+fn run(args: RunArgs) -> ExitCode {
+    let mut scene = match Scene::load(&args.scene) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            eprintln!("error: --duration must be a positive number of seconds, got {d}");
+            return ExitCode::from(2);
+        }
+        scene.duration = d;
+    }
+    if let Some(s) = args.seed {
+        scene.seed = s;
+    }
+    let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
+    let opts = RunOptions {
+        out_dir: out_dir.clone(),
+        progress: !args.quiet,
+        plot: !args.no_plot,
+    };
+    match run_scene(&scene, &opts) {
+        Ok(report) => {
+            if !args.quiet {
+                print_report(&report.summary);
+                let names: Vec<String> = report
+                    .files
+                    .iter()
+                    .filter_map(|f| f.file_name())
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .collect();
+                println!("wrote {}/{{{}}}", out_dir.display(), names.join(", "));
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The short end-of-run report.
+pub fn print_report(s: &Summary) {
+    println!(
+        "{}: {:.1} s simulated in {:.3} s ({:.0}x real time), {} fidelity",
+        s.scene, s.duration_s, s.performance.wall_time_s, s.performance.real_time_factor, s.fidelity
+    );
+    let states: Vec<String> = s
+        .mission_states
+        .iter()
+        .map(|e| format!("{} @ {:.2} s", e.state, e.entered_s))
+        .collect();
+    println!("  mission: {}", states.join(" -> "));
+    if let Some(f) = &s.final_formation {
+        println!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
+    }
+    let approach = |name: &str, a: &crate::output::summary::ClosestApproach, what: &str| {
+        let safety = a
+            .safety_distance_m
+            .map(|d| format!(", {what} {d:.2} m, margin {:+.3} m", a.distance_m - d))
+            .unwrap_or_default();
+        println!(
+            "  closest {name}: {:.3} m between {} and {} at {:.2} s{safety}",
+            a.distance_m, a.between[0], a.between[1], a.time_s
+        );
+    };
+    if let Some(a) = &s.min_robot_distance {
+        approach("robots", a, "d_c");
+    }
+    if let Some(a) = &s.min_obstacle_distance {
+        approach("robot-obstacle (robot, obstacle)", a, "d_o");
+    }
+    if let Some(t) = &s.target {
+        println!(
+            "  target {}: {:.4} m from {} (tolerance {:.3} m)",
+            if t.reached { "reached" } else { "NOT reached" },
+            t.final_distance_m,
+            t.measured_from,
+            t.tolerance_m
+        );
+    }
+}

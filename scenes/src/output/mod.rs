@@ -1,0 +1,6 @@
+//! What a run leaves behind besides its logs: the summary and the trajectory figure.
+
+pub mod summary;
+pub mod trajectory_plot;
+
+pub use summary::Summary;

@@ -1,0 +1,91 @@
+//! `summary.json`: the outcome of a run in numbers.
+
+use serde::Serialize;
+
+/// A closest approach, robots and obstacles counted from 1.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ClosestApproach {
+    /// Centre-to-centre distance (m).
+    pub distance_m: f64,
+    /// When (s).
+    pub time_s: f64,
+    /// `[robot, robot]` or `[robot, obstacle]`.
+    pub between: [usize; 2],
+    /// The safety distance it is judged against (`d_c` or `d_o`, m), if the scene has one.
+    pub safety_distance_m: Option<f64>,
+    /// `distance_m - safety_distance_m` (m); negative means the safety distance was broken.
+    pub margin_m: Option<f64>,
+}
+
+/// The final formation.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FormationOutcome {
+    /// Name of the shape held at the end.
+    pub shape: String,
+    /// Max over links of `|z_k - z_k^d|` at the end (m).
+    pub error_m: f64,
+}
+
+/// A mission state and when it was entered.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct StateEntry {
+    /// State name.
+    pub state: String,
+    /// Entry time (s).
+    pub entered_s: f64,
+}
+
+/// How close the run got to its target.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct TargetOutcome {
+    /// Target position (m).
+    pub position: [f64; 2],
+    /// What is measured: `robot 1` or `formation centroid`.
+    pub measured_from: String,
+    /// Distance at the end (m).
+    pub final_distance_m: f64,
+    /// Tolerance (m).
+    pub tolerance_m: f64,
+    /// `final_distance_m <= tolerance_m`.
+    pub reached: bool,
+}
+
+/// Wall-clock figures; the only part of the summary that differs between identical runs.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Performance {
+    /// Wall time of the simulation loop (s).
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second.
+    pub real_time_factor: f64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Scene file.
+    pub file: String,
+    /// Fidelity level.
+    pub fidelity: String,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// World step (s).
+    pub step_s: f64,
+    /// Number of robots.
+    pub robots: usize,
+    /// Closest pair of robots.
+    pub min_robot_distance: Option<ClosestApproach>,
+    /// Closest approach of a robot to an obstacle centre.
+    pub min_obstacle_distance: Option<ClosestApproach>,
+    /// The final formation.
+    pub final_formation: Option<FormationOutcome>,
+    /// Mission states in the order entered.
+    pub mission_states: Vec<StateEntry>,
+    /// Target outcome.
+    pub target: Option<TargetOutcome>,
+    /// Timing.
+    pub performance: Performance,
+}

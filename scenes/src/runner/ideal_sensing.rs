@@ -1,0 +1,23 @@
+//! Ideal sensing: each robot receives its true pose at the moment it ticks.
+
+use super::clock::{SimClock, SimSet};
+use super::robot::{CameraInbox, Controller, TrueState};
+use bevy::prelude::*;
+use omni_controllers::Pose2;
+
+fn sense(clock: Res<SimClock>, mut robots: Query<(&TrueState, &Controller, &mut CameraInbox)>) {
+    for (truth, controller, mut inbox) in &mut robots {
+        if controller.due(clock.tick) {
+            inbox.0 = Some(Pose2::new(truth.0.x, truth.0.y, truth.0.psi));
+        }
+    }
+}
+
+/// The camera of the `kinematic` and `dynamic` levels: perfect and instantaneous.
+pub struct IdealSensingPlugin;
+
+impl Plugin for IdealSensingPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, sense.in_set(SimSet::Sense));
+    }
+}

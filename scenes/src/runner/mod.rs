@@ -1,0 +1,299 @@
+//! The headless bevy runner: one plugin per subsystem, a fixed step advanced by the runner.
+
+pub mod agents;
+pub mod clock;
+pub mod csv_writer;
+pub mod ideal_sensing;
+pub mod kinematic_plant;
+pub mod metrics;
+pub mod recorder;
+pub mod robot;
+
+use crate::output::summary::*;
+use crate::output::trajectory_plot::{self, PlotError};
+use crate::scene::Scene;
+use agents::{AgentsPlugin, Network, WorldKnowledge};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use clock::{ClockPlugin, SimClock};
+use ideal_sensing::IdealSensingPlugin;
+use kinematic_plant::{KinematicPlant, KinematicPlantPlugin};
+use metrics::{MetricsPlugin, SafetyMetrics};
+use omni_controllers::mission::{MissionPlan, MissionState};
+use omni_controllers::{Agent, Vec2};
+use omni_twin::{KinematicBase, PlanarState};
+use recorder::{Recorder, RecorderPlugin};
+use robot::{BaseCommand, CameraInbox, Controller, RobotIndex, TrueState};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The output folder or a file in it could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The scene's controller configuration was refused.
+    #[error("robot {robot}: {message}")]
+    Agent {
+        /// Robot (from 1).
+        robot: usize,
+        /// Why.
+        message: String,
+    },
+    /// The figure could not be drawn.
+    #[error("trajectories.png: {0}")]
+    Plot(#[from] PlotError),
+}
+
+/// How to run a scene.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Folder for the logs, summary and figure (created if missing).
+    pub out_dir: PathBuf,
+    /// Show a progress bar once the run has taken a second.
+    pub progress: bool,
+    /// Draw `trajectories.png`.
+    pub plot: bool,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// The summary, as written to `summary.json`.
+    pub summary: Summary,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// The `kinematic` fidelity: ideal sensing and `x' = u` plants.
+pub struct KinematicFidelityPlugin;
+
+impl Plugin for KinematicFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((IdealSensingPlugin, KinematicPlantPlugin));
+    }
+}
+
+/// Builds the headless app for `scene`: clock, agents, kinematic plant, metrics and, if
+/// given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
+pub fn build_app(scene: &Scene, recorder: Option<Recorder>) -> Result<App, RunError> {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .add_plugins((
+            ClockPlugin {
+                step: scene.step,
+                steps: scene.steps(),
+            },
+            AgentsPlugin,
+            MetricsPlugin,
+        ))
+        .add_plugins(KinematicFidelityPlugin);
+    if let Some(r) = recorder {
+        app.insert_resource(r).add_plugins(RecorderPlugin);
+    }
+    app.world_mut()
+        .resource_mut::<Time<Virtual>>()
+        .set_max_delta(Duration::from_secs(3600));
+    let obstacles: Vec<Vec2> = scene.obstacles.iter().map(|o| o.position).collect();
+    app.insert_resource(WorldKnowledge {
+        obstacles: obstacles.clone(),
+        target: None,
+    });
+    app.insert_resource(SafetyMetrics {
+        obstacles,
+        ..Default::default()
+    });
+    let mut messages = Vec::with_capacity(scene.robots.len());
+    for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
+        let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
+            robot: i + 1,
+            message: e.to_string(),
+        })?;
+        messages.push(agent.last_message());
+        let p = start.pose;
+        app.world_mut().spawn((
+            RobotIndex(i),
+            TrueState(PlanarState {
+                x: p.x,
+                y: p.y,
+                psi: p.psi,
+                ..Default::default()
+            }),
+            KinematicPlant(KinematicBase::new(p.x, p.y, p.psi, scene.speed_limit)),
+            Controller {
+                agent,
+                every: scene.agent_every,
+                phase: 0,
+                last: None,
+            },
+            CameraInbox::default(),
+            BaseCommand::default(),
+        ));
+    }
+    // Robots announce themselves before the first tick.
+    app.insert_resource(Network { latest: messages });
+    app.finish();
+    app.cleanup();
+    Ok(app)
+}
+
+/// Advances `app` until its clock has done its last (recording) pass, calling `progress`
+/// with the fraction done after each update.
+pub fn run_to_end(app: &mut App, mut progress: impl FnMut(f64)) {
+    let chunk = 100u64;
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick > clock.end {
+            break;
+        }
+        let n = chunk.min(clock.end + 1 - clock.tick) as u32;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.update();
+        progress(clock.tick as f64 / (clock.end + 1) as f64);
+    }
+}
+
+/// Runs `scene` in `kinematic` fidelity and writes `poses.csv`, `agents.csv`,
+/// `summary.json` and (optionally) `trajectories.png` into `opts.out_dir`.
+pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+    let dir = &opts.out_dir;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
+    let mut app = build_app(scene, Some(recorder))?;
+
+    let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed} elapsed, ~{eta} left)")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} ({:.0} s simulated)", scene.name, scene.duration));
+    let started = Instant::now();
+    let mut shown = false;
+    run_to_end(&mut app, |f| {
+        if opts.progress && !shown && started.elapsed() > Duration::from_secs(1) {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.set_position((f * 1000.0) as u64);
+    });
+    let wall = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+
+    let mut files = Vec::new();
+    let world = app.world_mut();
+    let mut recorder = world.remove_resource::<Recorder>().expect("recorder installed");
+    recorder.finish().map_err(io(dir))?;
+    files.push(dir.join("poses.csv"));
+    files.push(dir.join("agents.csv"));
+
+    let summary = summarise(scene, world, wall);
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    let summary_path = dir.join("summary.json");
+    write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
+    files.push(summary_path);
+
+    if opts.plot {
+        let path = dir.join("trajectories.png");
+        trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
+        files.push(path);
+    }
+    Ok(RunReport { summary, files })
+}
+
+/// Writes `bytes` to `path` through a temporary file, so the old file survives a failure.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let partial = path.with_extension("partial");
+    std::fs::write(&partial, bytes)?;
+    std::fs::rename(partial, path)
+}
+
+/// The true positions of all robots, in robot order.
+pub fn true_positions(world: &mut World) -> Vec<Vec2> {
+    let mut q = world.query::<(&RobotIndex, &TrueState)>();
+    let mut rows: Vec<_> = q.iter(world).map(|(i, s)| (i.0, Vec2::new(s.0.x, s.0.y))).collect();
+    rows.sort_by_key(|r| r.0);
+    rows.into_iter().map(|r| r.1).collect()
+}
+
+fn summarise(scene: &Scene, world: &mut World, wall: f64) -> Summary {
+    let positions = true_positions(world);
+    let metrics = world.resource::<SafetyMetrics>();
+    let approach = |a: &metrics::Approach, safety: Option<f64>| ClosestApproach {
+        distance_m: a.distance,
+        time_s: a.time,
+        between: [a.a + 1, a.b + 1],
+        safety_distance_m: safety,
+        margin_m: safety.map(|s| a.distance - s),
+    };
+    let min_robot_distance = metrics.robots.as_ref().map(|a| approach(a, scene.collision_distance));
+    let min_obstacle_distance = metrics.obstacle.as_ref().map(|a| approach(a, scene.obstacle_distance));
+
+    let final_formation = scene
+        .formation
+        .as_ref()
+        .zip(scene.final_shape())
+        .map(|(f, (name, shape))| FormationOutcome {
+            shape: name.clone(),
+            error_m: shape.error(&f.graph, &positions),
+        });
+    let mut q = world.query::<(&RobotIndex, &Controller)>();
+    let leader = q.iter(world).find(|(i, _)| i.0 == 0).map(|(_, c)| c);
+    let history = leader
+        .and_then(|c| c.agent.mission())
+        .map(|m| m.machine().history().to_vec())
+        .unwrap_or_else(|| vec![(MissionState::Run, 0.0)]);
+    let mission_states = history
+        .iter()
+        .map(|(s, t)| StateEntry {
+            state: s.name().to_string(),
+            entered_s: *t,
+        })
+        .collect();
+
+    let target = scene.target.as_ref().map(|t| {
+        let (from, p) = match scene.mission {
+            MissionPlan::SearchRescue(_) => (
+                "formation centroid",
+                positions.iter().sum::<Vec2>() / positions.len().max(1) as f64,
+            ),
+            _ => ("robot 1", positions[0]),
+        };
+        let d = (p - t.position).norm();
+        TargetOutcome {
+            position: [t.position.x, t.position.y],
+            measured_from: from.to_string(),
+            final_distance_m: d,
+            tolerance_m: t.tolerance,
+            reached: d <= t.tolerance,
+        }
+    });
+    Summary {
+        scene: scene.name.clone(),
+        file: scene.file.display().to_string(),
+        fidelity: "kinematic".into(),
+        seed: scene.seed,
+        duration_s: scene.duration,
+        step_s: scene.step,
+        robots: scene.robots.len(),
+        min_robot_distance,
+        min_obstacle_distance,
+        final_formation,
+        mission_states,
+        target,
+        performance: Performance {
+            wall_time_s: wall,
+            real_time_factor: scene.duration / wall.max(1e-9),
+        },
+    }
+}

@@ -1,0 +1,48 @@
+//! Components every simulated robot carries, whatever the fidelity.
+
+use bevy::prelude::*;
+use omni_controllers::{Agent, AgentRecord, Pose2};
+use omni_twin::PlanarState;
+
+/// The robot's index (0-based; logs count from 1).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct RobotIndex(pub usize);
+
+/// Ground truth, for logs and ideal sensing only: the controllers never read it.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct TrueState(pub PlanarState);
+
+/// The measurement waiting for the robot's next tick.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct CameraInbox(pub Option<Pose2>);
+
+/// The latest command from the robot's controller to its base.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct BaseCommand {
+    /// World velocity (m/s).
+    pub velocity: [f64; 2],
+    /// Yaw rate (rad/s).
+    pub yaw_rate: f64,
+    /// Shaft speeds (rad/s).
+    pub wheel_speeds: [f64; 3],
+}
+
+/// The robot's own controller and when it ticks.
+#[derive(Component, Debug)]
+pub struct Controller {
+    /// The unchanged robot code.
+    pub agent: Agent,
+    /// Ticks every this many world steps.
+    pub every: u64,
+    /// Offset of its first tick (steps).
+    pub phase: u64,
+    /// Its latest log record.
+    pub last: Option<AgentRecord>,
+}
+
+impl Controller {
+    /// Whether the controller ticks at world tick `tick`.
+    pub fn due(&self, tick: u64) -> bool {
+        tick >= self.phase && (tick - self.phase).is_multiple_of(self.every)
+    }
+}

@@ -1,0 +1,129 @@
+//! Scene files: the schema, loading with located errors, and the validated [`Scene`].
+
+pub mod error;
+pub mod profile;
+pub mod schema;
+pub mod span_index;
+mod validate;
+
+pub use error::SceneError;
+pub use profile::RobotProfile;
+pub use schema::Colour;
+
+use omni_controllers::AgentConfig;
+use omni_controllers::formation::{FormationGraph, FormationShape};
+use omni_controllers::mission::MissionPlan;
+use omni_controllers::{Pose2, Vec2};
+use std::path::{Path, PathBuf};
+
+/// A robot at the start of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotStart {
+    /// Start pose.
+    pub pose: Pose2,
+    /// Centre marker colour.
+    pub colour: Colour,
+}
+
+/// A static disc obstacle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Centre (m).
+    pub position: Vec2,
+    /// Physical radius (m).
+    pub radius: f64,
+    /// Marker colour.
+    pub colour: Colour,
+}
+
+/// A target location or object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    /// Position (m).
+    pub position: Vec2,
+    /// Reached within this distance (m).
+    pub tolerance: f64,
+    /// Marker colour.
+    pub colour: Colour,
+}
+
+/// The formation as the scene defines it, with shape names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneFormation {
+    /// The graph.
+    pub graph: FormationGraph,
+    /// Named shapes, in file order.
+    pub shapes: Vec<(String, FormationShape)>,
+}
+
+/// A validated scene, ready to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The file it came from.
+    pub file: PathBuf,
+    /// Short name.
+    pub name: String,
+    /// What it reproduces.
+    pub description: String,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// Seed.
+    pub seed: u64,
+    /// World step (s).
+    pub step: f64,
+    /// `poses.csv` row every this many steps.
+    pub log_every: u64,
+    /// Agents tick every this many steps.
+    pub agent_every: u64,
+    /// Plant speed saturation (m/s).
+    pub speed_limit: f64,
+    /// Robot hardware.
+    pub profile: RobotProfile,
+    /// Robots, in order (robot 1 first).
+    pub robots: Vec<RobotStart>,
+    /// Obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// Target.
+    pub target: Option<Target>,
+    /// One controller configuration per robot.
+    pub agents: Vec<AgentConfig>,
+    /// Formation, if any.
+    pub formation: Option<SceneFormation>,
+    /// `d_o` (m), if robots avoid obstacles.
+    pub obstacle_distance: Option<f64>,
+    /// `d_c` (m), if robots avoid each other.
+    pub collision_distance: Option<f64>,
+    /// The mission.
+    pub mission: MissionPlan,
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            file: path.into(),
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// Validates scene text; `file` names it in errors and anchors relative profile paths.
+    pub fn parse(text: &str, file: &Path) -> Result<Self, SceneError> {
+        validate::parse(text, file)
+    }
+
+    /// Number of world steps in the run.
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.step).round() as u64
+    }
+
+    /// The shape the formation ends in for this mission, if any.
+    pub fn final_shape(&self) -> Option<&(String, FormationShape)> {
+        let f = self.formation.as_ref()?;
+        let idx = match &self.mission {
+            MissionPlan::SearchRescue(p) => p.formations[2],
+            _ => 0,
+        };
+        f.shapes.get(idx)
+    }
+}

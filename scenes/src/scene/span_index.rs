@@ -1,0 +1,73 @@
+//! Where each field of a TOML document is: path -> byte span, and non-finite numbers.
+
+use std::collections::HashMap;
+use std::ops::Range;
+use toml::de::{DeTable, DeValue};
+
+/// Field paths (`robots[2].start`, arrays counted from 1) mapped to their byte spans.
+#[derive(Debug, Default)]
+pub struct SpanIndex {
+    spans: HashMap<String, Range<usize>>,
+    /// The first float that is infinite or NaN: its path and span.
+    pub non_finite: Option<(String, Range<usize>)>,
+}
+
+impl SpanIndex {
+    /// Indexes a parsed document.
+    pub fn build(root: &DeTable) -> Self {
+        let mut index = Self::default();
+        index.table("", root);
+        index
+    }
+
+    fn table(&mut self, prefix: &str, table: &DeTable) {
+        for (key, value) in table.iter() {
+            let path = if prefix.is_empty() {
+                key.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", key.get_ref())
+            };
+            self.value(path, value.get_ref(), value.span());
+        }
+    }
+
+    fn value(&mut self, path: String, value: &DeValue, span: Range<usize>) {
+        match value {
+            DeValue::Table(t) => self.table(&path, t),
+            DeValue::Array(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    self.value(format!("{path}[{}]", i + 1), item.get_ref(), item.span());
+                }
+            }
+            DeValue::Float(f) => {
+                let finite = f.as_str().replace('_', "").parse::<f64>().is_ok_and(f64::is_finite);
+                if !finite && self.non_finite.is_none() {
+                    self.non_finite = Some((path.clone(), span.clone()));
+                }
+            }
+            _ => {}
+        }
+        self.spans.insert(path, span);
+    }
+
+    /// The span of `path`, or of its closest indexed ancestor.
+    pub fn span_of(&self, path: &str) -> Option<Range<usize>> {
+        let mut p = path;
+        loop {
+            if let Some(s) = self.spans.get(p) {
+                return Some(s.clone());
+            }
+            let cut = p.rfind(['.', '['])?;
+            p = &p[..cut];
+        }
+    }
+
+    /// The deepest field whose span contains `offset`.
+    pub fn field_at(&self, offset: usize) -> Option<&str> {
+        self.spans
+            .iter()
+            .filter(|(_, s)| s.start <= offset && offset < s.end.max(s.start + 1))
+            .min_by_key(|(p, s)| (s.end - s.start, std::cmp::Reverse(p.len())))
+            .map(|(p, _)| p.as_str())
+    }
+}

@@ -1,0 +1,500 @@
+//! From TOML text to a [`Scene`]: syntax, types, ranges, geometry and formation checks,
+//! each failure located at file, line, column and field.
+
+use super::error::{SceneError, line_column};
+use super::profile::RobotProfile;
+use super::schema::*;
+use super::span_index::SpanIndex;
+use super::{Obstacle, RobotStart, Scene, SceneFormation, Target};
+use omni_controllers::agent_config::{FormationConfig, TargetParams};
+use omni_controllers::formation::{FormationGraph, FormationShape, GraphError, Link, ShapeError};
+use omni_controllers::mission::{InitMovePlan, MissionPlan, SearchRescuePlan};
+use omni_controllers::nsb::AvoidanceParams;
+use omni_controllers::observer::ObserverGains;
+use omni_controllers::{AgentConfig, Pose2, Vec2};
+use std::path::Path;
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a Path,
+    index: SpanIndex,
+}
+
+impl Ctx<'_> {
+    fn at(&self, offset: usize, field: Option<String>, message: impl Into<String>) -> SceneError {
+        let (line, column) = line_column(self.text, offset);
+        SceneError::Invalid {
+            file: self.file.to_path_buf(),
+            line,
+            column,
+            field,
+            message: message.into(),
+        }
+    }
+
+    fn err(&self, field: &str, message: impl Into<String>) -> SceneError {
+        let offset = self.index.span_of(field).map_or(0, |s| s.start);
+        self.at(offset, Some(field.to_string()), message)
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be greater than 0, found {v}")))
+        }
+    }
+
+    /// `ratio = value / step` must be a whole number of steps.
+    fn multiple_of_step(&self, field: &str, value: f64, step: f64) -> Result<u64, SceneError> {
+        let n = (value / step).round();
+        if n >= 1.0 && ((value / step) - n).abs() < 1e-6 {
+            Ok(n as u64)
+        } else {
+            Err(self.err(
+                field,
+                format!("{value} s is not a whole number of world steps ({step} s); pick a multiple"),
+            ))
+        }
+    }
+
+    fn avoidance(&self, field: &str, a: &AvoidanceSpec) -> Result<AvoidanceParams, SceneError> {
+        self.positive(&format!("{field}.distance"), a.distance)?;
+        self.positive(&format!("{field}.gain"), a.gain)?;
+        if a.sensing_factor < 1.0 {
+            return Err(self.err(
+                &format!("{field}.sensing_factor"),
+                "must be at least 1 (a multiple of the distance)",
+            ));
+        }
+        Ok(AvoidanceParams {
+            distance: a.distance,
+            gain: a.gain,
+            sensing_factor: a.sensing_factor,
+        })
+    }
+
+    fn need<T: Copy>(&self, field: &str, v: Option<T>, kind: &str) -> Result<T, SceneError> {
+        v.ok_or_else(|| {
+            self.err(
+                "mission",
+                format!("missing field `{field}`, needed by a `{kind}` mission"),
+            )
+        })
+    }
+}
+
+pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    let syntax = |e: toml::de::Error| {
+        let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+        SceneError::Invalid {
+            file: file.to_path_buf(),
+            line,
+            column,
+            field: None,
+            message: e.message().to_string(),
+        }
+    };
+    let doc = toml::de::DeTable::parse(text).map_err(syntax)?;
+    let ctx = Ctx {
+        text,
+        file,
+        index: SpanIndex::build(doc.get_ref()),
+    };
+    if let Some((field, span)) = &ctx.index.non_finite {
+        return Err(ctx.at(
+            span.start,
+            Some(field.clone()),
+            "must be a finite number, not inf or nan",
+        ));
+    }
+    let raw: SceneFile = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start);
+        let field = ctx.index.field_at(offset).map(str::to_string);
+        ctx.at(offset, field, e.message().to_string())
+    })?;
+    build(&ctx, raw)
+}
+
+fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
+    if raw.name.trim().is_empty() {
+        return Err(ctx.err("name", "must not be empty"));
+    }
+    let duration = ctx.positive("duration", raw.duration)?;
+    let step = ctx.positive("world.step", raw.world.step)?;
+    if step > 0.1 {
+        return Err(ctx.err("world.step", "must be at most 0.1 s"));
+    }
+    let speed_limit = ctx.positive("world.speed_limit", raw.world.speed_limit)?;
+    ctx.positive("world.log_period", raw.world.log_period)?;
+    let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
+    let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
+    let mut profile = RobotProfile::load(&raw.robot.profile, scene_dir).map_err(|e| match e {
+        SceneError::Read { .. } => ctx.err(
+            "robot.profile",
+            format!(
+                "`{}` is neither a built-in profile (ntnu-omni) nor a readable file: {e}",
+                raw.robot.profile
+            ),
+        ),
+        other => other,
+    })?;
+    if let Some(w) = raw.robot.max_shaft_speed {
+        profile.max_shaft_speed = ctx.positive("robot.max_shaft_speed", w)?;
+    }
+
+    let c = &raw.controller;
+    let rate = ctx.positive("controller.rate", c.rate)?;
+    let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step)?;
+    if c.heading_gain < 0.0 {
+        return Err(ctx.err("controller.heading_gain", "must be 0 or more"));
+    }
+    for (f, k) in [
+        ("controller.observer.k_pos", c.observer.k_pos),
+        ("controller.observer.k_heading", c.observer.k_heading),
+    ] {
+        if !(k > 0.0 && k <= rate * (1.0 + 1e-9)) {
+            return Err(ctx.err(
+                f,
+                format!("must be in (0, rate = {rate}] so that the corrector weight k/rate is in (0, 1]"),
+            ));
+        }
+    }
+    let command_limit = ctx.positive("controller.speed_limit", c.speed_limit.unwrap_or(speed_limit))?;
+    let obstacle = c
+        .obstacle
+        .as_ref()
+        .map(|a| ctx.avoidance("controller.obstacle", a))
+        .transpose()?;
+    let collision = c
+        .collision
+        .as_ref()
+        .map(|a| ctx.avoidance("controller.collision", a))
+        .transpose()?;
+
+    // Robots, obstacles and target, and where they start relative to each other.
+    if raw.robots.is_empty() {
+        return Err(ctx.err("robots", "a scene needs at least one [[robots]] entry"));
+    }
+    let robots: Vec<RobotStart> = raw
+        .robots
+        .iter()
+        .map(|r| RobotStart {
+            pose: Pose2::new(r.start[0], r.start[1], r.heading),
+            colour: r.colour,
+        })
+        .collect();
+    let mut obstacles = Vec::new();
+    for (i, o) in raw.obstacles.iter().enumerate() {
+        let radius = ctx.positive(&format!("obstacles[{}].radius", i + 1), o.radius)?;
+        obstacles.push(Obstacle {
+            position: Vec2::from(o.position),
+            radius,
+            colour: o.colour,
+        });
+    }
+    let footprint = profile.footprint_radius;
+    for (j, r) in robots.iter().enumerate() {
+        for (i, q) in robots[..j].iter().enumerate() {
+            let d = (r.pose.position() - q.pose.position()).norm();
+            if d < 2.0 * footprint {
+                return Err(ctx.err(
+                    &format!("robots[{}].start", j + 1),
+                    format!(
+                        "robot {} starts inside robot {} (centres {d:.3} m apart, the chassis need {:.3} m); move it",
+                        j + 1,
+                        i + 1,
+                        2.0 * footprint
+                    ),
+                ));
+            }
+        }
+        for (k, o) in obstacles.iter().enumerate() {
+            let d = (r.pose.position() - o.position).norm();
+            if d < o.radius + footprint {
+                return Err(ctx.err(
+                    &format!("robots[{}].start", j + 1),
+                    format!(
+                        "robot {} starts inside obstacle {} (centres {d:.3} m apart, need {:.3} m); move the robot or the obstacle",
+                        j + 1,
+                        k + 1,
+                        o.radius + footprint
+                    ),
+                ));
+            }
+        }
+    }
+    let target = match &raw.target {
+        Some(t) => Some(Target {
+            position: Vec2::from(t.position),
+            tolerance: ctx.positive("target.tolerance", t.tolerance)?,
+            colour: t.colour,
+        }),
+        None => None,
+    };
+    let goto = match &c.goto {
+        Some(g) => {
+            let Some(t) = &target else {
+                return Err(ctx.err("controller.goto", "a go-to task needs a [target] section"));
+            };
+            Some(TargetParams {
+                position: [t.position.x, t.position.y],
+                gain: ctx.positive("controller.goto.gain", g.gain)?,
+                speed_limit: ctx.positive("controller.goto.speed_limit", g.speed_limit)?,
+            })
+        }
+        None => None,
+    };
+
+    let formation = raw
+        .formation
+        .as_ref()
+        .map(|f| formation(ctx, f, robots.len(), collision))
+        .transpose()?;
+    let mission = mission(
+        ctx,
+        raw.mission.as_ref(),
+        formation.as_ref(),
+        target.as_ref(),
+        robots.len(),
+    )?;
+
+    let agents = (0..robots.len())
+        .map(|i| AgentConfig {
+            robot: i,
+            period: agent_every as f64 * step,
+            geometry: profile.geometry,
+            servo: profile.servo.clone(),
+            max_shaft_speed: profile.max_shaft_speed,
+            speed_limit: command_limit,
+            heading_gain: c.heading_gain,
+            observer: ObserverGains {
+                k_pos: c.observer.k_pos,
+                k_heading: c.observer.k_heading,
+            },
+            obstacle,
+            collision,
+            target: goto,
+            formation: formation.as_ref().map(|(sf, spec)| FormationConfig {
+                graph: sf.graph.clone(),
+                shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
+                mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
+                leader_feedback: spec.leader_feedback,
+            }),
+            mission,
+            leader: 0,
+        })
+        .collect::<Vec<_>>();
+    for a in &agents {
+        a.validate().map_err(|e| ctx.err("controller", e.to_string()))?;
+    }
+    Ok(Scene {
+        file: ctx.file.to_path_buf(),
+        name: raw.name,
+        description: raw.description,
+        duration,
+        seed: raw.seed,
+        step,
+        log_every,
+        agent_every,
+        speed_limit,
+        profile,
+        robots,
+        obstacles,
+        target,
+        agents,
+        formation: formation.map(|f| f.0),
+        obstacle_distance: obstacle.map(|o| o.distance).or(match &mission {
+            MissionPlan::SearchRescue(p) => p.group_obstacle.map(|g| g.distance),
+            _ => None,
+        }),
+        collision_distance: collision.map(|o| o.distance),
+        mission,
+    })
+}
+
+struct FormationMode {
+    mission_velocity: MissionVelocitySpec,
+    leader_feedback: bool,
+}
+
+fn formation(
+    ctx: &Ctx,
+    f: &FormationSpec,
+    robots: usize,
+    collision: Option<AvoidanceParams>,
+) -> Result<(SceneFormation, FormationMode), SceneError> {
+    let pairs: Vec<[usize; 2]> = match (&f.links, f.topology) {
+        (Some(l), None) => l.clone(),
+        (None, Some(Topology::Ring)) => (0..robots).map(|i| [i + 1, (i + 1) % robots + 1]).collect(),
+        (None, Some(Topology::Complete)) => (1..=robots)
+            .flat_map(|i| (i + 1..=robots).map(move |j| [i, j]))
+            .collect(),
+        _ => return Err(ctx.err("formation", "give exactly one of `links` or `topology`")),
+    };
+    if pairs.is_empty() && robots > 1 {
+        return Err(ctx.err("formation.links", "a formation of several robots needs links"));
+    }
+    let gains = match &f.gains {
+        Some(g) if g.len() != pairs.len() => {
+            return Err(ctx.err(
+                "formation.gains",
+                format!("has {} entries for {} links", g.len(), pairs.len()),
+            ));
+        }
+        Some(g) => g.clone(),
+        None => vec![1.0; pairs.len()],
+    };
+    let mut links = Vec::with_capacity(pairs.len());
+    for (k, p) in pairs.iter().enumerate() {
+        if p[0] == 0 || p[1] == 0 {
+            return Err(ctx.err(&format!("formation.links[{}]", k + 1), "robots are numbered from 1"));
+        }
+        links.push(Link {
+            tail: p[0] - 1,
+            head: p[1] - 1,
+            gain: gains[k],
+        });
+    }
+    let graph = FormationGraph::new(robots, links).map_err(|e| {
+        let field = match &e {
+            GraphError::UnknownRobot { link, .. } | GraphError::SelfLoop { link } => {
+                format!("formation.links[{}]", link + 1)
+            }
+            GraphError::Duplicate { second, .. } => format!("formation.links[{}]", second + 1),
+            GraphError::BadGain { link } => format!("formation.gains[{}]", link + 1),
+            GraphError::Disconnected { .. } => "formation.links".to_string(),
+        };
+        ctx.err(&field, e.to_string())
+    })?;
+    if f.shapes.is_empty() {
+        return Err(ctx.err("formation", "needs at least one [[formation.shapes]]"));
+    }
+    let mut shapes: Vec<(String, FormationShape)> = Vec::new();
+    for (i, s) in f.shapes.iter().enumerate() {
+        let base = format!("formation.shapes[{}]", i + 1);
+        if shapes.iter().any(|(n, _)| *n == s.name) {
+            return Err(ctx.err(
+                &format!("{base}.name"),
+                format!("shape name `{}` is used twice", s.name),
+            ));
+        }
+        let to_vec = |v: &Vec<[f64; 2]>| v.iter().map(|p| Vec2::from(*p)).collect::<Vec<_>>();
+        let shape = match (&s.positions, &s.offsets) {
+            (Some(p), None) => {
+                FormationShape::from_positions(&graph, &to_vec(p)).map_err(|e| (format!("{base}.positions"), e))
+            }
+            (None, Some(o)) => FormationShape::from_link_offsets(&graph, &to_vec(o)).map_err(|e| match e {
+                ShapeError::Infeasible { link, .. } => (format!("{base}.offsets[{}]", link + 1), e),
+                other => (format!("{base}.offsets"), other),
+            }),
+            _ => return Err(ctx.err(&base, "give exactly one of `positions` or `offsets`")),
+        }
+        .map_err(|(field, e)| ctx.err(&field, e.to_string()))?;
+        // Thesis 5.2.1 assumes the formation respects d_c; otherwise it can never be reached.
+        if let Some(cp) = collision {
+            let p = shape.positions();
+            for a in 0..p.len() {
+                for b in a + 1..p.len() {
+                    let d = (p[a] - p[b]).norm();
+                    if d < cp.distance {
+                        return Err(ctx.err(
+                            &base,
+                            format!(
+                                "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
+                                a + 1,
+                                b + 1,
+                                cp.distance
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        shapes.push((s.name.clone(), shape));
+    }
+    let mode = FormationMode {
+        mission_velocity: f.mission_velocity,
+        leader_feedback: f.leader_feedback,
+    };
+    Ok((SceneFormation { graph, shapes }, mode))
+}
+
+fn mission(
+    ctx: &Ctx,
+    m: Option<&MissionSpec>,
+    formation: Option<&(SceneFormation, FormationMode)>,
+    target: Option<&Target>,
+    _robots: usize,
+) -> Result<MissionPlan, SceneError> {
+    let Some(m) = m else { return Ok(MissionPlan::Hold) };
+    let kind_name = match m.kind {
+        MissionKind::Hold => return Ok(MissionPlan::Hold),
+        MissionKind::InitMove => "init-move",
+        MissionKind::SearchAndRescue => "search-and-rescue",
+    };
+    let Some((f, _)) = formation else {
+        return Err(ctx.err("mission.kind", format!("a `{kind_name}` mission needs a [formation]")));
+    };
+    let Some(target) = target else {
+        return Err(ctx.err("mission.kind", format!("a `{kind_name}` mission needs a [target]")));
+    };
+    let gain = ctx.positive("mission.gain", ctx.need("gain", m.gain, kind_name)?)?;
+    let speed_limit = ctx.positive(
+        "mission.speed_limit",
+        ctx.need("speed_limit", m.speed_limit, kind_name)?,
+    )?;
+    let formation_tolerance = ctx.positive(
+        "mission.formation_tolerance",
+        ctx.need("formation_tolerance", m.formation_tolerance, kind_name)?,
+    )?;
+    let t = [target.position.x, target.position.y];
+    Ok(match m.kind {
+        MissionKind::InitMove => MissionPlan::InitMove(InitMovePlan {
+            target: t,
+            gain,
+            speed_limit,
+            formation_tolerance,
+        }),
+        _ => {
+            let names = m.formations.as_ref().ok_or_else(|| {
+                ctx.err(
+                    "mission",
+                    "missing field `formations` (travel, search, enclose shape names)",
+                )
+            })?;
+            let mut formations = [0; 3];
+            for (i, n) in names.iter().enumerate() {
+                formations[i] = f.shapes.iter().position(|s| s.0 == *n).ok_or_else(|| {
+                    let known: Vec<&str> = f.shapes.iter().map(|s| s.0.as_str()).collect();
+                    ctx.err(
+                        &format!("mission.formations[{}]", i + 1),
+                        format!("no shape named `{n}`; shapes are {known:?}"),
+                    )
+                })?;
+            }
+            MissionPlan::SearchRescue(SearchRescuePlan {
+                search_area: ctx.need("search_area", m.search_area, kind_name)?,
+                search_end: ctx.need("search_end", m.search_end, kind_name)?,
+                target: t,
+                gain,
+                speed_limit,
+                formation_tolerance,
+                arrive_tolerance: ctx.positive(
+                    "mission.arrive_tolerance",
+                    ctx.need("arrive_tolerance", m.arrive_tolerance, kind_name)?,
+                )?,
+                detection_radius: ctx.positive(
+                    "mission.detection_radius",
+                    ctx.need("detection_radius", m.detection_radius, kind_name)?,
+                )?,
+                group_obstacle: m
+                    .group_obstacle
+                    .as_ref()
+                    .map(|a| ctx.avoidance("mission.group_obstacle", a))
+                    .transpose()?,
+                formations,
+            })
+        }
+    })
+}
