@@ -47,6 +47,66 @@ impl std::fmt::Display for ShapeError {
 
 impl std::error::Error for ShapeError {}
 
+#[cfg(test)]
+impl ShapeError {
+    /// `self` if `other` matches it to 1e-9, else `self` unchanged (for exact comparisons).
+    fn rounded(self, other: &ShapeError) -> ShapeError {
+        match (&self, other) {
+            (
+                ShapeError::Infeasible {
+                    link,
+                    residual,
+                    suggested,
+                },
+                ShapeError::Infeasible {
+                    link: l2,
+                    residual: r2,
+                    suggested: s2,
+                },
+            ) if link == l2
+                && (residual - r2).abs() < 1e-9
+                && (suggested[0] - s2[0]).abs() < 1e-9
+                && (suggested[1] - s2[1]).abs() < 1e-9 =>
+            {
+                other.clone()
+            }
+            _ => self,
+        }
+    }
+}
+
+/// The graph's links without link `skip`.
+fn without(graph: &FormationGraph, skip: usize) -> Vec<super::graph::Link> {
+    graph
+        .links()
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| *j != skip)
+        .map(|(_, l)| *l)
+        .collect()
+}
+
+/// Least-squares positions `x = (D^T)^+ z_d` per axis, about their centroid, optionally
+/// leaving out one link.
+fn fit_positions(graph: &FormationGraph, offsets: &[Vec2], skip: Option<usize>) -> Vec<Vec2> {
+    let n = graph.robots();
+    let keep: Vec<usize> = (0..offsets.len()).filter(|k| Some(*k) != skip).collect();
+    let d = IncidenceMatrix::of(graph).0;
+    let dt = DMatrix::from_fn(keep.len(), n, |r, c| d[(c, keep[r])]);
+    let svd = dt.svd(true, true);
+    let mut positions = vec![Vec2::zeros(); n];
+    for axis in 0..2 {
+        let z = DMatrix::from_iterator(keep.len(), 1, keep.iter().map(|&k| offsets[k][axis]));
+        let x = svd.solve(&z, 1e-12).expect("SVD with both factors");
+        for (i, p) in positions.iter_mut().enumerate() {
+            p[axis] = x[(i, 0)];
+        }
+    }
+    let centroid = positions.iter().sum::<Vec2>() / n.max(1) as f64;
+    positions.iter_mut().for_each(|p| *p -= centroid);
+    positions
+}
+
 /// One formation: desired link offsets `z_k^d` and positions `x_i^f` about their centroid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FormationShape {
@@ -84,29 +144,41 @@ impl FormationShape {
                 found: offsets.len(),
             });
         }
-        // Least squares x = (D^T)^+ z_d per axis; feasible iff D^T x reproduces z_d.
-        let dt = IncidenceMatrix::of(graph).0.transpose();
-        let svd = dt.clone().svd(true, true);
-        let mut positions = vec![Vec2::zeros(); n];
-        for axis in 0..2 {
-            let z = DMatrix::from_iterator(l, 1, offsets.iter().map(|o| o[axis]));
-            let x = svd.solve(&z, 1e-12).expect("SVD with both factors");
-            for i in 0..n {
-                positions[i][axis] = x[(i, 0)];
-            }
-        }
-        let centroid = positions.iter().sum::<Vec2>() / n.max(1) as f64;
-        positions.iter_mut().for_each(|p| *p -= centroid);
-        for (k, link) in graph.links().iter().enumerate() {
-            let fit = positions[link.head] - positions[link.tail];
-            let residual = (fit - offsets[k]).norm();
-            if residual > FEASIBILITY_TOLERANCE {
-                return Err(ShapeError::Infeasible {
-                    link: k,
-                    residual,
-                    suggested: [fit.x, fit.y],
-                });
-            }
+        let positions = fit_positions(graph, offsets, None);
+        let worst = graph
+            .links()
+            .iter()
+            .enumerate()
+            .map(|(k, l)| (k, (positions[l.head] - positions[l.tail] - offsets[k]).norm()))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, residual)) = worst.filter(|w| w.1 > FEASIBILITY_TOLERANCE) {
+            // A single typo spreads over the whole least-squares fit; find the one link
+            // whose removal leaves the rest consistent, and suggest its implied value.
+            let culprit = (0..l).find_map(|skip| {
+                if FormationGraph::new(n, without(graph, skip)).is_err() {
+                    return None; // a bridge is in no cycle: it cannot be the inconsistent one
+                }
+                let p = fit_positions(graph, offsets, Some(skip));
+                let consistent = graph
+                    .links()
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != skip)
+                    .all(|(j, lk)| (p[lk.head] - p[lk.tail] - offsets[j]).norm() <= FEASIBILITY_TOLERANCE);
+                let lk = graph.links()[skip];
+                let implied = p[lk.head] - p[lk.tail];
+                consistent.then(|| (skip, (implied - offsets[skip]).norm(), [implied.x, implied.y]))
+            });
+            let (link, residual, suggested) = culprit.unwrap_or_else(|| {
+                let lk = graph.links()[k];
+                let fit = positions[lk.head] - positions[lk.tail];
+                (k, residual, [fit.x, fit.y])
+            });
+            return Err(ShapeError::Infeasible {
+                link,
+                residual,
+                suggested,
+            });
         }
         Ok(Self {
             offsets: offsets.to_vec(),
@@ -175,7 +247,17 @@ mod tests {
         // Regression for the typo in (4.41): z_3^d is printed [0.4, 0], must be [-0.4, 0].
         let printed = [[0.4, 0.0], [0.0, 0.4], [0.4, 0.0], [0.0, -0.4], [0.4, 0.4], [0.4, -0.4]].map(Vec2::from);
         let err = FormationShape::from_link_offsets(&full4(), &printed).unwrap_err();
-        assert!(matches!(err, ShapeError::Infeasible { .. }), "{err}");
+        assert_eq!(
+            err,
+            ShapeError::Infeasible {
+                link: 2,
+                residual: 0.8,
+                suggested: [-0.4, 0.0]
+            }
+            .rounded(&err),
+            "{err}"
+        );
+
         let fixed = [
             [0.4, 0.0],
             [0.0, 0.4],

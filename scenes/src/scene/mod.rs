@@ -112,6 +112,16 @@ impl Scene {
         validate::parse(text, file)
     }
 
+    /// Removes every speed limit: plant, velocity command and wheel shaft speeds (for
+    /// comparing with the thesis' unsaturated closed-form solutions).
+    pub fn remove_speed_limits(&mut self) {
+        self.speed_limit = f64::INFINITY;
+        for a in &mut self.agents {
+            a.speed_limit = f64::INFINITY;
+            a.max_shaft_speed = f64::INFINITY;
+        }
+    }
+
     /// Number of world steps in the run.
     pub fn steps(&self) -> u64 {
         (self.duration / self.step).round() as u64

@@ -27,7 +27,9 @@ impl SpanIndex {
             } else {
                 format!("{prefix}.{}", key.get_ref())
             };
-            self.value(path, value.get_ref(), value.span());
+            // From the key to the end of its value, so errors reported at the key resolve too.
+            let span = key.span().start.min(value.span().start)..value.span().end;
+            self.value(path, value.get_ref(), span);
         }
     }
 
@@ -69,5 +71,25 @@ impl SpanIndex {
             .filter(|(_, s)| s.start <= offset && offset < s.end.max(s.start + 1))
             .min_by_key(|(p, s)| (s.end - s.start, std::cmp::Reverse(p.len())))
             .map(|(p, _)| p.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_are_found_by_offset_and_path() {
+        let text = "name = \"x\"\n[world]\nstep = 0.01\nspeed = 2.0\n[[robots]]\nstart = [0.0, inf]\n";
+        let doc = DeTable::parse(text).unwrap();
+        let index = SpanIndex::build(doc.get_ref());
+        let at = text.find("speed").unwrap();
+        assert_eq!(index.field_at(at), Some("world.speed"));
+        assert_eq!(
+            index.non_finite.as_ref().map(|n| n.0.as_str()),
+            Some("robots[1].start[2]")
+        );
+        assert!(index.span_of("robots[1].start[2]").is_some());
+        assert_eq!(index.span_of("world.nothing"), index.span_of("world"));
     }
 }

@@ -130,11 +130,12 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
     let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
     let mut profile = RobotProfile::load(&raw.robot.profile, scene_dir).map_err(|e| match e {
-        SceneError::Read { .. } => ctx.err(
+        SceneError::Read { file, source } => ctx.err(
             "robot.profile",
             format!(
-                "`{}` is neither a built-in profile (ntnu-omni) nor a readable file: {e}",
-                raw.robot.profile
+                "`{}` is neither a built-in profile (ntnu-omni) nor a readable profile file ({}: {source})",
+                raw.robot.profile,
+                file.display()
             ),
         ),
         other => other,
@@ -145,7 +146,19 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
 
     let c = &raw.controller;
     let rate = ctx.positive("controller.rate", c.rate)?;
-    let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step)?;
+    let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step).map_err(|_| {
+        ctx.err(
+            "controller.rate",
+            format!(
+                "{rate} Hz has a period of {:.4} s, not a whole number of world steps ({step} s); \
+                 pick a rate such as {:.2} Hz or {:.2} Hz",
+                1.0 / rate,
+                1.0 / (step * ((1.0 / rate) / step).ceil()),
+                1.0 / (step * ((1.0 / rate) / step).floor().max(1.0))
+            ),
+        )
+    })?;
+
     if c.heading_gain < 0.0 {
         return Err(ctx.err("controller.heading_gain", "must be 0 or more"));
     }
@@ -399,7 +412,7 @@ fn formation(
                     let d = (p[a] - p[b]).norm();
                     if d < cp.distance {
                         return Err(ctx.err(
-                            &base,
+                            &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),
                             format!(
                                 "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
                                 a + 1,
