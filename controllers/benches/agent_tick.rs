@@ -1,1 +1,121 @@
-fn main() {}
+//! One agent tick with 5 neighbours, 2 obstacles in range and the full NSB chain
+//! (obstacles, closest-robot collision, formation + mission velocity), as a follower and
+//! as the leader running the mission.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use omni_controllers::agent_config::FormationConfig;
+use omni_controllers::allocation::OmniGeometry;
+use omni_controllers::formation::{FormationGraph, FormationShape};
+use omni_controllers::messages::MissionBroadcast;
+use omni_controllers::mission::{InitMovePlan, MissionPlan, MissionState};
+use omni_controllers::nsb::AvoidanceParams;
+use omni_controllers::observer::ObserverGains;
+use omni_controllers::servo_curve::ServoCurve;
+use omni_controllers::{Agent, AgentConfig, AgentInput, AgentMessage, Pose2, Vec2};
+use std::hint::black_box;
+
+fn config(robot: usize) -> AgentConfig {
+    let graph = FormationGraph::complete(6).unwrap();
+    let xf: Vec<Vec2> = (0..6)
+        .map(|i| Vec2::new((i % 3) as f64 * 0.6, (i / 3) as f64 * 0.6))
+        .collect();
+    AgentConfig {
+        robot,
+        period: 0.1,
+        geometry: OmniGeometry {
+            wheel_angles: [0.0, 240f64.to_radians(), 120f64.to_radians()],
+            centre_to_wheel: 0.1,
+            wheel_radius: 0.0177,
+        },
+        servo: ServoCurve::new(vec![
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [5.0, 0.45],
+            [6.0, 0.95],
+            [8.0, 1.9],
+            [10.0, 2.75],
+            [12.0, 3.45],
+            [14.0, 4.0],
+            [16.0, 4.4],
+            [18.0, 4.65],
+            [20.0, 4.8],
+        ])
+        .unwrap(),
+        max_shaft_speed: 4.8,
+        speed_limit: 0.085,
+        heading_gain: 5.0,
+        observer: ObserverGains {
+            k_pos: 5.0,
+            k_heading: 5.0,
+        },
+        obstacle: Some(AvoidanceParams {
+            distance: 0.3,
+            gain: 1.0,
+            sensing_factor: 1.5,
+        }),
+        collision: Some(AvoidanceParams {
+            distance: 0.3,
+            gain: 1.0,
+            sensing_factor: 1.5,
+        }),
+        target: None,
+        formation: Some(FormationConfig {
+            graph: graph.clone(),
+            shapes: vec![FormationShape::from_positions(&graph, &xf).unwrap()],
+            mission_velocity_in_chain: true,
+            leader_feedback: true,
+        }),
+        mission: MissionPlan::InitMove(InitMovePlan {
+            target: [3.0, 0.0],
+            gain: 0.5,
+            speed_limit: 0.085,
+            formation_tolerance: 0.02,
+        }),
+        leader: 0,
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let neighbours: Vec<AgentMessage> = (0..6)
+        .map(|i| AgentMessage {
+            robot: i,
+            stamp: 0.0,
+            position: [(i % 3) as f64 * 0.62, (i / 3) as f64 * 0.58 + 0.01],
+            velocity: [0.05, 0.0],
+            mission: (i == 0).then_some(MissionBroadcast {
+                state: MissionState::Move,
+                formation: 0,
+                velocity: [0.08, 0.0],
+            }),
+        })
+        .collect();
+    // Two obstacles within sensing range of robot 1 at (0.62, 0.01), one on its course.
+    let obstacles = [Vec2::new(0.95, 0.05), Vec2::new(0.7, -0.35)];
+    for (name, robot) in [("agent_tick_follower", 1), ("agent_tick_leader", 0)] {
+        let p = neighbours[robot].position;
+        let mut agent = Agent::new(config(robot), Pose2::new(p[0], p[1], 0.05), 0.0).unwrap();
+        let mut t = 0.0;
+        let mut obstacle_active = false;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                t += 0.1;
+                let out = agent.tick(black_box(&AgentInput {
+                    time: t,
+                    camera: Some(Pose2::new(p[0], p[1], 0.05)),
+                    neighbours: &neighbours,
+                    obstacles: &obstacles,
+                    target: None,
+                }));
+                obstacle_active |= out.record.obstacle_active.is_some();
+                black_box(out)
+            })
+        });
+        assert!(
+            obstacle_active || robot == 0,
+            "the benchmark exercises the obstacle task"
+        );
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -99,6 +99,8 @@ pub struct Agent {
     last_message: AgentMessage,
     /// Scratch: known positions by robot at this tick.
     known: Vec<Option<Vec2>>,
+    /// Scratch: every robot's position when all are known (leader's formation check).
+    everyone: Vec<Vec2>,
     /// Scratch: obstacle tasks with their obstacle index and distance.
     obstacle_tasks: Vec<(usize, f64, AvoidanceTask)>,
 }
@@ -142,6 +144,7 @@ impl Agent {
             followed,
             last_message,
             known: vec![None; robots],
+            everyone: Vec::with_capacity(robots),
             obstacle_tasks: Vec::with_capacity(MAX_OBSTACLE_TASKS),
             config,
         })
@@ -325,8 +328,13 @@ impl Agent {
         let formation_error = match &cfg.formation {
             Some(f) => {
                 let shape = &f.shapes[cfg.mission.formation_for(state).min(f.shapes.len() - 1)];
-                let all: Option<Vec<Vec2>> = self.known.iter().copied().collect();
-                all.map_or(f64::INFINITY, |x| shape.error(&f.graph, &x))
+                if self.known.iter().all(Option::is_some) {
+                    self.everyone.clear();
+                    self.everyone.extend(self.known.iter().flatten());
+                    shape.error(&f.graph, &self.everyone)
+                } else {
+                    f64::INFINITY
+                }
             }
             None => 0.0,
         };
@@ -372,5 +380,189 @@ impl From<MissionBroadcast> for MissionBroadcastCommand {
             velocity: b.velocity,
             group_obstacle_active: false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent_config::{FormationConfig, TargetParams};
+    use crate::allocation::OmniGeometry;
+    use crate::formation::{FormationGraph, FormationShape};
+    use crate::mission::{InitMovePlan, MissionPlan};
+    use crate::nsb::AvoidanceParams;
+    use crate::observer::ObserverGains;
+    use crate::servo_curve::ServoCurve;
+
+    fn config(robot: usize) -> AgentConfig {
+        AgentConfig {
+            robot,
+            period: 0.1,
+            geometry: OmniGeometry {
+                wheel_angles: [0.0, 240f64.to_radians(), 120f64.to_radians()],
+                centre_to_wheel: 0.1,
+                wheel_radius: 0.0177,
+            },
+            servo: ServoCurve::new(vec![[0.0, 0.0], [4.0, 0.0], [10.0, 2.75], [20.0, 4.8]]).unwrap(),
+            max_shaft_speed: 4.8,
+            speed_limit: 0.085,
+            heading_gain: 5.0,
+            observer: ObserverGains {
+                k_pos: 10.0,
+                k_heading: 10.0,
+            },
+            obstacle: Some(AvoidanceParams {
+                distance: 0.3,
+                gain: 1.0,
+                sensing_factor: 1.5,
+            }),
+            collision: None,
+            target: Some(TargetParams {
+                position: [0.9, 0.0],
+                gain: 0.5,
+                speed_limit: 0.085,
+            }),
+            formation: None,
+            mission: MissionPlan::Hold,
+            leader: 0,
+        }
+    }
+
+    /// Closes the loop with a perfect `x' = u` base, inside the test: the agent does not know.
+    fn simulate(agent: &mut Agent, mut pose: Pose2, obstacles: &[Vec2], seconds: f64, camera: bool) -> (Pose2, f64) {
+        let mut closest = f64::INFINITY;
+        for k in 0..(seconds * 10.0) as usize {
+            let t = k as f64 * 0.1;
+            let out = agent.tick(&AgentInput {
+                time: t,
+                camera: camera.then_some(pose),
+                neighbours: &[],
+                obstacles,
+                target: None,
+            });
+            pose = Pose2::new(
+                pose.x + out.velocity.x * 0.1,
+                pose.y + out.velocity.y * 0.1,
+                pose.psi + out.yaw_rate * 0.1,
+            );
+            for o in obstacles {
+                closest = closest.min((pose.position() - o).norm());
+            }
+        }
+        (pose, closest)
+    }
+
+    #[test]
+    fn single_robot_reaches_target_round_obstacle() {
+        let start = Pose2::new(-0.9, 0.0, 0.0);
+        let mut agent = Agent::new(config(0), start, 0.0).unwrap();
+        let obstacle = [Vec2::new(0.0, -0.05)];
+        let (end, closest) = simulate(&mut agent, start, &obstacle, 40.0, true);
+        assert!((end.position() - Vec2::new(0.9, 0.0)).norm() < 0.01, "{end:?}");
+        assert!(closest > 0.29, "kept d_o: {closest}");
+    }
+
+    #[test]
+    fn heading_is_regulated_to_zero() {
+        let start = Pose2::new(0.0, 0.0, 0.6);
+        let mut agent = Agent::new(config(0), start, 0.0).unwrap();
+        let (end, _) = simulate(&mut agent, start, &[], 5.0, true);
+        assert!(end.psi.abs() < 1e-3, "{}", end.psi);
+    }
+
+    #[test]
+    fn dead_reckons_without_camera() {
+        let start = Pose2::new(-0.9, 0.0, 0.0);
+        let mut agent = Agent::new(config(0), start, 0.0).unwrap();
+        let (end, _) = simulate(&mut agent, start, &[], 40.0, false);
+        // A perfect base: dead reckoning alone is exact, so the robot still arrives.
+        assert!((end.position() - Vec2::new(0.9, 0.0)).norm() < 0.01, "{end:?}");
+        let out = agent.tick(&AgentInput {
+            time: 40.0,
+            camera: None,
+            neighbours: &[],
+            obstacles: &[],
+            target: None,
+        });
+        assert!(
+            (out.record.estimate.position() - end.position()).norm() < 1e-9,
+            "{:?} vs {end:?}",
+            out.record.estimate
+        );
+    }
+
+    #[test]
+    fn wheel_commands_respect_the_servo_table_and_limits() {
+        let mut agent = Agent::new(config(0), Pose2::new(-0.9, 0.0, 0.0), 0.0).unwrap();
+        let out = agent.tick(&AgentInput {
+            time: 0.0,
+            camera: None,
+            neighbours: &[],
+            obstacles: &[],
+            target: None,
+        });
+        for (w, c) in out.wheel_speeds.iter().zip(out.servo_commands) {
+            assert!(w.abs() <= 4.8 + 1e-12);
+            assert!((agent.config().servo.shaft_speed(c) - w).abs() < 1e-9);
+        }
+        assert!(
+            (out.velocity.norm() - 0.085).abs() < 1e-9,
+            "saturated travel speed: {}",
+            out.velocity.norm()
+        );
+    }
+
+    #[test]
+    fn follower_takes_the_leaders_mission_velocity() {
+        let graph = FormationGraph::complete(2).unwrap();
+        let shape = FormationShape::from_positions(&graph, &[Vec2::new(0.0, 0.0), Vec2::new(0.0, 0.4)]).unwrap();
+        let plan = MissionPlan::InitMove(InitMovePlan {
+            target: [1.0, 0.0],
+            gain: 0.5,
+            speed_limit: 0.085,
+            formation_tolerance: 0.02,
+        });
+        let mk = |robot| AgentConfig {
+            target: None,
+            obstacle: None,
+            formation: Some(FormationConfig {
+                graph: graph.clone(),
+                shapes: vec![shape.clone()],
+                mission_velocity_in_chain: true,
+                leader_feedback: true,
+            }),
+            mission: plan,
+            ..config(robot)
+        };
+        let (p1, p2) = (Pose2::new(0.0, 0.0, 0.0), Pose2::new(0.0, 0.4, 0.0));
+        let mut leader = Agent::new(mk(0), p1, 0.0).unwrap();
+        let mut follower = Agent::new(mk(1), p2, 0.0).unwrap();
+        let msgs = [leader.last_message(), follower.last_message()];
+        let lo = leader.tick(&AgentInput {
+            time: 0.0,
+            camera: Some(p1),
+            neighbours: &msgs,
+            obstacles: &[],
+            target: None,
+        });
+        // Already in formation: the leader moves on at once and says so.
+        let b = lo.message.mission.expect("the leader broadcasts its mission");
+        assert_eq!(b.state, MissionState::Move);
+        let msgs = [lo.message, follower.last_message()];
+        let fo = follower.tick(&AgentInput {
+            time: 0.1,
+            camera: Some(p2),
+            neighbours: &msgs,
+            obstacles: &[],
+            target: None,
+        });
+        assert_eq!(fo.record.mission_state, MissionState::Move);
+        assert!(fo.message.mission.is_none(), "only the leader broadcasts the mission");
+        assert!(
+            (fo.velocity - lo.velocity).norm() < 0.02,
+            "moves with the leader: {} vs {}",
+            fo.velocity,
+            lo.velocity
+        );
     }
 }

@@ -54,7 +54,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Simulated seconds, overriding the scene's `duration`.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Seed, overriding the scene's `seed`.
     #[arg(long)]

@@ -32,7 +32,10 @@ fn check(stem: &str) -> RunArtifacts {
             "{stem}: formation '{name}' error {err:.4} m from poses.csv"
         );
         let reported = s["final_formation"]["error_m"].as_f64().unwrap();
-        assert!((reported - err).abs() < 1e-9, "{stem}: summary agrees with poses.csv");
+        assert!(
+            (reported - err).abs() < 3e-6,
+            "{stem}: summary agrees with poses.csv (written to 1e-6 m)"
+        );
     }
     let closest = min_robot_distance(&run.poses);
     if let Some(d_c) = scene.collision_distance {
@@ -42,7 +45,7 @@ fn check(stem: &str) -> RunArtifacts {
         );
         let reported = s["min_robot_distance"]["distance_m"].as_f64().unwrap();
         assert!(
-            reported <= closest + 1e-12,
+            reported <= closest + 2e-6,
             "{stem}: the summary sees every step, poses.csv every 10 ms"
         );
     }

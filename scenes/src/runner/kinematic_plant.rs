@@ -27,3 +27,37 @@ impl Plugin for KinematicPlantPlugin {
         app.add_systems(FixedUpdate, integrate.in_set(SimSet::Physics));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::clock::ClockPlugin;
+    use super::*;
+    use bevy::time::TimeUpdateStrategy;
+
+    #[test]
+    fn plant_follows_its_command_on_the_fixed_step() {
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .add_plugins((ClockPlugin { step: 0.01, steps: 100 }, KinematicPlantPlugin));
+        let robot = app
+            .world_mut()
+            .spawn((
+                KinematicPlant(KinematicBase::new(0.0, 0.0, 0.0, 1.0)),
+                BaseCommand {
+                    velocity: [3.0, 4.0],
+                    yaw_rate: 0.0,
+                    wheel_speeds: [0.0; 3],
+                },
+                TrueState::default(),
+            ))
+            .id();
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(10));
+        app.update(); // bevy's first update only starts the clock
+        app.update();
+        app.update();
+        let s = app.world().get::<TrueState>(robot).unwrap().0;
+        // 20 steps of 10 ms at the saturated 1 m/s along (0.6, 0.8).
+        assert!((s.x - 0.12).abs() < 1e-12 && (s.y - 0.16).abs() < 1e-12, "{s:?}");
+        assert_eq!(app.world().resource::<SimClock>().tick, 20);
+    }
+}

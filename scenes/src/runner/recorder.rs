@@ -65,44 +65,44 @@ impl Recorder {
 }
 
 fn write_agent(w: &mut CsvWriter, r: &AgentRecord) -> io::Result<()> {
-    w.t(r.time)?;
-    w.u(r.robot as u64 + 1)?;
+    w.f(r.time);
+    w.u(r.robot as u64 + 1);
     match r.camera {
         Some(c) => {
-            w.u(1)?;
-            w.f(c.x)?;
-            w.f(c.y)?;
-            w.f(c.psi)?;
+            w.u(1);
+            w.f(c.x);
+            w.f(c.y);
+            w.f(c.psi);
         }
         None => {
-            w.u(0)?;
-            w.empty()?;
-            w.empty()?;
-            w.empty()?;
+            w.u(0);
+            w.empty();
+            w.empty();
+            w.empty();
         }
     }
     for v in [r.estimate.x, r.estimate.y, r.estimate.psi] {
-        w.f(v)?;
+        w.f(v);
     }
-    w.u(r.neighbours_heard as u64)?;
-    w.s(r.mission_state.name())?;
-    w.u(r.formation as u64 + 1)?;
+    w.u(r.neighbours_heard as u64);
+    w.s(r.mission_state.name());
+    w.u(r.formation as u64 + 1);
     for v in [
         r.mission_velocity[0],
         r.mission_velocity[1],
         r.lowest_velocity[0],
         r.lowest_velocity[1],
     ] {
-        w.f(v)?;
+        w.f(v);
     }
-    w.u(r.obstacle_active.map_or(0, |o| o as u64 + 1))?;
-    w.u(r.collision_with.map_or(0, |o| o as u64 + 1))?;
-    w.u(r.group_obstacle_active as u64)?;
+    w.u(r.obstacle_active.map_or(0, |o| o as u64 + 1));
+    w.u(r.collision_with.map_or(0, |o| o as u64 + 1));
+    w.u(r.group_obstacle_active as u64);
     for v in [r.velocity[0], r.velocity[1], r.yaw_rate] {
-        w.f(v)?;
+        w.f(v);
     }
     for v in r.wheel_speeds.iter().chain(&r.servo_commands) {
-        w.f(*v)?;
+        w.f(*v);
     }
     w.end()
 }
@@ -129,11 +129,11 @@ fn record(
         rows.sort_by_key(|r| r.0);
         for (index, truth, controller) in rows {
             if let Some(w) = rec.poses.as_mut() {
-                w.t(t)?;
-                w.u(index.0 as u64 + 1)?;
-                w.f(truth.0.x)?;
-                w.f(truth.0.y)?;
-                w.f(truth.0.psi)?;
+                w.f(t);
+                w.u(index.0 as u64 + 1);
+                w.f(truth.0.x);
+                w.f(truth.0.y);
+                w.f(truth.0.psi);
                 w.end()?;
             }
             let avoiding = controller
