@@ -25,7 +25,7 @@ impl std::fmt::Debug for CsvWriter {
 /// to Rust's own formatting.
 pub fn push_number(buf: &mut Vec<u8>, v: f64) {
     let scaled = v * 1e6;
-    if !(scaled.abs() < 9.0e15) {
+    if scaled.is_nan() || scaled.abs() >= 9.0e15 {
         buf.extend_from_slice(format!("{v}").as_bytes());
         return;
     }
