@@ -1,9 +1,18 @@
-//! The physical world of the lab: robot plants, and (in later issues) actuators, rapier
-//! chassis and the overhead camera. It knows nothing of the controllers: it takes
-//! actuator or velocity commands and returns states.
+//! The physical world of the lab: robot profiles, actuators, traction, the rapier world,
+//! and the kinematic base. It knows nothing of the controllers: it takes actuator or
+//! velocity commands and returns states.
 
+pub mod actuator;
+pub mod dc_motor;
 pub mod kinematic_base;
 pub mod planar_state;
+pub mod profile;
+pub mod servo_actuator;
+pub mod servo_table;
+pub mod traction;
+pub mod world;
 
 pub use kinematic_base::KinematicBase;
 pub use planar_state::PlanarState;
+pub use profile::RobotProfile;
+pub use world::TwinWorld;

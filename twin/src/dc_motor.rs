@@ -1,0 +1,125 @@
+//! DC motor with gearbox and a PI speed loop (the Robotino's drive).
+//!
+//! `L di/dt = u - R i - k_e w_m`, `J dw_m/dt = k_t i - b w_m - tau_load / N`, with
+//! `u = clamp(kp e + ki int e, +-V)` on the motor speed error and anti-windup. The
+//! electrical part is integrated exactly over each internal substep (it is stiff: L/R is
+//! 1.5 ms for the Robotino), the mechanical part semi-implicitly.
+
+use crate::actuator::{ActuatorState, WheelActuator};
+use crate::profile::DcMotorParams;
+
+/// Internal substeps per physics step; the loop is stiff at the motor side.
+const SUBSTEPS: usize = 10;
+
+/// A DC motor drive commanded in wheel shaft speed (rad/s).
+#[derive(Debug, Clone)]
+pub struct DcMotorActuator {
+    p: DcMotorParams,
+    command: f64,
+    motor_speed: f64,
+    current: f64,
+    voltage: f64,
+    integral: f64,
+}
+
+impl DcMotorActuator {
+    /// A drive at rest.
+    pub fn new(p: DcMotorParams) -> Self {
+        Self {
+            p,
+            command: 0.0,
+            motor_speed: 0.0,
+            current: 0.0,
+            voltage: 0.0,
+            integral: 0.0,
+        }
+    }
+}
+
+impl WheelActuator for DcMotorActuator {
+    fn set_command(&mut self, command: f64) {
+        self.command = command.clamp(-self.p.max_shaft_speed, self.p.max_shaft_speed);
+    }
+
+    fn step(&mut self, dt: f64, load_torque: f64) -> f64 {
+        let p = &self.p;
+        let h = dt / SUBSTEPS as f64;
+        let target = self.command * p.gear_ratio;
+        let load = load_torque / p.gear_ratio;
+        let decay = (-h * p.resistance / p.inductance).exp();
+        for _ in 0..SUBSTEPS {
+            let e = target - self.motor_speed;
+            let raw = p.speed_kp * e + p.speed_ki * (self.integral + e * h);
+            let u = raw.clamp(-p.supply_voltage, p.supply_voltage);
+            // Anti-windup: integrate only while not pushing further into saturation.
+            if raw == u || raw.signum() != e.signum() {
+                self.integral += e * h;
+            }
+            self.voltage = u;
+            let i_ss = (u - p.back_emf_constant * self.motor_speed) / p.resistance;
+            self.current = i_ss + (self.current - i_ss) * decay;
+            let torque = p.torque_constant * self.current - load;
+            self.motor_speed =
+                (self.motor_speed * p.rotor_inertia + torque * h) / (p.rotor_inertia + p.viscous_friction * h);
+        }
+        self.motor_speed / p.gear_ratio
+    }
+
+    fn state(&self) -> ActuatorState {
+        ActuatorState {
+            command: self.command,
+            shaft_speed: self.motor_speed / self.p.gear_ratio,
+            current: self.current,
+            voltage: self.voltage,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::{ActuatorParams, RobotProfile};
+
+    fn robotino() -> DcMotorActuator {
+        match RobotProfile::built_in("robotino").unwrap().actuator {
+            ActuatorParams::DcMotor(p) => DcMotorActuator::new(p),
+            _ => unreachable!("robotino has DC motors"),
+        }
+    }
+
+    #[test]
+    fn speed_loop_reaches_the_set_speed_without_load_and_under_load() {
+        let mut m = robotino();
+        m.set_command(10.0);
+        for _ in 0..1000 {
+            m.step(0.001, 0.0);
+        }
+        assert!((m.state().shaft_speed - 10.0).abs() < 1e-3, "{:?}", m.state());
+        // The integrator removes the steady error under a constant load as well.
+        for _ in 0..3000 {
+            m.step(0.001, 0.5);
+        }
+        assert!((m.state().shaft_speed - 10.0).abs() < 1e-3, "{:?}", m.state());
+        assert!(
+            m.state().current > 0.5 / 16.0 / 0.0514 * 0.9,
+            "current carries the load: {:?}",
+            m.state()
+        );
+    }
+
+    #[test]
+    fn step_response_is_fast_and_bounded_by_the_supply() {
+        let mut m = robotino();
+        m.set_command(20.0);
+        let mut t63 = None;
+        for k in 0..1000 {
+            let w = m.step(0.001, 0.0);
+            assert!(m.state().voltage.abs() <= 24.0);
+            if t63.is_none() && w >= 0.632 * 20.0 {
+                t63 = Some(k as f64 * 0.001);
+            }
+        }
+        let t63 = t63.expect("reaches 63 %");
+        assert!(t63 < 0.1, "time constant {t63} s");
+    }
+}

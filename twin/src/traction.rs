@@ -1,0 +1,202 @@
+//! Wheel-floor traction: drive force from slip, bounded by friction; free rolling across.
+//!
+//! Rapier has no anisotropic friction, so each omniwheel contact is a soft velocity
+//! constraint solved here, before rapier's step, by projected Gauss-Seidel over the three
+//! wheels (they are coupled through the chassis):
+//! - along the drive direction `d_i` the floor pushes with `F = C s` (slip stiffness `C`,
+//!   slip `s = w_i r - d_i . v_contact`), at most `mu N_i`;
+//! - across it (along the axle) the rollers resist with `F = -c (a_i . v_contact)`.
+//!
+//! Both are solved implicitly (the force uses the velocity after it acts), so the model is
+//! stable for any step and stiffness.
+
+use crate::profile::{Floor, Wheels};
+
+/// Gauss-Seidel sweeps over the six wheel constraints.
+const ITERATIONS: usize = 8;
+
+/// One wheel in the body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelGeometry {
+    /// Contact point (m, body frame).
+    pub position: [f64; 2],
+    /// Drive direction (unit, body frame): CCW tangent.
+    pub drive: [f64; 2],
+    /// Axle direction (unit, body frame): radial.
+    pub axle: [f64; 2],
+}
+
+/// The three wheels of a profile.
+pub fn wheel_geometry(w: &Wheels) -> [WheelGeometry; 3] {
+    w.angles_deg.map(|deg| {
+        let (s, c) = deg.to_radians().sin_cos();
+        WheelGeometry {
+            position: [w.centre_to_wheel * c, w.centre_to_wheel * s],
+            drive: [-s, c],
+            axle: [c, s],
+        }
+    })
+}
+
+/// Static normal load on each wheel (N) for a chassis of `mass` (kg) with its centre of mass
+/// at `com` (m, body frame): the unique split of `m g` over three non-collinear supports.
+pub fn static_normal_loads(wheels: &[WheelGeometry; 3], mass: f64, com: [f64; 2]) -> [f64; 3] {
+    const G: f64 = 9.81;
+    // Barycentric coordinates of the centre of mass in the wheel triangle.
+    let [a, b, c] = wheels.map(|w| w.position);
+    let det = (b[1] - c[1]) * (a[0] - c[0]) + (c[0] - b[0]) * (a[1] - c[1]);
+    let l1 = ((b[1] - c[1]) * (com[0] - c[0]) + (c[0] - b[0]) * (com[1] - c[1])) / det;
+    let l2 = ((c[1] - a[1]) * (com[0] - c[0]) + (a[0] - c[0]) * (com[1] - c[1])) / det;
+    let l3 = 1.0 - l1 - l2;
+    [l1, l2, l3].map(|l| l * mass * G)
+}
+
+/// The chassis' motion as traction sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyMotion {
+    /// Velocity of the centre (m/s, world).
+    pub velocity: [f64; 2],
+    /// Yaw rate (rad/s).
+    pub yaw_rate: f64,
+    /// Yaw (rad).
+    pub psi: f64,
+    /// 1 / mass (1/kg).
+    pub inv_mass: f64,
+    /// 1 / yaw inertia (1/(kg m^2)).
+    pub inv_inertia: f64,
+}
+
+/// What the floor does at one wheel during one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WheelTraction {
+    /// Total impulse on the chassis over the step (N s, world).
+    pub impulse: [f64; 2],
+    /// Contact point offset from the centre (m, world).
+    pub offset: [f64; 2],
+    /// Drive force along the wheel's direction (N).
+    pub drive_force: f64,
+    /// Slip at the start of the step: rim speed minus ground speed (m/s).
+    pub slip: f64,
+    /// Torque the floor puts on the wheel (N m), opposing positive rotation when positive.
+    pub load_torque: f64,
+}
+
+fn rot(psi: f64, v: [f64; 2]) -> [f64; 2] {
+    let (s, c) = psi.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// Solves the traction of the three wheels over `dt` (s), for rim speeds (m/s) and normal
+/// loads (N), wheel radius `radius` (m).
+pub fn solve(
+    body: &BodyMotion,
+    wheels: &[WheelGeometry; 3],
+    rim_speeds: [f64; 3],
+    loads: [f64; 3],
+    floor: &Floor,
+    radius: f64,
+    dt: f64,
+) -> [WheelTraction; 3] {
+    // Six constraints: drive (0..3) and axle (3..6), world frame.
+    let mut rows = [([0.0; 2], [0.0; 2], 0.0f64); 6]; // (direction, offset, effective inverse mass)
+    for (i, w) in wheels.iter().enumerate() {
+        let r = rot(body.psi, w.position);
+        for (k, dir) in [(i, rot(body.psi, w.drive)), (i + 3, rot(body.psi, w.axle))] {
+            let arm = cross(r, dir);
+            rows[k] = (dir, r, body.inv_mass + arm * arm * body.inv_inertia);
+        }
+    }
+    let contact_speed = |v: [f64; 2], wz: f64, k: usize| {
+        let (dir, r, _) = rows[k];
+        dot(dir, [v[0] - wz * r[1], v[1] + wz * r[0]])
+    };
+    let (mut v, mut wz) = (body.velocity, body.yaw_rate);
+    let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
+    let mut lambda = [0.0f64; 6];
+    for _ in 0..ITERATIONS {
+        for k in 0..6 {
+            let (dir, r, inv_m) = rows[k];
+            let (target, gamma, limit) = if k < 3 {
+                (
+                    rim_speeds[k],
+                    1.0 / (floor.slip_stiffness * dt),
+                    floor.mu * loads[k].max(0.0) * dt,
+                )
+            } else {
+                (
+                    0.0,
+                    1.0 / (floor.roller_resistance.max(1e-9) * dt),
+                    floor.mu * loads[k - 3].max(0.0) * dt,
+                )
+            };
+            let error = target - contact_speed(v, wz, k);
+            let new = (lambda[k] + (error - gamma * lambda[k]) / (inv_m + gamma)).clamp(-limit, limit);
+            let d = new - lambda[k];
+            lambda[k] = new;
+            v = [v[0] + dir[0] * d * body.inv_mass, v[1] + dir[1] * d * body.inv_mass];
+            wz += cross(r, dir) * d * body.inv_inertia;
+        }
+    }
+    std::array::from_fn(|i| {
+        let (d, r, _) = rows[i];
+        let (a, _, _) = rows[i + 3];
+        let (ld, la) = (lambda[i], lambda[i + 3]);
+        WheelTraction {
+            impulse: [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la],
+            offset: r,
+            drive_force: ld / dt,
+            slip: slip0[i],
+            load_torque: ld / dt * radius,
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::RobotProfile;
+
+    #[test]
+    fn symmetric_robot_loads_each_wheel_equally() {
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let loads = static_normal_loads(&wheel_geometry(&p.wheels), 1.5, [0.0, 0.0]);
+        for l in loads {
+            assert!((l - 1.5 * 9.81 / 3.0).abs() < 1e-9);
+        }
+        let off = static_normal_loads(&wheel_geometry(&p.wheels), 1.5, [0.02, 0.0]);
+        assert!(off[0] > off[1] && (off.iter().sum::<f64>() - 1.5 * 9.81).abs() < 1e-9);
+    }
+
+    #[test]
+    fn traction_is_bounded_by_friction() {
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let body = BodyMotion {
+            velocity: [0.0, 0.0],
+            yaw_rate: 0.0,
+            psi: 0.0,
+            inv_mass: 1.0 / 1.5,
+            inv_inertia: 1.0 / 0.0113,
+        };
+        let loads = [4.9; 3];
+        // A huge rim speed: every wheel saturates at mu N.
+        let t = solve(
+            &body,
+            &wheel_geometry(&p.wheels),
+            [100.0, 0.0, 0.0],
+            loads,
+            &p.floor,
+            0.0177,
+            0.001,
+        );
+        assert!(t[0].drive_force <= p.floor.mu * 4.9 + 1e-9);
+        assert!(t[0].drive_force > 0.0 && t[0].load_torque > 0.0);
+    }
+}

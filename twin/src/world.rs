@@ -1,0 +1,369 @@
+//! The `dynamic` world: one rapier rigid body per robot, static obstacles and walls, wheel
+//! actuators and traction applied at the contact points, contacts recorded as events.
+
+use crate::actuator::{ActuatorState, WheelActuator};
+use crate::dc_motor::DcMotorActuator;
+use crate::planar_state::PlanarState;
+use crate::profile::{ActuatorParams, Floor, RobotProfile};
+use crate::servo_actuator::ServoActuator;
+use crate::servo_table::ServoTable;
+use crate::traction::{self, BodyMotion, WheelGeometry, WheelTraction};
+use rapier2d::prelude::*;
+use std::collections::{BTreeMap, HashMap};
+
+/// Something a robot can touch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Party {
+    /// A robot (0-based).
+    Robot(usize),
+    /// An obstacle (0-based).
+    Obstacle(usize),
+    /// The arena wall.
+    Wall,
+}
+
+/// Whether a contact began or ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactPhase {
+    /// The two began touching.
+    Started,
+    /// They parted; `peak_force_n` covers the whole contact.
+    Ended,
+}
+
+/// A contact, as a fact for the logs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// When (s).
+    pub time: f64,
+    /// Start or end.
+    pub phase: ContactPhase,
+    /// First party (the robot).
+    pub a: Party,
+    /// Second party.
+    pub b: Party,
+    /// Largest contact force so far in this contact (N).
+    pub peak_force_n: f64,
+    /// Relative speed of the two centres when it started (m/s).
+    pub impact_speed: f64,
+}
+
+/// One wheel's state after a step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WheelState {
+    /// Its actuator.
+    pub actuator: ActuatorState,
+    /// Slip: rim speed minus ground speed along the drive direction (m/s).
+    pub slip: f64,
+    /// Drive force the floor applied (N).
+    pub drive_force: f64,
+    /// Static normal load (N).
+    pub normal_load: f64,
+}
+
+struct RobotBody {
+    body: RigidBodyHandle,
+    wheels: [WheelGeometry; 3],
+    loads: [f64; 3],
+    actuators: Vec<Box<dyn WheelActuator>>,
+    floor: Floor,
+    wheel_radius: f64,
+    inv_mass: f64,
+    inv_inertia: f64,
+    traction: [WheelTraction; 3],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Touch {
+    peak: f64,
+    impact: f64,
+}
+
+/// The physical world of a `dynamic` run.
+pub struct TwinWorld {
+    physics: PhysicsWorld,
+    robots: Vec<RobotBody>,
+    parties: HashMap<ColliderHandle, Party>,
+    obstacles: usize,
+    touching: BTreeMap<(Party, Party), Touch>,
+    events: Vec<ContactEvent>,
+    dt: f64,
+    steps: u64,
+}
+
+impl TwinWorld {
+    /// An empty plane without gravity (the floor is modelled by traction) stepped every `dt` s.
+    pub fn new(dt: f64) -> Self {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::ZERO;
+        physics.integration_parameters.dt = dt as Real;
+        Self {
+            physics,
+            robots: Vec::new(),
+            parties: HashMap::new(),
+            obstacles: 0,
+            touching: BTreeMap::new(),
+            events: Vec::new(),
+            dt,
+            steps: 0,
+        }
+    }
+
+    /// Adds a robot at `(x, y, psi)`; `servo_gains` scale each servo's curve (1 nominal).
+    pub fn add_robot(&mut self, profile: &RobotProfile, x: f64, y: f64, psi: f64, servo_gains: [f64; 3]) -> usize {
+        let c = &profile.chassis;
+        let rb = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(x as Real, y as Real))
+            .rotation(psi as Real)
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, c.mass as Real, c.inertia as Real))
+            .can_sleep(false)
+            .ccd_enabled(true)
+            .build();
+        let body = self.physics.bodies.insert(rb);
+        let outline: Vec<Vector> = c
+            .outline
+            .iter()
+            .map(|v| Vector::new(v[0] as Real, v[1] as Real))
+            .collect();
+        let collider = ColliderBuilder::convex_hull(&outline)
+            .expect("validated convex outline")
+            .density(0.0)
+            .restitution(profile.contact.restitution as Real)
+            .friction(profile.contact.friction as Real)
+            .build();
+        let handle = self
+            .physics
+            .colliders
+            .insert_with_parent(collider, body, &mut self.physics.bodies);
+        let index = self.robots.len();
+        self.parties.insert(handle, Party::Robot(index));
+        let wheels = traction::wheel_geometry(&profile.wheels);
+        let actuators: Vec<Box<dyn WheelActuator>> = match &profile.actuator {
+            ActuatorParams::Servo(s) => servo_gains
+                .iter()
+                .map(|&g| {
+                    let table = ServoTable::new(s.curve.clone()).expect("validated curve");
+                    Box::new(ServoActuator::new(table, s.time_constant, s.max_shaft_speed, g)) as Box<dyn WheelActuator>
+                })
+                .collect(),
+            ActuatorParams::DcMotor(d) => (0..3)
+                .map(|_| Box::new(DcMotorActuator::new(d.clone())) as Box<dyn WheelActuator>)
+                .collect(),
+        };
+        self.robots.push(RobotBody {
+            body,
+            loads: traction::static_normal_loads(&wheels, c.mass, [0.0, 0.0]),
+            wheels,
+            actuators,
+            floor: profile.floor.clone(),
+            wheel_radius: profile.wheels.radius,
+            inv_mass: 1.0 / c.mass,
+            inv_inertia: 1.0 / c.inertia,
+            traction: [WheelTraction::default(); 3],
+        });
+        index
+    }
+
+    /// Adds a fixed disc obstacle of `radius` (m) at `(x, y)`.
+    pub fn add_obstacle(&mut self, x: f64, y: f64, radius: f64) -> usize {
+        let body = self
+            .physics
+            .bodies
+            .insert(RigidBodyBuilder::fixed().translation(Vector::new(x as Real, y as Real)));
+        let col = ColliderBuilder::ball(radius as Real)
+            .restitution(0.1)
+            .friction(0.5)
+            .build();
+        let handle = self
+            .physics
+            .colliders
+            .insert_with_parent(col, body, &mut self.physics.bodies);
+        self.parties.insert(handle, Party::Obstacle(self.obstacles));
+        self.obstacles += 1;
+        self.obstacles - 1
+    }
+
+    /// Adds walls (0.05 m thick) around the rectangle `min..max` (m).
+    pub fn add_walls(&mut self, min: [f64; 2], max: [f64; 2]) {
+        let t = 0.05;
+        let (cx, cy) = ((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0);
+        let (hx, hy) = ((max[0] - min[0]) / 2.0 + t, (max[1] - min[1]) / 2.0 + t);
+        let body = self.physics.bodies.insert(RigidBodyBuilder::fixed());
+        for (x, y, w, h) in [
+            (cx, max[1] + t / 2.0, hx, t / 2.0),
+            (cx, min[1] - t / 2.0, hx, t / 2.0),
+            (max[0] + t / 2.0, cy, t / 2.0, hy),
+            (min[0] - t / 2.0, cy, t / 2.0, hy),
+        ] {
+            let col = ColliderBuilder::cuboid(w as Real, h as Real)
+                .translation(Vector::new(x as Real, y as Real))
+                .restitution(0.1)
+                .friction(0.5)
+                .build();
+            let handle = self
+                .physics
+                .colliders
+                .insert_with_parent(col, body, &mut self.physics.bodies);
+            self.parties.insert(handle, Party::Wall);
+        }
+    }
+
+    /// Sets the three wheel commands of `robot` (servo table units, or wheel rad/s).
+    pub fn set_commands(&mut self, robot: usize, commands: [f64; 3]) {
+        for (a, c) in self.robots[robot].actuators.iter_mut().zip(commands) {
+            a.set_command(c);
+        }
+    }
+
+    /// Physics step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
+    }
+
+    /// One physics step: actuators, traction, rapier, contact bookkeeping.
+    pub fn step(&mut self) {
+        let dt = self.dt;
+        for r in &mut self.robots {
+            let rb = &self.physics.bodies[r.body];
+            let (v, wz, psi, centre) = (rb.linvel(), rb.angvel(), rb.rotation().angle(), rb.translation());
+            let rim: [f64; 3] =
+                std::array::from_fn(|i| r.actuators[i].step(dt, r.traction[i].load_torque) * r.wheel_radius);
+            let motion = BodyMotion {
+                velocity: [v.x as f64, v.y as f64],
+                yaw_rate: wz as f64,
+                psi: psi as f64,
+                inv_mass: r.inv_mass,
+                inv_inertia: r.inv_inertia,
+            };
+            r.traction = traction::solve(&motion, &r.wheels, rim, r.loads, &r.floor, r.wheel_radius, dt);
+            let rb = &mut self.physics.bodies[r.body];
+            for t in &r.traction {
+                let point = centre + Vector::new(t.offset[0] as Real, t.offset[1] as Real);
+                rb.apply_impulse_at_point(Vector::new(t.impulse[0] as Real, t.impulse[1] as Real), point, true);
+            }
+        }
+        self.physics.step();
+        self.steps += 1;
+        self.record_contacts();
+    }
+
+    fn record_contacts(&mut self) {
+        let time = self.time();
+        let mut now: BTreeMap<(Party, Party), f64> = BTreeMap::new();
+        for pair in self.physics.narrow_phase.contact_pairs() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            let (Some(&a), Some(&b)) = (self.parties.get(&pair.collider1), self.parties.get(&pair.collider2)) else {
+                continue;
+            };
+            let key = if a <= b { (a, b) } else { (b, a) };
+            let impulse: Real = match &pair.contacts {
+                PairContacts::Rigid(r) => r
+                    .manifolds
+                    .iter()
+                    .flat_map(|m| m.points.iter())
+                    .map(|p| p.data.impulse)
+                    .sum(),
+                PairContacts::Soft { .. } => pair.total_impulse_magnitude(),
+            };
+            let force = impulse as f64 / self.dt;
+
+            let f = now.entry(key).or_insert(0.0);
+            *f = f.max(force);
+        }
+        let ended: Vec<(Party, Party)> = self.touching.keys().filter(|k| !now.contains_key(k)).copied().collect();
+        for key in ended {
+            let t = self.touching.remove(&key).expect("present");
+            self.events.push(ContactEvent {
+                time,
+                phase: ContactPhase::Ended,
+                a: key.0,
+                b: key.1,
+                peak_force_n: t.peak,
+                impact_speed: t.impact,
+            });
+        }
+        for (key, force) in now {
+            match self.touching.get_mut(&key) {
+                Some(t) => t.peak = t.peak.max(force),
+                None => {
+                    let speed = |p: Party| match p {
+                        Party::Robot(i) => {
+                            let v = self.physics.bodies[self.robots[i].body].linvel();
+                            [v.x as f64, v.y as f64]
+                        }
+                        _ => [0.0, 0.0],
+                    };
+                    let (va, vb) = (speed(key.0), speed(key.1));
+                    let impact = (va[0] - vb[0]).hypot(va[1] - vb[1]);
+                    self.touching.insert(key, Touch { peak: force, impact });
+                    self.events.push(ContactEvent {
+                        time,
+                        phase: ContactPhase::Started,
+                        a: key.0,
+                        b: key.1,
+                        peak_force_n: force,
+                        impact_speed: impact,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Contacts still open now, as `Ended` events stamped with the current time (for the
+    /// end of a run, so every contact in the log has its peak force).
+    pub fn open_contacts(&self) -> Vec<ContactEvent> {
+        self.touching
+            .iter()
+            .map(|(k, t)| ContactEvent {
+                time: self.time(),
+                phase: ContactPhase::Ended,
+                a: k.0,
+                b: k.1,
+                peak_force_n: t.peak,
+                impact_speed: t.impact,
+            })
+            .collect()
+    }
+
+    /// Contact events since the last call, in time order.
+    pub fn take_events(&mut self) -> Vec<ContactEvent> {
+        std::mem::take(&mut self.events)
+    }
+
+    /// Number of robots.
+    pub fn robots(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// True state of `robot`.
+    pub fn state(&self, robot: usize) -> PlanarState {
+        let rb = &self.physics.bodies[self.robots[robot].body];
+        let (p, v) = (rb.translation(), rb.linvel());
+        PlanarState {
+            x: p.x as f64,
+            y: p.y as f64,
+            psi: rb.rotation().angle() as f64,
+            vx: v.x as f64,
+            vy: v.y as f64,
+            r: rb.angvel() as f64,
+        }
+    }
+
+    /// Wheel states of `robot`.
+    pub fn wheels(&self, robot: usize) -> [WheelState; 3] {
+        let r = &self.robots[robot];
+        std::array::from_fn(|i| WheelState {
+            actuator: r.actuators[i].state(),
+            slip: r.traction[i].slip,
+            drive_force: r.traction[i].drive_force,
+            normal_load: r.loads[i],
+        })
+    }
+}
