@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use omni_scenes::Scene;
-use omni_scenes::runner::{RunOptions, build_app, run_scene, run_to_end};
+use omni_scenes::runner::{Fidelity, RunOptions, build_app, run_scene, run_to_end};
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
@@ -11,6 +11,7 @@ fn bench(c: &mut Criterion) {
     let scene = Scene::load(&root.join("thesis/6-search-and-rescue.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let opts = RunOptions {
+        fidelity: Fidelity::Kinematic,
         out_dir: dir.path().to_path_buf(),
         progress: false,
         plot: false,
@@ -20,7 +21,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("run_with_logs", |b| b.iter(|| run_scene(&scene, &opts).unwrap()));
     group.bench_function("simulation_only", |b| {
         b.iter(|| {
-            let mut app = build_app(&scene, None).unwrap();
+            let mut app = build_app(&scene, Fidelity::Kinematic, None).unwrap();
             run_to_end(&mut app, |_| {});
             app
         })

@@ -40,6 +40,17 @@ pub enum Command {
 pub enum Fidelity {
     /// `x' = u` with speed saturation and ideal sensing (the thesis' simulations).
     Kinematic,
+    /// Rapier chassis, wheel traction, servo or DC-motor actuators, contacts; ideal sensing.
+    Dynamic,
+}
+
+impl From<Fidelity> for crate::runner::Fidelity {
+    fn from(f: Fidelity) -> Self {
+        match f {
+            Fidelity::Kinematic => Self::Kinematic,
+            Fidelity::Dynamic => Self::Dynamic,
+        }
+    }
 }
 
 /// Arguments of `omnitwin run`.
@@ -133,6 +144,7 @@ fn run(args: RunArgs) -> ExitCode {
     }
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
     let opts = RunOptions {
+        fidelity: args.fidelity.into(),
         out_dir: out_dir.clone(),
         progress: !args.quiet,
         plot: !args.no_plot,
@@ -188,6 +200,15 @@ pub fn print_report(s: &Summary) {
     }
     if let Some(a) = &s.min_obstacle_distance {
         approach("robot-obstacle (robot, obstacle)", a, "d_o");
+    }
+    if let Some(c) = &s.contacts {
+        println!(
+            "  contacts: {} robot-robot, {} robot-obstacle, {} robot-wall{}",
+            c.robot_robot,
+            c.robot_obstacle,
+            c.robot_wall,
+            c.first.as_ref().map(|f| format!(" (first: {f})")).unwrap_or_default()
+        );
     }
     if let Some(t) = &s.target {
         println!(

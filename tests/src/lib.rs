@@ -1,6 +1,7 @@
 //! End-to-end test helpers: run a shipped scene into a temporary folder and read back
 //! what a user would read: `summary.json` and `poses.csv`.
 
+pub use omni_scenes::runner::Fidelity;
 use omni_scenes::{RunOptions, Scene, run_scene};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -84,15 +85,16 @@ pub fn read_poses(path: &Path) -> Vec<PoseRow> {
         .collect()
 }
 
-/// Runs a scene without the figure and reads its outputs.
+/// Runs a scene in kinematic fidelity without the figure and reads its outputs.
 pub fn run(scene: &Scene) -> RunArtifacts {
-    run_with(scene, false)
+    run_with(scene, Fidelity::Kinematic, false)
 }
 
 /// Runs a scene, optionally drawing the figure, and reads its outputs.
-pub fn run_with(scene: &Scene, plot: bool) -> RunArtifacts {
+pub fn run_with(scene: &Scene, fidelity: Fidelity, plot: bool) -> RunArtifacts {
     let dir = tempfile::tempdir().unwrap();
     let opts = RunOptions {
+        fidelity,
         out_dir: dir.path().to_path_buf(),
         progress: false,
         plot,

@@ -5,13 +5,13 @@
 //! `summary.json` and, independently, on `poses.csv`.
 
 use omni_controllers::Vec2;
-use omni_tests::{RunArtifacts, min_obstacle_distance, min_robot_distance, run_with, thesis_scene};
+use omni_tests::{Fidelity, RunArtifacts, min_obstacle_distance, min_robot_distance, run_with, thesis_scene};
 
 const TOLERANCE: f64 = 0.01;
 
 fn check(stem: &str) -> RunArtifacts {
     let scene = thesis_scene(stem);
-    let run = run_with(&scene, true);
+    let run = run_with(&scene, Fidelity::Kinematic, true);
     let s = &run.summary;
     assert!(
         run.file("trajectories.png").metadata().unwrap().len() > 10_000,

@@ -50,6 +50,19 @@ pub struct TargetOutcome {
     pub reached: bool,
 }
 
+/// Contacts of a `dynamic` run (from `contacts.csv`).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ContactSummary {
+    /// Robot-robot contacts that started.
+    pub robot_robot: usize,
+    /// Robot-obstacle contacts that started.
+    pub robot_obstacle: usize,
+    /// Robot-wall contacts that started.
+    pub robot_wall: usize,
+    /// The first contact, in words.
+    pub first: Option<String>,
+}
+
 /// Wall-clock figures; the only part of the summary that differs between identical runs.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Performance {
@@ -68,6 +81,8 @@ pub struct Summary {
     pub file: String,
     /// Fidelity level.
     pub fidelity: String,
+    /// Contacts (`dynamic` fidelity only).
+    pub contacts: Option<ContactSummary>,
     /// Seed.
     pub seed: u64,
     /// Simulated time (s).

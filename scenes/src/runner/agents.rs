@@ -54,6 +54,7 @@ fn tick_agents(
             velocity: [out.velocity.x, out.velocity.y],
             yaw_rate: out.yaw_rate,
             wheel_speeds: out.wheel_speeds,
+            servo_commands: out.servo_commands,
         };
         controller.last = Some(out.record);
         records.0.push(out.record);

@@ -47,6 +47,7 @@ mod tests {
                     velocity: [3.0, 4.0],
                     yaw_rate: 0.0,
                     wheel_speeds: [0.0; 3],
+                    servo_commands: [0.0; 3],
                 },
                 TrueState::default(),
             ))

@@ -3,11 +3,13 @@
 pub mod agents;
 pub mod clock;
 pub mod csv_writer;
+pub mod dynamic_plant;
 pub mod ideal_sensing;
 pub mod kinematic_plant;
 pub mod metrics;
 pub mod recorder;
 pub mod robot;
+pub mod seed;
 
 use crate::output::summary::*;
 use crate::output::trajectory_plot::{self, PlotError};
@@ -16,6 +18,10 @@ use agents::{AgentsPlugin, Network, WorldKnowledge};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use clock::{ClockPlugin, SimClock};
+use dynamic_plant::{DynamicLogs, DynamicPlantPlugin, DynamicWorld};
+use omni_twin::TwinWorld;
+use omni_twin::world::{ContactEvent, ContactPhase, Party};
+use seed::SplitMix64;
 use ideal_sensing::IdealSensingPlugin;
 use kinematic_plant::{KinematicPlant, KinematicPlantPlugin};
 use metrics::{MetricsPlugin, SafetyMetrics};
@@ -54,6 +60,8 @@ pub enum RunError {
 /// How to run a scene.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
+    /// Fidelity level.
+    pub fidelity: Fidelity,
     /// Folder for the logs, summary and figure (created if missing).
     pub out_dir: PathBuf,
     /// Show a progress bar once the run has taken a second.
@@ -71,6 +79,25 @@ pub struct RunReport {
     pub files: Vec<PathBuf>,
 }
 
+/// How faithfully the lab is simulated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fidelity {
+    /// `x' = u` with speed saturation, ideal sensing.
+    Kinematic,
+    /// Rapier chassis, traction and actuators, ideal sensing.
+    Dynamic,
+}
+
+impl Fidelity {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Kinematic => "kinematic",
+            Self::Dynamic => "dynamic",
+        }
+    }
+}
+
 /// The `kinematic` fidelity: ideal sensing and `x' = u` plants.
 pub struct KinematicFidelityPlugin;
 
@@ -80,61 +107,81 @@ impl Plugin for KinematicFidelityPlugin {
     }
 }
 
-/// Builds the headless app for `scene`: clock, agents, kinematic plant, metrics and, if
-/// given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
-pub fn build_app(scene: &Scene, recorder: Option<Recorder>) -> Result<App, RunError> {
+/// The `dynamic` fidelity: ideal sensing and the rapier world.
+pub struct DynamicFidelityPlugin;
+
+impl Plugin for DynamicFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((IdealSensingPlugin, DynamicPlantPlugin));
+    }
+}
+
+/// Builds the headless app for `scene` at `fidelity`: clock, agents, plant, metrics and,
+/// if given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
+pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
     let mut app = App::new();
-    app.add_plugins(MinimalPlugins)
-        .add_plugins((
-            ClockPlugin {
-                step: scene.step,
-                steps: scene.steps(),
-            },
-            AgentsPlugin,
-            MetricsPlugin,
-        ))
-        .add_plugins(KinematicFidelityPlugin);
+    app.add_plugins(MinimalPlugins).add_plugins((
+        ClockPlugin { step: scene.step, steps: scene.steps() },
+        AgentsPlugin,
+        MetricsPlugin,
+    ));
+    match fidelity {
+        Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
+        Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
+    };
     if let Some(r) = recorder {
         app.insert_resource(r).add_plugins(RecorderPlugin);
     }
-    app.world_mut()
-        .resource_mut::<Time<Virtual>>()
-        .set_max_delta(Duration::from_secs(3600));
+    app.world_mut().resource_mut::<Time<Virtual>>().set_max_delta(Duration::from_secs(3600));
     let obstacles: Vec<Vec2> = scene.obstacles.iter().map(|o| o.position).collect();
-    app.insert_resource(WorldKnowledge {
-        obstacles: obstacles.clone(),
-        target: None,
+    app.insert_resource(WorldKnowledge { obstacles: obstacles.clone(), target: None });
+    app.insert_resource(SafetyMetrics { obstacles, ..Default::default() });
+    let mut dynamic = (fidelity == Fidelity::Dynamic).then(|| {
+        let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
+        for o in &scene.obstacles {
+            world.add_obstacle(o.position.x, o.position.y, o.radius);
+        }
+        if let Some(a) = scene.arena {
+            world.add_walls([a[0], a[1]], [a[2], a[3]]);
+        }
+        world
     });
-    app.insert_resource(SafetyMetrics {
-        obstacles,
-        ..Default::default()
-    });
+    // Each servo's own curve, drawn once per robot from the seed (profile `variation`).
+    let mut servo_spread = SplitMix64::new(scene.seed ^ 0x5E7_05E7);
+    let variation = match &scene.profile.physical.actuator {
+        omni_twin::profile::ActuatorParams::Servo(s) => s.variation,
+        omni_twin::profile::ActuatorParams::DcMotor(_) => 0.0,
+    };
     let mut messages = Vec::with_capacity(scene.robots.len());
     for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
-        let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
-            robot: i + 1,
-            message: e.to_string(),
-        })?;
+        let agent = Agent::new(config.clone(), start.pose, 0.0)
+            .map_err(|e| RunError::Agent { robot: i + 1, message: e.to_string() })?;
         messages.push(agent.last_message());
         let p = start.pose;
-        app.world_mut().spawn((
+        let mut robot = app.world_mut().spawn((
             RobotIndex(i),
-            TrueState(PlanarState {
-                x: p.x,
-                y: p.y,
-                psi: p.psi,
-                ..Default::default()
-            }),
-            KinematicPlant(KinematicBase::new(p.x, p.y, p.psi, scene.speed_limit)),
-            Controller {
-                agent,
-                every: scene.agent_every,
-                phase: 0,
-                last: None,
-            },
+            TrueState(PlanarState { x: p.x, y: p.y, psi: p.psi, ..Default::default() }),
+            Controller { agent, every: scene.agent_every, phase: 0, last: None },
             CameraInbox::default(),
             BaseCommand::default(),
         ));
+        match dynamic.as_mut() {
+            Some(world) => {
+                let gains = std::array::from_fn(|_| 1.0 + variation * servo_spread.uniform(-1.0, 1.0));
+                world.add_robot(&scene.profile.physical, p.x, p.y, p.psi, gains);
+            }
+            None => {
+                robot.insert(KinematicPlant(KinematicBase::new(p.x, p.y, p.psi, scene.speed_limit)));
+            }
+        }
+    }
+    if let Some(world) = dynamic {
+        app.insert_resource(DynamicWorld {
+            world,
+            substeps: scene.physics_substeps,
+            speed_commanded: scene.profile.speed_commanded,
+            contacts: Vec::new(),
+        });
     }
     // Robots announce themselves before the first tick.
     app.insert_resource(Network { latest: messages });
@@ -169,7 +216,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
-    let mut app = build_app(scene, Some(recorder))?;
+    let mut app = build_app(scene, opts.fidelity, Some(recorder))?;
+    if opts.fidelity == Fidelity::Dynamic {
+        app.insert_resource(DynamicLogs::create(dir, scene.log_every).map_err(io(dir))?);
+    }
 
     let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
     bar.set_style(
@@ -196,8 +246,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     recorder.finish().map_err(io(dir))?;
     files.push(dir.join("poses.csv"));
     files.push(dir.join("agents.csv"));
+    if let Some(mut logs) = world.remove_resource::<DynamicLogs>() {
+        let open = world.resource::<DynamicWorld>().world.open_contacts();
+        logs.finish(&open).map_err(io(dir))?;
+        files.push(dir.join("contacts.csv"));
+        files.push(dir.join("wheels.csv"));
+    }
 
-    let summary = summarise(scene, world, wall);
+    let summary = summarise(scene, opts.fidelity, world, wall);
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     let summary_path = dir.join("summary.json");
     write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
@@ -226,7 +282,7 @@ pub fn true_positions(world: &mut World) -> Vec<Vec2> {
     rows.into_iter().map(|r| r.1).collect()
 }
 
-fn summarise(scene: &Scene, world: &mut World, wall: f64) -> Summary {
+fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) -> Summary {
     let positions = true_positions(world);
     let metrics = world.resource::<SafetyMetrics>();
     let approach = |a: &metrics::Approach, safety: Option<f64>| ClosestApproach {
@@ -281,7 +337,8 @@ fn summarise(scene: &Scene, world: &mut World, wall: f64) -> Summary {
     Summary {
         scene: scene.name.clone(),
         file: scene.file.display().to_string(),
-        fidelity: "kinematic".into(),
+        fidelity: fidelity.name().into(),
+        contacts: world.get_resource::<DynamicWorld>().map(|d| contact_summary(&d.contacts)),
         seed: scene.seed,
         duration_s: scene.duration,
         step_s: scene.step,
@@ -295,5 +352,19 @@ fn summarise(scene: &Scene, world: &mut World, wall: f64) -> Summary {
             wall_time_s: wall,
             real_time_factor: scene.duration / wall.max(1e-9),
         },
+    }
+}
+
+/// Counts of contacts that started, by kind, and the first one.
+fn contact_summary(events: &[ContactEvent]) -> ContactSummary {
+    let started = || events.iter().filter(|e| e.phase == ContactPhase::Started);
+    let count = |f: fn(Party) -> bool| started().filter(|e| f(e.b)).count();
+    ContactSummary {
+        robot_robot: count(|p| matches!(p, Party::Robot(_))),
+        robot_obstacle: count(|p| matches!(p, Party::Obstacle(_))),
+        robot_wall: count(|p| matches!(p, Party::Wall)),
+        first: started().next().map(|e| {
+            format!("{} touched {} at {:.3} s", dynamic_plant::party_name(e.a), dynamic_plant::party_name(e.b), e.time)
+        }),
     }
 }

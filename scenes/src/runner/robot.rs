@@ -25,6 +25,8 @@ pub struct BaseCommand {
     pub yaw_rate: f64,
     /// Shaft speeds (rad/s).
     pub wheel_speeds: [f64; 3],
+    /// Servo commands (table units).
+    pub servo_commands: [f64; 3],
 }
 
 /// The robot's own controller and when it ticks.

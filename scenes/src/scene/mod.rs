@@ -7,7 +7,7 @@ pub mod span_index;
 mod validate;
 
 pub use error::SceneError;
-pub use profile::RobotProfile;
+pub use profile::RobotHardware;
 pub use schema::Colour;
 
 use omni_controllers::AgentConfig;
@@ -78,7 +78,11 @@ pub struct Scene {
     /// Plant speed saturation (m/s).
     pub speed_limit: f64,
     /// Robot hardware.
-    pub profile: RobotProfile,
+    pub profile: RobotHardware,
+    /// Physics steps per world step (`dynamic` fidelity).
+    pub physics_substeps: u64,
+    /// Arena walls `[x_min, y_min, x_max, y_max]` (m), if any.
+    pub arena: Option<[f64; 4]>,
     /// Robots, in order (robot 1 first).
     pub robots: Vec<RobotStart>,
     /// Obstacles.

@@ -1,98 +1,97 @@
-//! Robot profiles: the hardware a scene's robots have (geometry, servo table, size).
+//! The robot hardware of a scene: the twin's physical profile, and what the robot's own
+//! controller believes about it (geometry, servo table, limits).
 
-use super::error::{SceneError, line_column};
+use super::error::SceneError;
 use omni_controllers::allocation::OmniGeometry;
 use omni_controllers::servo_curve::ServoCurve;
-use serde::Deserialize;
-use std::path::Path;
+use omni_twin::RobotProfile;
+use omni_twin::profile::ActuatorParams;
+use std::path::{Path, PathBuf};
 
-/// The built-in profiles, by name.
-const BUILT_IN: &[(&str, &str)] = &[("ntnu-omni", include_str!("../../profiles/ntnu-omni.toml"))];
-
-/// A profile file.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ProfileFile {
-    name: String,
-    wheel_angles_deg: [f64; 3],
-    centre_to_wheel: f64,
-    wheel_radius: f64,
-    max_shaft_speed: f64,
-    footprint_radius: f64,
-    servo_curve: Vec<[f64; 2]>,
-}
-
-/// A robot's hardware as the controllers and the plant need it.
+/// A scene's robots: the physical profile and the controller's view of it.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RobotProfile {
-    /// Profile name.
-    pub name: String,
-    /// Base geometry.
+pub struct RobotHardware {
+    /// The twin's profile (with any scene override applied).
+    pub physical: RobotProfile,
+    /// Base geometry for the controller's allocation.
     pub geometry: OmniGeometry,
+    /// The controller's command table: the servo curve, or the identity for speed-commanded
+    /// DC drives.
+    pub servo: ServoCurve,
     /// Shaft speed limit (rad/s).
     pub max_shaft_speed: f64,
     /// Radius of the circle that holds the chassis (m).
     pub footprint_radius: f64,
-    /// Servo command table.
-    pub servo: ServoCurve,
+    /// The actuators take wheel speeds (rad/s) rather than servo commands.
+    pub speed_commanded: bool,
 }
 
-impl RobotProfile {
-    /// Loads a built-in profile by name, or a profile file relative to `scene_dir`.
-    pub fn load(spec: &str, scene_dir: &Path) -> Result<Self, SceneError> {
-        let (file, text) = match BUILT_IN.iter().find(|(n, _)| *n == spec) {
-            Some((n, t)) => (Path::new("<built-in>").join(format!("{n}.toml")), (*t).to_string()),
+/// Why a profile could not be used, before it is tied to a scene field.
+#[derive(Debug)]
+pub enum ProfileLoadError {
+    /// Neither built in nor readable.
+    Missing(PathBuf, std::io::Error),
+    /// Read but invalid.
+    Invalid(PathBuf, omni_twin::profile::ProfileError),
+}
+
+impl RobotHardware {
+    /// Loads a built-in profile by name or a profile file relative to `scene_dir`;
+    /// `max_shaft_speed` rescales the servo curve (an idealised, faster robot).
+    pub fn load(spec: &str, scene_dir: &Path, max_shaft_speed: Option<f64>) -> Result<Self, ProfileLoadError> {
+        let mut physical = match RobotProfile::built_in(spec) {
+            Some(p) => p,
             None => {
                 let file = scene_dir.join(spec);
-                let text = std::fs::read_to_string(&file).map_err(|source| SceneError::Read {
-                    file: file.clone(),
-                    source,
-                })?;
-                (file, text)
+                let text = std::fs::read_to_string(&file).map_err(|e| ProfileLoadError::Missing(file.clone(), e))?;
+                RobotProfile::parse(&text).map_err(|e| ProfileLoadError::Invalid(file, e))?
             }
         };
-        let invalid = |offset: usize, field: Option<String>, message: String| {
-            let (line, column) = line_column(&text, offset);
-            SceneError::Invalid {
-                file: file.clone(),
-                line,
-                column,
-                field,
-                message,
-            }
-        };
-        let p: ProfileFile = toml::from_str(&text)
-            .map_err(|e| invalid(e.span().map_or(0, |s| s.start), None, e.message().to_string()))?;
-        let bad = |field: &str, rule: &str| invalid(0, Some(field.to_string()), rule.to_string());
-        let finite = p.wheel_angles_deg.iter().all(|a| a.is_finite());
-        if !finite {
-            return Err(bad("wheel_angles_deg", "must be finite numbers (degrees)"));
-        }
-        for (name, v) in [
-            ("centre_to_wheel", p.centre_to_wheel),
-            ("wheel_radius", p.wheel_radius),
-            ("max_shaft_speed", p.max_shaft_speed),
-            ("footprint_radius", p.footprint_radius),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(name, "must be a positive finite number"));
+        if let Some(w) = max_shaft_speed {
+            match &mut physical.actuator {
+                ActuatorParams::Servo(s) => {
+                    let k = w / s.max_shaft_speed;
+                    s.curve.iter_mut().for_each(|p| p[1] *= k);
+                    s.max_shaft_speed = w;
+                }
+                ActuatorParams::DcMotor(d) => d.max_shaft_speed = w,
             }
         }
-        let servo = ServoCurve::new(p.servo_curve).map_err(|e| bad("servo_curve", &e.to_string()))?;
-        let geometry = OmniGeometry {
-            wheel_angles: p.wheel_angles_deg.map(f64::to_radians),
-            centre_to_wheel: p.centre_to_wheel,
-            wheel_radius: p.wheel_radius,
+        let (servo, speed_commanded) = match &physical.actuator {
+            ActuatorParams::Servo(s) => (ServoCurve::new(s.curve.clone()), false),
+            ActuatorParams::DcMotor(d) => (ServoCurve::new(vec![[0.0, 0.0], [d.max_shaft_speed, d.max_shaft_speed]]), true),
         };
-        omni_controllers::allocation::Allocation::new(&geometry)
-            .map_err(|e| bad("wheel_angles_deg", &e.to_string()))?;
+        let servo = servo.expect("validated curve");
+        let w = &physical.wheels;
         Ok(Self {
-            name: p.name,
-            geometry,
-            max_shaft_speed: p.max_shaft_speed,
-            footprint_radius: p.footprint_radius,
+            geometry: OmniGeometry {
+                wheel_angles: w.angles_deg.map(f64::to_radians),
+                centre_to_wheel: w.centre_to_wheel,
+                wheel_radius: w.radius,
+            },
             servo,
+            max_shaft_speed: physical.max_shaft_speed(),
+            footprint_radius: physical.footprint_radius(),
+            speed_commanded,
+            physical,
         })
+    }
+}
+
+impl ProfileLoadError {
+    /// The error located at the scene's `robot.profile` field, via `at`.
+    pub fn into_scene_error(self, spec: &str, at: impl Fn(&str, String) -> SceneError) -> SceneError {
+        match self {
+            Self::Missing(file, e) => at(
+                "robot.profile",
+                format!(
+                    "`{spec}` is neither a built-in profile ({}) nor a readable profile file ({}: {e})",
+                    RobotProfile::built_in_names().join(", "),
+                    file.display()
+                ),
+            ),
+            Self::Invalid(file, e) => at("robot.profile", format!("{}: {e}", file.display())),
+        }
     }
 }
 
@@ -102,9 +101,16 @@ mod tests {
 
     #[test]
     fn ntnu_omni_reaches_85_mm_per_s_in_every_direction() {
-        let p = RobotProfile::load("ntnu-omni", Path::new(".")).unwrap();
+        let p = RobotHardware::load("ntnu-omni", Path::new("."), None).unwrap();
         assert!((p.geometry.wheel_radius * p.max_shaft_speed - 0.085).abs() < 1e-3);
         assert_eq!(p.servo.dead_band(), 4.0);
         assert_eq!(p.servo.max_speed(), 4.8);
+    }
+
+    #[test]
+    fn shaft_speed_override_scales_the_servo_curve() {
+        let p = RobotHardware::load("ntnu-omni", Path::new("."), Some(48.0)).unwrap();
+        assert_eq!(p.servo.max_speed(), 48.0);
+        assert_eq!(p.servo.dead_band(), 4.0);
     }
 }

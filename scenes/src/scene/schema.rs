@@ -47,6 +47,16 @@ pub struct WorldSpec {
     /// Period of `poses.csv` rows (s, multiple of `step`; default 0.01).
     #[serde(default = "default_log_period")]
     pub log_period: f64,
+    /// Physics rate of the `dynamic` fidelity (Hz, >= 500, a whole number of steps per
+    /// world step; default 1000).
+    #[serde(default = "default_physics_rate")]
+    pub physics_rate: f64,
+    /// Arena walls `[x_min, y_min, x_max, y_max]` (m); none if absent.
+    pub arena: Option<[f64; 4]>,
+}
+
+fn default_physics_rate() -> f64 {
+    1000.0
 }
 
 fn default_log_period() -> f64 {

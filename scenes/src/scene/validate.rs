@@ -2,7 +2,7 @@
 //! each failure located at file, line, column and field.
 
 use super::error::{SceneError, line_column};
-use super::profile::RobotProfile;
+use super::profile::RobotHardware;
 use super::schema::*;
 use super::span_index::SpanIndex;
 use super::{Obstacle, RobotStart, Scene, SceneFormation, Target};
@@ -84,6 +84,9 @@ impl Ctx<'_> {
     }
 }
 
+/// The coarsest physics rate allowed (Hz); see `twin/tests/contacts.rs`.
+pub const MIN_PHYSICS_RATE: f64 = 500.0;
+
 pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
     let syntax = |e: toml::de::Error| {
         let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
@@ -129,20 +132,25 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     ctx.positive("world.log_period", raw.world.log_period)?;
     let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
     let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
-    let mut profile = RobotProfile::load(&raw.robot.profile, scene_dir).map_err(|e| match e {
-        SceneError::Read { file, source } => ctx.err(
-            "robot.profile",
-            format!(
-                "`{}` is neither a built-in profile (ntnu-omni) nor a readable profile file ({}: {source})",
-                raw.robot.profile,
-                file.display()
-            ),
-        ),
-        other => other,
-    })?;
-    if let Some(w) = raw.robot.max_shaft_speed {
-        profile.max_shaft_speed = ctx.positive("robot.max_shaft_speed", w)?;
+    let shaft_override = raw.robot.max_shaft_speed.map(|w| ctx.positive("robot.max_shaft_speed", w)).transpose()?;
+    let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
+        .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
+    let physics_rate = ctx.positive("world.physics_rate", raw.world.physics_rate)?;
+    if physics_rate < MIN_PHYSICS_RATE {
+        return Err(ctx.err(
+            "world.physics_rate",
+            format!("must be at least {MIN_PHYSICS_RATE} Hz: coarser steps let traction push chassis into contacts"),
+        ));
     }
+    let physics_every = ctx.multiple_of_step("world.physics_rate", step, 1.0 / physics_rate).map_err(|_| {
+        ctx.err("world.physics_rate", format!("the world step {step} s must be a whole number of physics steps"))
+    })?;
+    let arena = match raw.world.arena {
+        Some(a) if !(a[2] > a[0] && a[3] > a[1]) => {
+            return Err(ctx.err("world.arena", "must be [x_min, y_min, x_max, y_max] with max > min"));
+        }
+        other => other,
+    };
 
     let c = &raw.controller;
     let rate = ctx.positive("controller.rate", c.rate)?;
@@ -312,6 +320,8 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         agent_every,
         speed_limit,
         profile,
+        physics_substeps: physics_every,
+        arena,
         robots,
         obstacles,
         target,
