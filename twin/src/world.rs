@@ -11,6 +11,9 @@ use crate::traction::{self, BodyMotion, WheelGeometry, WheelTraction};
 use rapier2d::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
+/// Contact points closer than this (m) count as touching even before any force.
+const TOUCHING_GAP: Real = 5e-4;
+
 /// Something a robot can touch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Party {
@@ -263,15 +266,18 @@ impl TwinWorld {
                 continue;
             };
             let key = if a <= b { (a, b) } else { (b, a) };
-            let impulse: Real = match &pair.contacts {
+            // Rapier also keeps speculative contacts a little apart; only touching counts.
+            let (impulse, gap): (Real, Real) = match &pair.contacts {
                 PairContacts::Rigid(r) => r
                     .manifolds
                     .iter()
                     .flat_map(|m| m.points.iter())
-                    .map(|p| p.data.impulse)
-                    .sum(),
-                PairContacts::Soft { .. } => pair.total_impulse_magnitude(),
+                    .fold((0.0, Real::MAX), |(i, g), p| (i + p.data.impulse, g.min(p.dist))),
+                PairContacts::Soft { .. } => (pair.total_impulse_magnitude(), 0.0),
             };
+            if gap > TOUCHING_GAP && impulse <= 0.0 {
+                continue;
+            }
             let force = impulse as f64 / self.dt;
 
             let f = now.entry(key).or_insert(0.0);

@@ -64,7 +64,7 @@ fn robot_stops_against_a_wall_without_tunnelling() {
             open.iter().any(|e| e.b == Party::Wall && e.peak_force_n > 1.0),
             "pressed against the wall: {open:?}"
         );
-        assert!(hit.impact_speed > 0.05 && hit.impact_speed < 0.1, "{hit:?}");
+        assert!(hit.impact_speed > 0.01 && hit.impact_speed < 0.1, "{hit:?}");
     }
 }
 

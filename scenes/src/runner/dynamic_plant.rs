@@ -96,7 +96,11 @@ fn step_world(
 ) {
     let d = &mut *dynamic;
     for (index, command, _) in &robots {
-        let c = if d.speed_commanded { command.wheel_speeds } else { command.servo_commands };
+        let c = if d.speed_commanded {
+            command.wheel_speeds
+        } else {
+            command.servo_commands
+        };
         d.world.set_commands(index.0, c);
     }
     for _ in 0..d.substeps {
@@ -130,7 +134,15 @@ fn log_wheels(clock: Res<SimClock>, dynamic: Res<DynamicWorld>, logs: Option<Res
             w.f(t);
             w.u(robot as u64 + 1);
             w.u(k as u64 + 1);
-            for v in [s.actuator.command, s.actuator.shaft_speed, s.slip, s.drive_force, s.normal_load, s.actuator.current, s.actuator.voltage] {
+            for v in [
+                s.actuator.command,
+                s.actuator.shaft_speed,
+                s.slip,
+                s.drive_force,
+                s.normal_load,
+                s.actuator.current,
+                s.actuator.voltage,
+            ] {
                 w.f(v);
             }
             r = r.and(w.end());
@@ -146,6 +158,9 @@ pub struct DynamicPlantPlugin;
 
 impl Plugin for DynamicPlantPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, (step_world.in_set(SimSet::Physics), log_wheels.in_set(SimSet::Record)));
+        app.add_systems(
+            FixedUpdate,
+            (step_world.in_set(SimSet::Physics), log_wheels.in_set(SimSet::Record)),
+        );
     }
 }

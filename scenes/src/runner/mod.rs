@@ -19,17 +19,17 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use clock::{ClockPlugin, SimClock};
 use dynamic_plant::{DynamicLogs, DynamicPlantPlugin, DynamicWorld};
-use omni_twin::TwinWorld;
-use omni_twin::world::{ContactEvent, ContactPhase, Party};
-use seed::SplitMix64;
 use ideal_sensing::IdealSensingPlugin;
 use kinematic_plant::{KinematicPlant, KinematicPlantPlugin};
 use metrics::{MetricsPlugin, SafetyMetrics};
 use omni_controllers::mission::{MissionPlan, MissionState};
 use omni_controllers::{Agent, Vec2};
+use omni_twin::TwinWorld;
+use omni_twin::world::{ContactEvent, ContactPhase, Party};
 use omni_twin::{KinematicBase, PlanarState};
 use recorder::{Recorder, RecorderPlugin};
 use robot::{BaseCommand, CameraInbox, Controller, RobotIndex, TrueState};
+use seed::SplitMix64;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -121,7 +121,10 @@ impl Plugin for DynamicFidelityPlugin {
 pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins).add_plugins((
-        ClockPlugin { step: scene.step, steps: scene.steps() },
+        ClockPlugin {
+            step: scene.step,
+            steps: scene.steps(),
+        },
         AgentsPlugin,
         MetricsPlugin,
     ));
@@ -132,10 +135,18 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
     if let Some(r) = recorder {
         app.insert_resource(r).add_plugins(RecorderPlugin);
     }
-    app.world_mut().resource_mut::<Time<Virtual>>().set_max_delta(Duration::from_secs(3600));
+    app.world_mut()
+        .resource_mut::<Time<Virtual>>()
+        .set_max_delta(Duration::from_secs(3600));
     let obstacles: Vec<Vec2> = scene.obstacles.iter().map(|o| o.position).collect();
-    app.insert_resource(WorldKnowledge { obstacles: obstacles.clone(), target: None });
-    app.insert_resource(SafetyMetrics { obstacles, ..Default::default() });
+    app.insert_resource(WorldKnowledge {
+        obstacles: obstacles.clone(),
+        target: None,
+    });
+    app.insert_resource(SafetyMetrics {
+        obstacles,
+        ..Default::default()
+    });
     let mut dynamic = (fidelity == Fidelity::Dynamic).then(|| {
         let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
         for o in &scene.obstacles {
@@ -154,14 +165,26 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
     };
     let mut messages = Vec::with_capacity(scene.robots.len());
     for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
-        let agent = Agent::new(config.clone(), start.pose, 0.0)
-            .map_err(|e| RunError::Agent { robot: i + 1, message: e.to_string() })?;
+        let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
+            robot: i + 1,
+            message: e.to_string(),
+        })?;
         messages.push(agent.last_message());
         let p = start.pose;
         let mut robot = app.world_mut().spawn((
             RobotIndex(i),
-            TrueState(PlanarState { x: p.x, y: p.y, psi: p.psi, ..Default::default() }),
-            Controller { agent, every: scene.agent_every, phase: 0, last: None },
+            TrueState(PlanarState {
+                x: p.x,
+                y: p.y,
+                psi: p.psi,
+                ..Default::default()
+            }),
+            Controller {
+                agent,
+                every: scene.agent_every,
+                phase: 0,
+                last: None,
+            },
             CameraInbox::default(),
             BaseCommand::default(),
         ));
@@ -215,6 +238,13 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         move |source| RunError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let adjusted;
+    let scene = if opts.fidelity == Fidelity::Dynamic {
+        adjusted = scene.for_dynamic();
+        &adjusted
+    } else {
+        scene
+    };
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
     let mut app = build_app(scene, opts.fidelity, Some(recorder))?;
     if opts.fidelity == Fidelity::Dynamic {
@@ -338,7 +368,9 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
         scene: scene.name.clone(),
         file: scene.file.display().to_string(),
         fidelity: fidelity.name().into(),
-        contacts: world.get_resource::<DynamicWorld>().map(|d| contact_summary(&d.contacts)),
+        contacts: world
+            .get_resource::<DynamicWorld>()
+            .map(|d| contact_summary(&d.contacts)),
         seed: scene.seed,
         duration_s: scene.duration,
         step_s: scene.step,
@@ -364,7 +396,12 @@ fn contact_summary(events: &[ContactEvent]) -> ContactSummary {
         robot_obstacle: count(|p| matches!(p, Party::Obstacle(_))),
         robot_wall: count(|p| matches!(p, Party::Wall)),
         first: started().next().map(|e| {
-            format!("{} touched {} at {:.3} s", dynamic_plant::party_name(e.a), dynamic_plant::party_name(e.b), e.time)
+            format!(
+                "{} touched {} at {:.3} s",
+                dynamic_plant::party_name(e.a),
+                dynamic_plant::party_name(e.b),
+                e.time
+            )
         }),
     }
 }

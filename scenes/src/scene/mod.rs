@@ -99,6 +99,8 @@ pub struct Scene {
     pub collision_distance: Option<f64>,
     /// The mission.
     pub mission: MissionPlan,
+    /// `d_c` (m) for the `dynamic` fidelity, if the scene changes it.
+    pub dynamic_collision_distance: Option<f64>,
 }
 
 impl Scene {
@@ -124,6 +126,20 @@ impl Scene {
             a.speed_limit = f64::INFINITY;
             a.max_shaft_speed = f64::INFINITY;
         }
+    }
+
+    /// The scene as run at `dynamic` fidelity: applies the `[dynamic]` changes.
+    pub fn for_dynamic(&self) -> Scene {
+        let mut s = self.clone();
+        if let Some(d) = self.dynamic_collision_distance {
+            s.collision_distance = Some(d);
+            for a in &mut s.agents {
+                if let Some(c) = a.collision.as_mut() {
+                    c.distance = d;
+                }
+            }
+        }
+        s
     }
 
     /// Number of world steps in the run.

@@ -59,7 +59,10 @@ impl RobotHardware {
         }
         let (servo, speed_commanded) = match &physical.actuator {
             ActuatorParams::Servo(s) => (ServoCurve::new(s.curve.clone()), false),
-            ActuatorParams::DcMotor(d) => (ServoCurve::new(vec![[0.0, 0.0], [d.max_shaft_speed, d.max_shaft_speed]]), true),
+            ActuatorParams::DcMotor(d) => (
+                ServoCurve::new(vec![[0.0, 0.0], [d.max_shaft_speed, d.max_shaft_speed]]),
+                true,
+            ),
         };
         let servo = servo.expect("validated curve");
         let w = &physical.wheels;

@@ -34,6 +34,16 @@ pub struct SceneFile {
     pub obstacles: Vec<ObstacleSpec>,
     /// A target location or object.
     pub target: Option<TargetSpec>,
+    /// Changes for the `dynamic` and later fidelities, where robots have a body.
+    pub dynamic: Option<DynamicSpec>,
+}
+
+/// `[dynamic]`: what a point-agent simulation needs changed once robots have a chassis.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicSpec {
+    /// Replaces `controller.collision.distance` (m).
+    pub collision_distance: Option<f64>,
 }
 
 /// `[world]`.

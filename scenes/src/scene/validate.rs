@@ -132,7 +132,11 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     ctx.positive("world.log_period", raw.world.log_period)?;
     let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
     let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
-    let shaft_override = raw.robot.max_shaft_speed.map(|w| ctx.positive("robot.max_shaft_speed", w)).transpose()?;
+    let shaft_override = raw
+        .robot
+        .max_shaft_speed
+        .map(|w| ctx.positive("robot.max_shaft_speed", w))
+        .transpose()?;
     let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
         .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
     let physics_rate = ctx.positive("world.physics_rate", raw.world.physics_rate)?;
@@ -142,9 +146,14 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             format!("must be at least {MIN_PHYSICS_RATE} Hz: coarser steps let traction push chassis into contacts"),
         ));
     }
-    let physics_every = ctx.multiple_of_step("world.physics_rate", step, 1.0 / physics_rate).map_err(|_| {
-        ctx.err("world.physics_rate", format!("the world step {step} s must be a whole number of physics steps"))
-    })?;
+    let physics_every = ctx
+        .multiple_of_step("world.physics_rate", step, 1.0 / physics_rate)
+        .map_err(|_| {
+            ctx.err(
+                "world.physics_rate",
+                format!("the world step {step} s must be a whole number of physics steps"),
+            )
+        })?;
     let arena = match raw.world.arena {
         Some(a) if !(a[2] > a[0] && a[3] > a[1]) => {
             return Err(ctx.err("world.arena", "must be [x_min, y_min, x_max, y_max] with max > min"));
@@ -272,6 +281,35 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         .as_ref()
         .map(|f| formation(ctx, f, robots.len(), collision))
         .transpose()?;
+    let dynamic_collision_distance = match raw.dynamic.as_ref().and_then(|d| d.collision_distance) {
+        Some(d) => {
+            let d = ctx.positive("dynamic.collision_distance", d)?;
+            if collision.is_none() {
+                return Err(ctx.err(
+                    "dynamic.collision_distance",
+                    "the controller has no collision task to change",
+                ));
+            }
+            // The formations must stay reachable with the larger distance too.
+            if let Some((f, _)) = &formation {
+                for (name, shape) in &f.shapes {
+                    let p = shape.positions();
+                    let closest = (0..p.len())
+                        .flat_map(|a| (a + 1..p.len()).map(move |b| (a, b)))
+                        .map(|(a, b)| (p[a] - p[b]).norm())
+                        .fold(f64::INFINITY, f64::min);
+                    if closest < d {
+                        return Err(ctx.err(
+                            "dynamic.collision_distance",
+                            format!("shape `{name}` puts robots {closest:.3} m apart, closer than {d}"),
+                        ));
+                    }
+                }
+            }
+            Some(d)
+        }
+        None => None,
+    };
     let mission = mission(
         ctx,
         raw.mission.as_ref(),
@@ -333,6 +371,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         }),
         collision_distance: collision.map(|o| o.distance),
         mission,
+        dynamic_collision_distance,
     })
 }
 
