@@ -59,12 +59,12 @@ fn config(robot: usize) -> AgentConfig {
             sensing_factor: 1.5,
         }),
         target: None,
-        formation: Some(FormationConfig {
+        formation: Some(std::sync::Arc::new(FormationConfig {
             graph: graph.clone(),
             shapes: vec![FormationShape::from_positions(&graph, &xf).unwrap()],
             mission_velocity_in_chain: true,
             leader_feedback: true,
-        }),
+        })),
         mission: MissionPlan::InitMove(InitMovePlan {
             target: [3.0, 0.0],
             gain: 0.5,

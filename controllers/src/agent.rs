@@ -97,7 +97,9 @@ pub struct Agent {
     mission: Option<MissionRunner>,
     followed: MissionBroadcast,
     last_message: AgentMessage,
-    /// Scratch: known positions by robot at this tick.
+    /// Number of robots in the group.
+    robots: usize,
+    /// Scratch (leader only): every robot's position at this tick.
     known: Vec<Option<Vec2>>,
     /// Scratch: every robot's position when all are known (leader's formation check).
     everyone: Vec<Vec2>,
@@ -120,7 +122,8 @@ impl Agent {
                 f.graph.robots(),
                 f.shapes.iter().map(|s| s.positions()[config.leader]).collect(),
             ),
-            None => (Vec::new(), config.robot.max(config.leader) + 1, Vec::new()),
+            // Without a formation the group size is unknown: every robot heard counts.
+            None => (Vec::new(), usize::MAX, Vec::new()),
         };
         let initial_state = config.mission.initial_state();
         let mission = (config.robot == config.leader).then(|| MissionRunner::new(config.mission, t0, leader_offsets));
@@ -143,8 +146,13 @@ impl Agent {
             mission,
             followed,
             last_message,
-            known: vec![None; robots],
-            everyone: Vec::with_capacity(robots),
+            known: if config.robot == config.leader && config.formation.is_some() {
+                vec![None; robots]
+            } else {
+                Vec::new()
+            },
+            robots,
+            everyone: Vec::new(),
             obstacle_tasks: Vec::with_capacity(MAX_OBSTACLE_TASKS),
             config,
         })
@@ -171,12 +179,11 @@ impl Agent {
         let estimate = self.observer.update(t, input.camera);
         let p = estimate.position();
 
-        // Where everyone is now, extrapolated from their last broadcasts.
-        let (me, leader, robots) = (self.config.robot, self.config.leader, self.known.len());
-        self.known.iter_mut().for_each(|k| *k = None);
+        // What the others broadcast; only the leader keeps everyone's position (for the
+        // mission), the others look up the few they need, so memory stays O(N) per robot.
+        let (me, leader, robots) = (self.config.robot, self.config.leader, self.robots);
         let mut heard = 0;
         for m in input.neighbours.iter().filter(|m| m.robot != me && m.robot < robots) {
-            self.known[m.robot] = Some(m.position_at(t));
             heard += 1;
             if m.robot == leader
                 && let Some(b) = m.mission
@@ -184,9 +191,24 @@ impl Agent {
                 self.followed = b;
             }
         }
-        if me < robots {
+        if !self.known.is_empty() {
+            self.known.iter_mut().for_each(|k| *k = None);
+            for m in input.neighbours.iter().filter(|m| m.robot < robots) {
+                self.known[m.robot] = Some(m.position_at(t));
+            }
             self.known[me] = Some(p);
         }
+        let others = input
+            .neighbours
+            .iter()
+            .filter(move |m| m.robot != me && m.robot < robots);
+        // Networks usually deliver one message per robot in robot order: try that slot first.
+        let position_of = |j: usize| {
+            let direct = input.neighbours.get(j).filter(|m| m.robot == j && j != me);
+            direct
+                .or_else(|| others.clone().find(|m| m.robot == j))
+                .map(|m| m.position_at(t))
+        };
 
         let command = self.mission_command(t, p, input);
         let cfg = &self.config;
@@ -199,7 +221,7 @@ impl Agent {
                 let u = if cfg.robot == cfg.leader && !f.leader_feedback {
                     Vec2::zeros()
                 } else {
-                    formation_feedback(p, links, |j| self.known.get(j).copied().flatten())
+                    formation_feedback(p, links, position_of)
                 };
                 if f.mission_velocity_in_chain {
                     (u + mv, Vec2::zeros())
@@ -235,12 +257,13 @@ impl Agent {
             self.obstacle_tasks.truncate(MAX_OBSTACLE_TASKS);
         }
         let closest = cfg.collision.and_then(|cp| {
-            self.known
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != cfg.robot)
-                .filter_map(|(j, k)| k.map(|q| (j, q, (p - q).norm())))
-                .min_by(|a, b| a.2.total_cmp(&b.2))
+            others
+                .clone()
+                .map(|m| {
+                    let q = m.position_at(t);
+                    (m.robot, q, (p - q).norm())
+                })
+                .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)))
                 .map(|(j, q, _)| (j, AvoidanceTask::with_params(p, q, &cp)))
         });
         let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
@@ -525,12 +548,12 @@ mod tests {
         let mk = |robot| AgentConfig {
             target: None,
             obstacle: None,
-            formation: Some(FormationConfig {
+            formation: Some(std::sync::Arc::new(FormationConfig {
                 graph: graph.clone(),
                 shapes: vec![shape.clone()],
                 mission_velocity_in_chain: true,
                 leader_feedback: true,
-            }),
+            })),
             mission: plan,
             ..config(robot)
         };

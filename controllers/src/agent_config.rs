@@ -7,6 +7,7 @@ use crate::nsb::AvoidanceParams;
 use crate::observer::ObserverGains;
 use crate::servo_curve::ServoCurve;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// An own go-to target (single-agent scenarios, thesis 3.6-3.7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,8 +59,8 @@ pub struct AgentConfig {
     pub collision: Option<AvoidanceParams>,
     /// Own go-to target, used when there is no formation.
     pub target: Option<TargetParams>,
-    /// Formation control.
-    pub formation: Option<FormationConfig>,
+    /// Formation control, shared by the whole group (one copy however many robots).
+    pub formation: Option<Arc<FormationConfig>>,
     /// The mission; run by the leader, followed by the others.
     pub mission: MissionPlan,
     /// The leader (0-based).

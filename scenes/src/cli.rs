@@ -27,6 +27,14 @@ pub enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
     },
+    /// Run a scene in kinematic and in dynamic fidelity and draw both in one figure.
+    FidelityCompare {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output folder [default: runs/<scene name>-fidelities].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -101,6 +109,7 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::List { dir } => list(&dir),
+        Command::FidelityCompare { scene, out } => fidelity_compare(&scene, out),
     }
 }
 
@@ -121,6 +130,43 @@ fn list(dir: &std::path::Path) -> ExitCode {
             Err(e) => println!("{:<40} INVALID: {e}", f.display()),
         }
     }
+    ExitCode::SUCCESS
+}
+
+fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
+    let scene = match Scene::load(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-fidelities", scene.name)));
+    let mut tracks = Vec::new();
+    for f in [crate::runner::Fidelity::Kinematic, crate::runner::Fidelity::Dynamic] {
+        let opts = RunOptions {
+            fidelity: f,
+            out_dir: out.join(f.name()),
+            progress: true,
+            plot: true,
+        };
+        match run_scene(&scene, &opts) {
+            Ok(r) => {
+                print_report(&r.summary);
+                tracks.push(r.tracks);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let figure = out.join("kinematic-vs-dynamic.png");
+    if let Err(e) = crate::output::fidelity_plot::draw(&figure, &scene, &tracks[0], &tracks[1]) {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    println!("wrote {} and both runs under {}", figure.display(), out.display());
     ExitCode::SUCCESS
 }
 

@@ -10,7 +10,7 @@ fn omnitwin() -> Command {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [&[][..], &["run"], &["check"], &["list"]] {
+    for sub in [&[][..], &["run"], &["check"], &["list"], &["fidelity-compare"]] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
         let text = String::from_utf8(out.stdout).unwrap();
@@ -100,4 +100,51 @@ fn list_shows_the_thesis_scenes() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert_eq!(text.lines().count(), 10, "{text}");
     assert!(!text.contains("INVALID"), "{text}");
+}
+
+#[test]
+fn dynamic_run_writes_contacts_and_wheels() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args([
+            "run",
+            "scenes/thesis/5.4-two-robot-collision-lab.toml",
+            "--fidelity",
+            "dynamic",
+            "--duration",
+            "3",
+            "--no-plot",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("dynamic fidelity") && text.contains("contacts: 0 robot-robot"),
+        "{text}"
+    );
+    let contacts = std::fs::read_to_string(dir.path().join("contacts.csv")).unwrap();
+    assert_eq!(contacts.lines().next(), Some("t,event,a,b,peak_force_n,impact_speed"));
+    let wheels = std::fs::read_to_string(dir.path().join("wheels.csv")).unwrap();
+    // 3 s at 0.01 s, both ends, two robots, three wheels.
+    assert_eq!(wheels.lines().count(), 1 + 301 * 2 * 3);
+}
+
+#[test]
+fn fidelity_compare_draws_both_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args([
+            "fidelity-compare",
+            "scenes/thesis/5.3-two-agent-collision.toml",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.path().join("kinematic-vs-dynamic.png").metadata().unwrap().len() > 10_000);
+    assert!(dir.path().join("dynamic/contacts.csv").exists() && dir.path().join("kinematic/poses.csv").exists());
 }

@@ -30,7 +30,12 @@ fn expectation(text: &str) -> Expectation {
 #[test]
 fn every_bad_scene_gives_its_documented_error() {
     let dir = repo_root().join("tests/bad_scenes");
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().map(|e| e.path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
     files.sort();
     assert!(files.len() >= 15, "the corpus is complete");
     let mut failures = Vec::new();

@@ -13,6 +13,10 @@ pub struct ServoActuator {
     gain: f64,
     command: f64,
     speed: f64,
+    /// `(command, target)` and `(dt, decay)` of the last step: commands change at the
+    /// controller's 10 Hz, the physics steps at 1 kHz.
+    target_cache: (f64, f64),
+    decay_cache: (f64, f64),
 }
 
 impl ServoActuator {
@@ -26,6 +30,8 @@ impl ServoActuator {
             gain,
             command: 0.0,
             speed: 0.0,
+            target_cache: (0.0, 0.0),
+            decay_cache: (0.0, 1.0),
         }
     }
 }
@@ -36,12 +42,18 @@ impl WheelActuator for ServoActuator {
     }
 
     fn step(&mut self, dt: f64, _load_torque: f64) -> f64 {
-        let target = self
-            .table
-            .speed(self.command, self.gain)
-            .clamp(-self.max_speed, self.max_speed);
-        // Exact solution of the first-order lag over the step, stable for any dt.
-        let a = (-dt / self.time_constant).exp();
+        if self.target_cache.0 != self.command {
+            let target = self
+                .table
+                .speed(self.command, self.gain)
+                .clamp(-self.max_speed, self.max_speed);
+            self.target_cache = (self.command, target);
+        }
+        if self.decay_cache.0 != dt {
+            // Exact solution of the first-order lag over the step, stable for any dt.
+            self.decay_cache = (dt, (-dt / self.time_constant).exp());
+        }
+        let (target, a) = (self.target_cache.1, self.decay_cache.1);
         self.speed = target + (self.speed - target) * a;
         self.speed
     }

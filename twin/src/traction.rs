@@ -12,8 +12,11 @@
 
 use crate::profile::{Floor, Wheels};
 
-/// Gauss-Seidel sweeps over the six wheel constraints.
+/// Most Gauss-Seidel sweeps over the six wheel constraints.
 const ITERATIONS: usize = 8;
+
+/// Sweeps stop once no impulse changes by more than this (N s).
+const CONVERGED: f64 = 1e-10;
 
 /// One wheel in the body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,8 +84,7 @@ pub struct WheelTraction {
     pub load_torque: f64,
 }
 
-fn rot(psi: f64, v: [f64; 2]) -> [f64; 2] {
-    let (s, c) = psi.sin_cos();
+fn rot((s, c): (f64, f64), v: [f64; 2]) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
@@ -94,22 +96,41 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 
-/// Solves the traction of the three wheels over `dt` (s), for rim speeds (m/s) and normal
-/// loads (N), wheel radius `radius` (m).
+/// A robot's wheels as the floor meets them.
+#[derive(Debug, Clone, Copy)]
+pub struct WheelSet<'a> {
+    /// The three wheels.
+    pub wheels: &'a [WheelGeometry; 3],
+    /// Normal load on each (N).
+    pub loads: [f64; 3],
+    /// Wheel radius (m).
+    pub radius: f64,
+    /// Traction parameters.
+    pub floor: &'a Floor,
+}
+
+/// Solves the traction of the three wheels over `dt` (s) for rim speeds (m/s). `warm`
+/// holds the six impulses of the previous step (drive, then axle) to start from, and
+/// receives this step's: in steady motion one sweep then suffices.
 pub fn solve(
     body: &BodyMotion,
-    wheels: &[WheelGeometry; 3],
+    set: &WheelSet,
     rim_speeds: [f64; 3],
-    loads: [f64; 3],
-    floor: &Floor,
-    radius: f64,
     dt: f64,
+    warm: &mut [f64; 6],
 ) -> [WheelTraction; 3] {
+    let WheelSet {
+        wheels,
+        loads,
+        radius,
+        floor,
+    } = *set;
     // Six constraints: drive (0..3) and axle (3..6), world frame.
     let mut rows = [([0.0; 2], [0.0; 2], 0.0f64); 6]; // (direction, offset, effective inverse mass)
+    let sc = body.psi.sin_cos();
     for (i, w) in wheels.iter().enumerate() {
-        let r = rot(body.psi, w.position);
-        for (k, dir) in [(i, rot(body.psi, w.drive)), (i + 3, rot(body.psi, w.axle))] {
+        let r = rot(sc, w.position);
+        for (k, dir) in [(i, rot(sc, w.drive)), (i + 3, rot(sc, w.axle))] {
             let arm = cross(r, dir);
             rows[k] = (dir, r, body.inv_mass + arm * arm * body.inv_inertia);
         }
@@ -120,31 +141,52 @@ pub fn solve(
     };
     let (mut v, mut wz) = (body.velocity, body.yaw_rate);
     let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
+    // Per constraint, hoisted out of the sweeps: target speed, softness gamma, 1/(A + gamma),
+    // impulse limit, and the velocity change per unit impulse.
+    let drive_gamma = 1.0 / (floor.slip_stiffness * dt);
+    let axle_gamma = 1.0 / (floor.roller_resistance.max(1e-9) * dt);
+    let consts: [(f64, f64, f64, f64, [f64; 2], f64); 6] = std::array::from_fn(|k| {
+        let (dir, r, inv_m) = rows[k];
+        let (target, gamma) = if k < 3 {
+            (rim_speeds[k], drive_gamma)
+        } else {
+            (0.0, axle_gamma)
+        };
+        let limit = floor.mu * loads[k % 3].max(0.0) * dt;
+        let dv = [dir[0] * body.inv_mass, dir[1] * body.inv_mass];
+        (
+            target,
+            gamma,
+            1.0 / (inv_m + gamma),
+            limit,
+            dv,
+            cross(r, dir) * body.inv_inertia,
+        )
+    });
     let mut lambda = [0.0f64; 6];
+    for k in 0..6 {
+        let (_, _, _, limit, dv, dw) = consts[k];
+        lambda[k] = warm[k].clamp(-limit, limit);
+        v = [v[0] + dv[0] * lambda[k], v[1] + dv[1] * lambda[k]];
+        wz += dw * lambda[k];
+    }
     for _ in 0..ITERATIONS {
+        let mut largest = 0.0f64;
         for k in 0..6 {
-            let (dir, r, inv_m) = rows[k];
-            let (target, gamma, limit) = if k < 3 {
-                (
-                    rim_speeds[k],
-                    1.0 / (floor.slip_stiffness * dt),
-                    floor.mu * loads[k].max(0.0) * dt,
-                )
-            } else {
-                (
-                    0.0,
-                    1.0 / (floor.roller_resistance.max(1e-9) * dt),
-                    floor.mu * loads[k - 3].max(0.0) * dt,
-                )
-            };
+            let (target, gamma, inv_den, limit, dv, dw) = consts[k];
             let error = target - contact_speed(v, wz, k);
-            let new = (lambda[k] + (error - gamma * lambda[k]) / (inv_m + gamma)).clamp(-limit, limit);
+            let new = (lambda[k] + (error - gamma * lambda[k]) * inv_den).clamp(-limit, limit);
             let d = new - lambda[k];
             lambda[k] = new;
-            v = [v[0] + dir[0] * d * body.inv_mass, v[1] + dir[1] * d * body.inv_mass];
-            wz += cross(r, dir) * d * body.inv_inertia;
+            v = [v[0] + dv[0] * d, v[1] + dv[1] * d];
+            wz += dw * d;
+            largest = largest.max(d.abs());
+        }
+        if largest < CONVERGED {
+            break;
         }
     }
+    *warm = lambda;
     std::array::from_fn(|i| {
         let (d, r, _) = rows[i];
         let (a, _, _) = rows[i + 3];
@@ -187,15 +229,14 @@ mod tests {
         };
         let loads = [4.9; 3];
         // A huge rim speed: every wheel saturates at mu N.
-        let t = solve(
-            &body,
-            &wheel_geometry(&p.wheels),
-            [100.0, 0.0, 0.0],
+        let wheels = wheel_geometry(&p.wheels);
+        let set = WheelSet {
+            wheels: &wheels,
             loads,
-            &p.floor,
-            0.0177,
-            0.001,
-        );
+            radius: 0.0177,
+            floor: &p.floor,
+        };
+        let t = solve(&body, &set, [100.0, 0.0, 0.0], 0.001, &mut [0.0; 6]);
         assert!(t[0].drive_force <= p.floor.mu * 4.9 + 1e-9);
         assert!(t[0].drive_force > 0.0 && t[0].load_torque > 0.0);
     }

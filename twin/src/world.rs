@@ -74,6 +74,8 @@ struct RobotBody {
     inv_mass: f64,
     inv_inertia: f64,
     traction: [WheelTraction; 3],
+    /// Last step's wheel impulses, to warm-start the traction solve.
+    warm: [f64; 6],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -163,6 +165,7 @@ impl TwinWorld {
             inv_mass: 1.0 / c.mass,
             inv_inertia: 1.0 / c.inertia,
             traction: [WheelTraction::default(); 3],
+            warm: [0.0; 6],
         });
         index
     }
@@ -243,7 +246,13 @@ impl TwinWorld {
                 inv_mass: r.inv_mass,
                 inv_inertia: r.inv_inertia,
             };
-            r.traction = traction::solve(&motion, &r.wheels, rim, r.loads, &r.floor, r.wheel_radius, dt);
+            let set = traction::WheelSet {
+                wheels: &r.wheels,
+                loads: r.loads,
+                radius: r.wheel_radius,
+                floor: &r.floor,
+            };
+            r.traction = traction::solve(&motion, &set, rim, dt, &mut r.warm);
             let rb = &mut self.physics.bodies[r.body];
             for t in &r.traction {
                 let point = centre + Vector::new(t.offset[0] as Real, t.offset[1] as Real);

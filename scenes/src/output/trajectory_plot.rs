@@ -20,7 +20,7 @@ pub struct PlotError(pub String);
 static FONT: OnceLock<Result<(), String>> = OnceLock::new();
 
 /// Registers the bundled DejaVu Sans once (no system fonts needed).
-fn ensure_font() -> Result<(), PlotError> {
+pub fn ensure_font() -> Result<(), PlotError> {
     FONT.get_or_init(|| {
         plotters::style::register_font(
             "sans-serif",

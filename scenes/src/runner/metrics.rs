@@ -35,33 +35,76 @@ fn closer(slot: &mut Option<Approach>, candidate: Approach) {
     }
 }
 
-fn measure(clock: Res<SimClock>, mut metrics: ResMut<SafetyMetrics>, robots: Query<(&RobotIndex, &TrueState)>) {
+/// Above this many robots the closest pair is searched on a grid, not over all pairs.
+const BRUTE_FORCE_ROBOTS: usize = 64;
+
+/// Grid cell (m): pairs farther apart than this are not closest approaches worth logging.
+const CELL: f64 = 1.0;
+
+fn measure(
+    clock: Res<SimClock>,
+    mut metrics: ResMut<SafetyMetrics>,
+    robots: Query<(&RobotIndex, &TrueState)>,
+    mut scratch: Local<Vec<(i64, i64, usize, Vec2)>>,
+) {
     let t = clock.time();
     let m = &mut *metrics;
-    for (i, (ia, sa)) in robots.iter().enumerate() {
-        let pa = Vec2::new(sa.0.x, sa.0.y);
-        for (ib, sb) in robots.iter().skip(i + 1) {
-            let d = (pa - Vec2::new(sb.0.x, sb.0.y)).norm();
-            closer(
-                &mut m.robots,
-                Approach {
-                    distance: d,
-                    time: t,
-                    a: ia.0.min(ib.0),
-                    b: ia.0.max(ib.0),
-                },
-            );
-        }
+    let pts = &mut *scratch;
+    pts.clear();
+    pts.extend(robots.iter().map(|(i, s)| {
+        let p = Vec2::new(s.0.x, s.0.y);
+        ((p.x / CELL).floor() as i64, (p.y / CELL).floor() as i64, i.0, p)
+    }));
+    for &(_, _, ia, pa) in pts.iter() {
         for (k, o) in m.obstacles.iter().enumerate() {
             closer(
                 &mut m.obstacle,
                 Approach {
                     distance: (pa - o).norm(),
                     time: t,
-                    a: ia.0,
+                    a: ia,
                     b: k,
                 },
             );
+        }
+    }
+    let mut pair = |a: &(i64, i64, usize, Vec2), b: &(i64, i64, usize, Vec2)| {
+        let d = (a.3 - b.3).norm();
+        closer(
+            &mut m.robots,
+            Approach {
+                distance: d,
+                time: t,
+                a: a.2.min(b.2),
+                b: a.2.max(b.2),
+            },
+        );
+    };
+    if pts.len() <= BRUTE_FORCE_ROBOTS {
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                pair(&pts[i], &pts[j]);
+            }
+        }
+        return;
+    }
+    // Sort by cell; each robot meets the robots of its own and the neighbouring cells.
+    pts.sort_unstable_by_key(|p| (p.0, p.1, p.2));
+    for i in 0..pts.len() {
+        let (cx, cy) = (pts[i].0, pts[i].1);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (cx + dx, cy + dy);
+                let start = pts.partition_point(|p| (p.0, p.1) < key);
+                for j in start..pts.len() {
+                    if (pts[j].0, pts[j].1) != key {
+                        break;
+                    }
+                    if pts[j].2 > pts[i].2 {
+                        pair(&pts[i], &pts[j]);
+                    }
+                }
+            }
         }
     }
 }

@@ -77,6 +77,8 @@ pub struct RunReport {
     pub summary: Summary,
     /// Files written.
     pub files: Vec<PathBuf>,
+    /// Each robot's path at the log period, for figures.
+    pub tracks: Vec<Vec<recorder::TrackPoint>>,
 }
 
 /// How faithfully the lab is simulated.
@@ -294,7 +296,11 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
         files.push(path);
     }
-    Ok(RunReport { summary, files })
+    Ok(RunReport {
+        summary,
+        files,
+        tracks: std::mem::take(&mut recorder.tracks),
+    })
 }
 
 /// Writes `bytes` to `path` through a temporary file, so the old file survives a failure.

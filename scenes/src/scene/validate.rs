@@ -224,6 +224,20 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         });
     }
     let footprint = profile.footprint_radius;
+    if let Some(a) = arena {
+        for (j, r) in robots.iter().enumerate() {
+            let (x, y) = (r.pose.x, r.pose.y);
+            if x - footprint < a[0] || x + footprint > a[2] || y - footprint < a[1] || y + footprint > a[3] {
+                return Err(ctx.err(
+                    &format!("robots[{}].start", j + 1),
+                    format!(
+                        "robot {} does not fit inside world.arena {a:?}; move it or enlarge the arena",
+                        j + 1
+                    ),
+                ));
+            }
+        }
+    }
     for (j, r) in robots.iter().enumerate() {
         for (i, q) in robots[..j].iter().enumerate() {
             let d = (r.pose.position() - q.pose.position()).norm();
@@ -318,6 +332,14 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         robots.len(),
     )?;
 
+    let shared_formation = formation.as_ref().map(|(sf, spec)| {
+        std::sync::Arc::new(FormationConfig {
+            graph: sf.graph.clone(),
+            shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
+            mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
+            leader_feedback: spec.leader_feedback,
+        })
+    });
     let agents = (0..robots.len())
         .map(|i| AgentConfig {
             robot: i,
@@ -334,12 +356,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             obstacle,
             collision,
             target: goto,
-            formation: formation.as_ref().map(|(sf, spec)| FormationConfig {
-                graph: sf.graph.clone(),
-                shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
-                mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
-                leader_feedback: spec.leader_feedback,
-            }),
+            formation: shared_formation.clone(),
             mission,
             leader: 0,
         })

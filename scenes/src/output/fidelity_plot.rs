@@ -1,0 +1,106 @@
+//! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
+
+use super::trajectory_plot::{PlotError, ensure_font, rgb};
+use crate::runner::recorder::TrackPoint;
+use crate::scene::Scene;
+use plotters::prelude::*;
+use std::path::Path;
+
+fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|i| i as f64 * std::f64::consts::TAU / 72.0)
+        .map(|a| (c.0 + r * a.cos(), c.1 + r * a.sin()))
+        .collect()
+}
+
+/// Draws `kinematic` paths dashed and `dynamic` paths solid, per robot colour.
+pub fn draw(
+    path: &Path,
+    scene: &Scene,
+    kinematic: &[Vec<TrackPoint>],
+    dynamic: &[Vec<TrackPoint>],
+) -> Result<(), PlotError> {
+    ensure_font()?;
+    let e = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
+    let all = kinematic.iter().chain(dynamic).flatten();
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in all {
+        (x0, x1, y0, y1) = (x0.min(p.x), x1.max(p.x), y0.min(p.y), y1.max(p.y));
+    }
+    for o in &scene.obstacles {
+        let r = scene.obstacle_distance.unwrap_or(o.radius);
+        (x0, x1, y0, y1) = (
+            x0.min(o.position.x - r),
+            x1.max(o.position.x + r),
+            y0.min(o.position.y - r),
+            y1.max(o.position.y + r),
+        );
+    }
+    let pad = 0.08 * (x1 - x0).max(y1 - y0).max(0.5);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let w = 1400u32;
+    let h = ((w as f64 - 120.0) * (y1 - y0) / (x1 - x0) + 120.0).clamp(450.0, 1300.0) as u32;
+    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{}: kinematic (dashed) vs dynamic (solid)", scene.name),
+            ("sans-serif", 26),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| e(&x))?;
+    for o in &scene.obstacles {
+        let c = (o.position.x, o.position.y);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(c, o.radius),
+                RGBColor(90, 90, 90).filled(),
+            )))
+            .map_err(|x| e(&x))?;
+        if let Some(d) = scene.obstacle_distance {
+            chart
+                .draw_series(DashedLineSeries::new(circle(c, d), 6, 5, RED.stroke_width(1)))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    for (i, (k, d)) in kinematic.iter().zip(dynamic).enumerate() {
+        let colour = rgb(scene.robots[i].colour);
+        let pts = |t: &[TrackPoint]| t.iter().step_by(2).map(|p| (p.x, p.y)).collect::<Vec<_>>();
+        chart
+            .draw_series(DashedLineSeries::new(pts(k), 8, 6, colour.stroke_width(2)))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(LineSeries::new(pts(d), colour.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(format!("robot {}", i + 1))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(3)));
+        if let (Some(a), Some(b)) = (k.last(), d.last()) {
+            chart
+                .draw_series([
+                    Circle::new((a.x, a.y), 5, colour.stroke_width(2)),
+                    Circle::new((b.x, b.y), 5, colour.filled()),
+                ])
+                .map_err(|x| e(&x))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
