@@ -131,3 +131,49 @@ fn travel_speed_against_direction_follows_the_geometry() {
     }
     eprintln!("speed against direction: worst relative deviation from the geometry {worst:.4}");
 }
+
+#[test]
+fn robotino_follows_a_body_velocity_through_its_speed_loops() {
+    let p = RobotProfile::built_in("robotino").unwrap();
+    let mut w = TwinWorld::new(0.001);
+    w.add_robot(&p, 0.0, 0.0, 0.0, [1.0; 3]);
+    // Wheel speeds for 0.2 m/s along body x (the study's inverse kinematics).
+    let omega = p
+        .wheels
+        .angles_deg
+        .map(|a| -a.to_radians().sin() * 0.2 / p.wheels.radius);
+    w.set_commands(0, omega);
+    run(&mut w, 2.0);
+    let s = w.state(0);
+    eprintln!(
+        "robotino at 0.2 m/s commanded: {:.4} m/s, heading of travel {:.2} deg",
+        s.vx.hypot(s.vy),
+        s.vy.atan2(s.vx).to_degrees()
+    );
+    assert!((s.vx - 0.2).abs() < 0.01 && s.vy.abs() < 0.01, "{s:?}");
+    let wheels = w.wheels(0);
+    assert!(
+        wheels
+            .iter()
+            .all(|x| x.actuator.voltage.abs() < 24.0 && x.actuator.current.abs() < 5.0),
+        "{wheels:?}"
+    );
+}
+
+#[test]
+fn servo_variation_is_drawn_per_servo_and_changes_the_motion() {
+    let (p, t, _) = ntnu();
+    let run_with = |gains: [f64; 3]| {
+        let mut w = TwinWorld::new(0.001);
+        w.add_robot(&p, 0.0, 0.0, 0.0, gains);
+        w.set_commands(0, commands(&p, &t, 0.0, 0.8));
+        run(&mut w, 2.0);
+        w.state(0)
+    };
+    let (nominal, uneven) = (run_with([1.0; 3]), run_with([1.1, 0.9, 1.0]));
+    assert!((nominal.psi).abs() < 1e-6, "nominal servos keep the heading");
+    assert!(
+        (uneven.x - nominal.x).hypot(uneven.y - nominal.y) > 0.005,
+        "uneven servos drift: {uneven:?}"
+    );
+}

@@ -86,6 +86,10 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
     if let Some(t) = &scene.target {
         grow(t.position.x, t.position.y, 0.1);
     }
+    if let Some(a) = scene.arena {
+        grow(a[0], a[1], 0.0);
+        grow(a[2], a[3], 0.0);
+    }
     let pad = 0.06 * (hi.0 - lo.0).max(hi.1 - lo.1).max(0.5);
     let (mut x0, mut x1, mut y0, mut y1) = (lo.0 - pad, hi.0 + pad, lo.1 - pad, hi.1 + pad);
     let (plot_w, plot_h_max) = (1300.0, 1100.0);
@@ -126,6 +130,15 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
         .draw()
         .map_err(|x| e(&x))?;
 
+    if let Some(a) = scene.arena {
+        let walls = [(a[0], a[1]), (a[2], a[1]), (a[2], a[3]), (a[0], a[3]), (a[0], a[1])];
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                walls,
+                RGBColor(60, 60, 60).stroke_width(4),
+            )))
+            .map_err(|x| e(&x))?;
+    }
     for o in &scene.obstacles {
         let c = (o.position.x, o.position.y);
         chart
