@@ -27,6 +27,23 @@ pub enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
     },
+    /// Render what the overhead camera sees during a run: PNG frames and truth.jsonl.
+    Render {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Camera calibration (JSON, OpenCV conventions) [default: the built-in lab camera].
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of frames, evenly spaced over the run, the first at t = 0.
+        #[arg(long, default_value_t = 10)]
+        frames: usize,
+        /// Fidelity of the run that moves the robots.
+        #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
+        fidelity: Fidelity,
+    },
     /// Run a scene in kinematic and in dynamic fidelity and draw both in one figure.
     FidelityCompare {
         /// The scene file (TOML).
@@ -109,6 +126,13 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::List { dir } => list(&dir),
+        Command::Render {
+            scene,
+            calib,
+            out,
+            frames,
+            fidelity,
+        } => render(&scene, calib.as_deref(), &out, frames, fidelity),
         Command::FidelityCompare { scene, out } => fidelity_compare(&scene, out),
     }
 }
@@ -131,6 +155,44 @@ fn list(dir: &std::path::Path) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+fn render(
+    path: &std::path::Path,
+    calib: Option<&std::path::Path>,
+    out: &std::path::Path,
+    frames: usize,
+    fidelity: Fidelity,
+) -> ExitCode {
+    let scene = match Scene::load(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let calib = match calib.map(omni_twin::camera_calibration::CameraCalibration::load) {
+        None => omni_twin::camera_calibration::CameraCalibration::default_lab(),
+        Some(Ok(c)) => c,
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if frames == 0 {
+        eprintln!("error: --frames must be at least 1");
+        return ExitCode::from(2);
+    }
+    match crate::camera::frame_writer::render_run(&scene, fidelity.into(), &calib, frames, out) {
+        Ok(files) => {
+            println!("wrote {} frames and truth.jsonl to {}", files.len() - 1, out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {

@@ -3,6 +3,7 @@
 //! This is the only crate that wires the robot code (`omni-controllers`) to the world
 //! (`omni-twin`), and the only one that uses bevy.
 
+pub mod camera;
 pub mod cli;
 pub mod output;
 pub mod runner;

@@ -1,9 +1,11 @@
 //! The physical world of the lab: robot profiles, actuators, traction, the rapier world,
-//! and the kinematic base. It knows nothing of the controllers: it takes actuator or
+//! the kinematic base, and the overhead camera (calibration and frame renderer). It knows nothing of the controllers: it takes actuator or
 //! velocity commands and returns states.
 
 pub mod actuator;
+pub mod camera_calibration;
 pub mod dc_motor;
+pub mod frame_renderer;
 pub mod kinematic_base;
 pub mod planar_state;
 pub mod profile;

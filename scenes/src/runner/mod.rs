@@ -231,6 +231,19 @@ pub fn run_to_end(app: &mut App, mut progress: impl FnMut(f64)) {
     }
 }
 
+/// Advances `app` until its clock reaches `tick` (or its end).
+pub fn run_until(app: &mut App, tick: u64) {
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick >= tick.min(clock.end + 1) {
+            break;
+        }
+        let n = (tick.min(clock.end + 1) - clock.tick).min(100) as u32;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.update();
+    }
+}
+
 /// Runs `scene` in `kinematic` fidelity and writes `poses.csv`, `agents.csv`,
 /// `summary.json` and (optionally) `trajectories.png` into `opts.out_dir`.
 pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
@@ -308,6 +321,14 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let partial = path.with_extension("partial");
     std::fs::write(&partial, bytes)?;
     std::fs::rename(partial, path)
+}
+
+/// The true states of all robots, in robot order.
+pub fn true_states(world: &mut World) -> Vec<PlanarState> {
+    let mut q = world.query::<(&RobotIndex, &TrueState)>();
+    let mut rows: Vec<_> = q.iter(world).map(|(i, s)| (i.0, s.0)).collect();
+    rows.sort_by_key(|r| r.0);
+    rows.into_iter().map(|r| r.1).collect()
 }
 
 /// The true positions of all robots, in robot order.

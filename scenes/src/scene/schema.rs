@@ -267,6 +267,33 @@ pub enum Colour {
     Magenta,
 }
 
+impl Colour {
+    /// The name used in files and logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Blue => "blue",
+            Self::Red => "red",
+            Self::Green => "green",
+            Self::Cyan => "cyan",
+            Self::Yellow => "yellow",
+            Self::Magenta => "magenta",
+        }
+    }
+
+    /// How the marker paper looks to the camera (RGB): saturated, hue at the tracker's
+    /// range centre (OpenCV H: red 0, yellow 30, green 60, cyan 90, blue 120, magenta 150).
+    pub fn camera_rgb(self) -> [u8; 3] {
+        match self {
+            Self::Blue => [0, 0, 230],
+            Self::Red => [230, 0, 0],
+            Self::Green => [0, 210, 0],
+            Self::Cyan => [0, 210, 210],
+            Self::Yellow => [235, 235, 0],
+            Self::Magenta => [220, 0, 220],
+        }
+    }
+}
+
 /// `[[robots]]`.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,0 +1,4 @@
+//! The overhead camera in a run: what it sees of a scene, and `omnitwin render`.
+
+pub mod frame_writer;
+pub mod view;
