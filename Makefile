@@ -6,10 +6,17 @@ SCENE ?= scenes/thesis/6-search-and-rescue.toml
 
 .PHONY: setup demo test lint ci bench
 
-# System packages. Nothing beyond the Rust toolchain is needed yet: the plots use a
-# bundled font. Later issues add OpenCV, clang and Mesa's software Vulkan here.
+# System packages: OpenCV's core, imgproc and calib3d (the tracker) and clang (the opencv
+# crate generates its bindings with libclang). Installed with apt when missing; the plots
+# use a bundled font.
+SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev clang libclang-dev
+
 setup:
 	@command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first"; exit 1; }
+	@dpkg -s $(SYSTEM_PACKAGES) >/dev/null 2>&1 || { \
+	  echo "installing $(SYSTEM_PACKAGES)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $(SYSTEM_PACKAGES) >/dev/null; }
 
 demo: setup
 	cargo run -p omni-scenes --bin omnitwin -- run $(SCENE)

@@ -44,6 +44,21 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
         fidelity: Fidelity,
     },
+    /// Track robots and objects in frames (PNG) with the OpenCV tracker; one JSON line a frame.
+    Track {
+        /// Camera calibration (JSON) [default: the built-in lab camera].
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        /// Tracker settings (JSON) [default: the built-in ranges].
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output file (JSON lines).
+        #[arg(long)]
+        out: PathBuf,
+        /// Frames (PNG).
+        #[arg(required = true)]
+        frames: Vec<PathBuf>,
+    },
     /// Run a scene in kinematic and in dynamic fidelity and draw both in one figure.
     FidelityCompare {
         /// The scene file (TOML).
@@ -126,6 +141,12 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::List { dir } => list(&dir),
+        Command::Track {
+            calib,
+            config,
+            out,
+            frames,
+        } => crate::camera::track_frames::track(calib.as_deref(), config.as_deref(), &out, &frames),
         Command::Render {
             scene,
             calib,

@@ -100,7 +100,14 @@ fn fill(pixmap: &mut Pixmap, outline: &[[f64; 2]], rgb: [u8; 3]) {
         let mut paint = Paint::default();
         paint.set_color_rgba8(rgb[0], rgb[1], rgb[2], 255);
         paint.anti_alias = true;
-        pixmap.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+        // OpenCV puts pixel (i, j)'s centre at (i, j); tiny-skia at (i + 0.5, j + 0.5).
+        pixmap.fill_path(
+            &path,
+            &paint,
+            FillRule::Winding,
+            Transform::from_translate(0.5, 0.5),
+            None,
+        );
     }
 }
 

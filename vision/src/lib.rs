@@ -1,1 +1,14 @@
-//! The lab PC tracker: OpenCV pipeline from overhead frames to robot poses (arrives with the camera issue).
+//! The lab PC's tracker: the thesis' OpenCV pipeline (2.3) from an overhead colour frame to
+//! robot poses and object positions. It knows nothing of the twin: it takes an image buffer
+//! and a calibration, so it runs on real camera frames as well as rendered ones.
+
+pub mod calibration;
+pub mod colour_range;
+pub mod detections;
+pub mod tracker;
+pub mod tracker_config;
+
+pub use calibration::Calibration;
+pub use detections::{Detections, ObjectDetection, RobotDetection};
+pub use tracker::{PixelFormat, TrackError, Tracker};
+pub use tracker_config::TrackerConfig;

@@ -1,4 +1,5 @@
 //! The overhead camera in a run: what it sees of a scene, and `omnitwin render`.
 
 pub mod frame_writer;
+pub mod track_frames;
 pub mod view;

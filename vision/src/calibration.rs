@@ -1,0 +1,114 @@
+//! The camera calibration as the tracker reads it (the JSON the twin's renderer uses, in
+//! OpenCV conventions), and pixel-to-world on a horizontal plane.
+
+use opencv::core::{Mat, Point2f, Vector};
+use serde::Deserialize;
+
+/// Calibration: `image_size`, `camera_matrix`, `dist_coeffs` (k1 k2 p1 p2 k3), `rvec`,
+/// `tvec` (world to camera; world z up from the floor).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Calibration {
+    /// `[width, height]` (px).
+    pub image_size: [u32; 2],
+    /// Intrinsics (px).
+    pub camera_matrix: [[f64; 3]; 3],
+    /// Distortion.
+    pub dist_coeffs: [f64; 5],
+    /// Rodrigues rotation, world to camera (rad).
+    pub rvec: [f64; 3],
+    /// Translation, world to camera (m).
+    pub tvec: [f64; 3],
+}
+
+/// Why a calibration could not be read.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct CalibrationError {
+    /// The file.
+    pub file: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Calibration {
+    /// Reads a calibration JSON file.
+    pub fn load(path: &std::path::Path) -> Result<Self, CalibrationError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CalibrationError {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        let c: Self = serde_json::from_str(&text).map_err(|e| CalibrationError {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        if c.camera_matrix[0][0] <= 0.0 || c.camera_matrix[1][1] <= 0.0 {
+            return Err(CalibrationError {
+                file,
+                message: "camera_matrix: fx and fy must be positive".into(),
+            });
+        }
+        Ok(c)
+    }
+
+    fn rotation(&self) -> [[f64; 3]; 3] {
+        let [x, y, z] = self.rvec;
+        let th = (x * x + y * y + z * z).sqrt();
+        if th < 1e-12 {
+            return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        }
+        let (kx, ky, kz) = (x / th, y / th, z / th);
+        let (s, c) = th.sin_cos();
+        let v = 1.0 - c;
+        [
+            [c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s],
+            [ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s],
+            [kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v],
+        ]
+    }
+
+    /// Maps pixels to the world plane `z = height` (m): undistort (OpenCV), then intersect
+    /// the viewing ray with the plane. Robots are tall: their markers must be mapped on the
+    /// marker's plane, not the floor.
+    pub fn pixels_to_plane(&self, pixels: &[[f64; 2]], height: f64) -> opencv::Result<Vec<Option<[f64; 2]>>> {
+        if pixels.is_empty() {
+            return Ok(Vec::new());
+        }
+        let src: Vector<Point2f> = pixels.iter().map(|p| Point2f::new(p[0] as f32, p[1] as f32)).collect();
+        let k = Mat::from_slice_2d(&self.camera_matrix)?;
+        let d = Mat::from_slice(&self.dist_coeffs)?;
+        let mut normalised: Vector<Point2f> = Vector::new();
+        opencv::calib3d::undistort_points(
+            &src,
+            &mut normalised,
+            &k,
+            &d,
+            &opencv::core::no_array(),
+            &opencv::core::no_array(),
+        )?;
+        let r = self.rotation();
+        let t = self.tvec;
+        // Camera centre in the world: C = -R^T t.
+        let c = [
+            -(r[0][0] * t[0] + r[1][0] * t[1] + r[2][0] * t[2]),
+            -(r[0][1] * t[0] + r[1][1] * t[1] + r[2][1] * t[2]),
+            -(r[0][2] * t[0] + r[1][2] * t[1] + r[2][2] * t[2]),
+        ];
+        Ok(normalised
+            .iter()
+            .map(|n| {
+                let dc = [n.x as f64, n.y as f64, 1.0];
+                let dw = [
+                    r[0][0] * dc[0] + r[1][0] * dc[1] + r[2][0] * dc[2],
+                    r[0][1] * dc[0] + r[1][1] * dc[1] + r[2][1] * dc[2],
+                    r[0][2] * dc[0] + r[1][2] * dc[1] + r[2][2] * dc[2],
+                ];
+                if dw[2].abs() < 1e-12 {
+                    return None;
+                }
+                let s = (height - c[2]) / dw[2];
+                (s > 0.0).then(|| [c[0] + s * dw[0], c[1] + s * dw[1]])
+            })
+            .collect())
+    }
+}

@@ -1,0 +1,48 @@
+//! What the tracker reports for one frame.
+
+use serde::Serialize;
+
+/// A robot: its centre marker with a heading marker associated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotDetection {
+    /// Centre marker colour.
+    pub colour: String,
+    /// World position on the marker plane (m).
+    pub x: f64,
+    /// World position (m).
+    pub y: f64,
+    /// Heading (rad): atan2 from the centre to the heading marker, in the world frame.
+    pub psi: f64,
+    /// Centre marker pixel (px).
+    pub u: f64,
+    /// Centre marker pixel (px).
+    pub v: f64,
+}
+
+/// A blob that is not a robot: an obstacle, a target, or an unmatched marker.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectDetection {
+    /// Colour.
+    pub colour: String,
+    /// World position on the object plane (m).
+    pub x: f64,
+    /// World position (m).
+    pub y: f64,
+    /// Pixel (px).
+    pub u: f64,
+    /// Pixel (px).
+    pub v: f64,
+    /// Area (px).
+    pub area_px: f64,
+    /// Why it is not a robot: `object`, `no heading marker`, `heading marker without a centre`.
+    pub kind: String,
+}
+
+/// One frame's detections.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Detections {
+    /// Robots.
+    pub robots: Vec<RobotDetection>,
+    /// Everything else that was seen.
+    pub objects: Vec<ObjectDetection>,
+}

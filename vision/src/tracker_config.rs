@@ -1,0 +1,44 @@
+//! Tracker settings: colour ranges, which colours are robots, plane heights, blob filters.
+
+use crate::colour_range::ColourRange;
+use serde::{Deserialize, Serialize};
+
+/// Tracker settings (JSON); every field has a default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackerConfig {
+    /// HSV ranges of the marker colours.
+    pub colours: Vec<ColourRange>,
+    /// Colour of every robot's heading marker.
+    pub heading_colour: String,
+    /// Centre-marker colours that are robots; other colours are objects.
+    pub robot_colours: Vec<String>,
+    /// Height of the robots' marker plane (m).
+    pub robot_height: f64,
+    /// Height of objects' tops (m).
+    pub object_height: f64,
+    /// Erosion iterations (3x3) against speckle noise.
+    pub erode_iterations: i32,
+    /// Blobs smaller than this are noise (px).
+    pub min_area_px: f64,
+    /// Blobs larger than this are not markers (px).
+    pub max_area_px: f64,
+    /// A heading marker belongs to a centre marker at most this far away (m).
+    pub max_heading_distance: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        Self {
+            colours: ColourRange::defaults(),
+            heading_colour: "yellow".into(),
+            robot_colours: vec!["green".into(), "magenta".into(), "blue".into(), "cyan".into()],
+            robot_height: 0.12,
+            object_height: 0.1,
+            erode_iterations: 1,
+            min_area_px: 12.0,
+            max_area_px: 40_000.0,
+            max_heading_distance: 0.15,
+        }
+    }
+}
