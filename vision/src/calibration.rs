@@ -2,6 +2,7 @@
 //! OpenCV conventions), and pixel-to-world on a horizontal plane.
 
 use opencv::core::{Mat, Point2f, Vector};
+use opencv::prelude::*;
 use serde::Deserialize;
 
 /// Calibration: `image_size`, `camera_matrix`, `dist_coeffs` (k1 k2 p1 p2 k3), `rvec`,
@@ -51,20 +52,18 @@ impl Calibration {
         Ok(c)
     }
 
-    fn rotation(&self) -> [[f64; 3]; 3] {
-        let [x, y, z] = self.rvec;
-        let th = (x * x + y * y + z * z).sqrt();
-        if th < 1e-12 {
-            return [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    /// The world-to-camera rotation, from `rvec` by OpenCV's Rodrigues.
+    fn rotation(&self) -> opencv::Result<[[f64; 3]; 3]> {
+        let rvec = Mat::from_slice(&self.rvec)?;
+        let mut r = Mat::default();
+        opencv::calib3d::rodrigues(&rvec, &mut r, &mut opencv::core::no_array())?;
+        let mut out = [[0.0; 3]; 3];
+        for (i, row) in out.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = *r.at_2d::<f64>(i as i32, j as i32)?;
+            }
         }
-        let (kx, ky, kz) = (x / th, y / th, z / th);
-        let (s, c) = th.sin_cos();
-        let v = 1.0 - c;
-        [
-            [c + kx * kx * v, kx * ky * v - kz * s, kx * kz * v + ky * s],
-            [ky * kx * v + kz * s, c + ky * ky * v, ky * kz * v - kx * s],
-            [kz * kx * v - ky * s, kz * ky * v + kx * s, c + kz * kz * v],
-        ]
+        Ok(out)
     }
 
     /// Maps pixels to the world plane `z = height` (m): undistort (OpenCV), then intersect
@@ -86,7 +85,7 @@ impl Calibration {
             &opencv::core::no_array(),
             &opencv::core::no_array(),
         )?;
-        let r = self.rotation();
+        let r = self.rotation()?;
         let t = self.tvec;
         // Camera centre in the world: C = -R^T t.
         let c = [

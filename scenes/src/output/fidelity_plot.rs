@@ -1,17 +1,10 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
-use super::trajectory_plot::{PlotError, ensure_font, rgb};
+use super::trajectory_plot::{PlotError, circle, ensure_font, rgb};
 use crate::runner::recorder::TrackPoint;
 use crate::scene::Scene;
 use plotters::prelude::*;
 use std::path::Path;
-
-fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
-    (0..=72)
-        .map(|i| i as f64 * std::f64::consts::TAU / 72.0)
-        .map(|a| (c.0 + r * a.cos(), c.1 + r * a.sin()))
-        .collect()
-}
 
 /// Draws `kinematic` paths dashed and `dynamic` paths solid, per robot colour.
 pub fn draw(

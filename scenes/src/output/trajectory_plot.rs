@@ -45,7 +45,8 @@ pub fn rgb(c: Colour) -> RGBColor {
     }
 }
 
-fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+/// A closed polygon approximating the circle of radius `r` (m) around `c`.
+pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
     (0..=72)
         .map(|i| i as f64 * std::f64::consts::TAU / 72.0)
         .map(|a| (c.0 + r * a.cos(), c.1 + r * a.sin()))
