@@ -59,6 +59,15 @@ impl RunArtifacts {
         rows.iter().map(|r| [r.x, r.y]).collect()
     }
 
+    /// Mission state names from `summary.json`, in the order entered.
+    pub fn mission_states(&self) -> Vec<String> {
+        let states = self.summary["mission_states"].as_array().expect("mission_states");
+        states
+            .iter()
+            .map(|e| e["state"].as_str().expect("state name").to_string())
+            .collect()
+    }
+
     /// The last time in `poses.csv`.
     pub fn last_time(&self) -> f64 {
         self.poses.last().map_or(0.0, |r| r.t)

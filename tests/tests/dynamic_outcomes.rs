@@ -37,15 +37,6 @@ fn check(stem: &str) -> RunArtifacts {
     run
 }
 
-fn states(run: &RunArtifacts) -> Vec<String> {
-    run.summary["mission_states"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e["state"].as_str().unwrap().to_string())
-        .collect()
-}
-
 #[test]
 fn dynamic_3_6() {
     check("3.6-single-agent-obstacle");
@@ -83,18 +74,24 @@ fn dynamic_5_4() {
 
 #[test]
 fn dynamic_5_7() {
-    assert_eq!(states(&check("5.7-four-agents-obstacles-mission")), ["init", "move"]);
+    assert_eq!(
+        check("5.7-four-agents-obstacles-mission").mission_states(),
+        ["init", "move"]
+    );
 }
 
 #[test]
 fn dynamic_5_8() {
-    assert_eq!(states(&check("5.8-two-robots-obstacle-target-lab")), ["init", "move"]);
+    assert_eq!(
+        check("5.8-two-robots-obstacle-target-lab").mission_states(),
+        ["init", "move"]
+    );
 }
 
 #[test]
 fn dynamic_6() {
     assert_eq!(
-        states(&check("6-search-and-rescue")),
+        check("6-search-and-rescue").mission_states(),
         ["init", "move", "init-search", "search", "enclose"]
     );
 }

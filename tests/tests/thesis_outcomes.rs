@@ -70,19 +70,10 @@ fn check(stem: &str) -> RunArtifacts {
     run
 }
 
-fn states(run: &RunArtifacts) -> Vec<String> {
-    run.summary["mission_states"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e["state"].as_str().unwrap().to_string())
-        .collect()
-}
-
 #[test]
 fn single_agent_obstacle_3_6() {
     let run = check("3.6-single-agent-obstacle");
-    assert_eq!(states(&run), ["run"]);
+    assert_eq!(run.mission_states(), ["run"]);
 }
 
 #[test]
@@ -123,19 +114,22 @@ fn two_robot_collision_lab_5_4() {
 #[test]
 fn four_agents_obstacles_mission_5_7() {
     let run = check("5.7-four-agents-obstacles-mission");
-    assert_eq!(states(&run), ["init", "move"]);
+    assert_eq!(run.mission_states(), ["init", "move"]);
 }
 
 #[test]
 fn two_robots_obstacle_target_lab_5_8() {
     let run = check("5.8-two-robots-obstacle-target-lab");
-    assert_eq!(states(&run), ["init", "move"]);
+    assert_eq!(run.mission_states(), ["init", "move"]);
 }
 
 #[test]
 fn search_and_rescue_6() {
     let run = check("6-search-and-rescue");
-    assert_eq!(states(&run), ["init", "move", "init-search", "search", "enclose"]);
+    assert_eq!(
+        run.mission_states(),
+        ["init", "move", "init-search", "search", "enclose"]
+    );
     let times: Vec<f64> = run.summary["mission_states"]
         .as_array()
         .unwrap()
