@@ -206,7 +206,11 @@ impl Tracker {
         let mut out = Detections::default();
         for (name, list) in blobs.iter().filter(|(n, _)| *n != cfg.heading_colour) {
             let is_robot = cfg.robot_colours.contains(name);
-            let height = if is_robot { cfg.robot_height } else { cfg.object_height };
+            let height = if is_robot {
+                cfg.robot_height
+            } else {
+                cfg.object_heights.get(name).copied().unwrap_or(cfg.object_height)
+            };
             for (b, w) in list.iter().zip(world(list, height)?) {
                 let Some(w) = w else { continue };
                 let nearest = heading_world

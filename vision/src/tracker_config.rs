@@ -2,6 +2,7 @@
 
 use crate::colour_range::ColourRange;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Tracker settings (JSON); every field has a default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -15,8 +16,10 @@ pub struct TrackerConfig {
     pub robot_colours: Vec<String>,
     /// Height of the robots' marker plane (m).
     pub robot_height: f64,
-    /// Height of objects' tops (m).
+    /// Height of objects' tops (m), unless `object_heights` names the colour.
     pub object_height: f64,
+    /// Plane height per object colour (m), e.g. a target disc on the floor: `{"blue": 0.0}`.
+    pub object_heights: BTreeMap<String, f64>,
     /// Erosion iterations (3x3) against speckle noise.
     pub erode_iterations: i32,
     /// Blobs smaller than this are noise (px).
@@ -35,6 +38,7 @@ impl Default for TrackerConfig {
             robot_colours: vec!["green".into(), "magenta".into(), "blue".into(), "cyan".into()],
             robot_height: 0.12,
             object_height: 0.1,
+            object_heights: BTreeMap::new(),
             erode_iterations: 1,
             min_area_px: 12.0,
             max_area_px: 40_000.0,
