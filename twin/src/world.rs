@@ -84,6 +84,24 @@ struct Touch {
     impact: f64,
 }
 
+impl Touch {
+    /// This contact between `key`'s parties as an event at `time`.
+    fn event(&self, key: (Party, Party), phase: ContactPhase, time: f64) -> ContactEvent {
+        ContactEvent {
+            time,
+            phase,
+            a: key.0,
+            b: key.1,
+            peak_force_n: self.peak,
+            impact_speed: self.impact,
+        }
+    }
+}
+
+/// Restitution and friction of obstacles and walls.
+const STATIC_RESTITUTION: Real = 0.1;
+const STATIC_FRICTION: Real = 0.5;
+
 /// The physical world of a `dynamic` run.
 pub struct TwinWorld {
     physics: PhysicsWorld,
@@ -176,15 +194,11 @@ impl TwinWorld {
             .physics
             .bodies
             .insert(RigidBodyBuilder::fixed().translation(Vector::new(x as Real, y as Real)));
-        let col = ColliderBuilder::ball(radius as Real)
-            .restitution(0.1)
-            .friction(0.5)
-            .build();
-        let handle = self
-            .physics
-            .colliders
-            .insert_with_parent(col, body, &mut self.physics.bodies);
-        self.parties.insert(handle, Party::Obstacle(self.obstacles));
+        self.add_static(
+            ColliderBuilder::ball(radius as Real),
+            body,
+            Party::Obstacle(self.obstacles),
+        );
         self.obstacles += 1;
         self.obstacles - 1
     }
@@ -201,17 +215,19 @@ impl TwinWorld {
             (max[0] + t / 2.0, cy, t / 2.0, hy),
             (min[0] - t / 2.0, cy, t / 2.0, hy),
         ] {
-            let col = ColliderBuilder::cuboid(w as Real, h as Real)
-                .translation(Vector::new(x as Real, y as Real))
-                .restitution(0.1)
-                .friction(0.5)
-                .build();
-            let handle = self
-                .physics
-                .colliders
-                .insert_with_parent(col, body, &mut self.physics.bodies);
-            self.parties.insert(handle, Party::Wall);
+            let col = ColliderBuilder::cuboid(w as Real, h as Real).translation(Vector::new(x as Real, y as Real));
+            self.add_static(col, body, Party::Wall);
         }
+    }
+
+    /// Attaches a static collider to `body` and remembers whom it stands for.
+    fn add_static(&mut self, col: ColliderBuilder, body: RigidBodyHandle, party: Party) {
+        let col = col.restitution(STATIC_RESTITUTION).friction(STATIC_FRICTION).build();
+        let handle = self
+            .physics
+            .colliders
+            .insert_with_parent(col, body, &mut self.physics.bodies);
+        self.parties.insert(handle, party);
     }
 
     /// Sets the three wheel commands of `robot` (servo table units, or wheel rad/s).
@@ -295,14 +311,7 @@ impl TwinWorld {
         let ended: Vec<(Party, Party)> = self.touching.keys().filter(|k| !now.contains_key(k)).copied().collect();
         for key in ended {
             let t = self.touching.remove(&key).expect("present");
-            self.events.push(ContactEvent {
-                time,
-                phase: ContactPhase::Ended,
-                a: key.0,
-                b: key.1,
-                peak_force_n: t.peak,
-                impact_speed: t.impact,
-            });
+            self.events.push(t.event(key, ContactPhase::Ended, time));
         }
         for (key, force) in now {
             match self.touching.get_mut(&key) {
@@ -317,15 +326,9 @@ impl TwinWorld {
                     };
                     let (va, vb) = (speed(key.0), speed(key.1));
                     let impact = (va[0] - vb[0]).hypot(va[1] - vb[1]);
-                    self.touching.insert(key, Touch { peak: force, impact });
-                    self.events.push(ContactEvent {
-                        time,
-                        phase: ContactPhase::Started,
-                        a: key.0,
-                        b: key.1,
-                        peak_force_n: force,
-                        impact_speed: impact,
-                    });
+                    let touch = Touch { peak: force, impact };
+                    self.touching.insert(key, touch);
+                    self.events.push(touch.event(key, ContactPhase::Started, time));
                 }
             }
         }
@@ -336,14 +339,7 @@ impl TwinWorld {
     pub fn open_contacts(&self) -> Vec<ContactEvent> {
         self.touching
             .iter()
-            .map(|(k, t)| ContactEvent {
-                time: self.time(),
-                phase: ContactPhase::Ended,
-                a: k.0,
-                b: k.1,
-                peak_force_n: t.peak,
-                impact_speed: t.impact,
-            })
+            .map(|(k, t)| t.event(*k, ContactPhase::Ended, self.time()))
             .collect()
     }
 
