@@ -33,3 +33,4 @@ ci: lint test demo
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run
 	cargo bench --bench dynamic_scale
+	cargo bench --bench vision_pipeline

@@ -43,6 +43,32 @@ pub enum Command {
         /// Fidelity of the run that moves the robots.
         #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
         fidelity: Fidelity,
+        /// Camera degradations: a preset (clean, lab, dim, bright, warm, glare, defocus,
+        /// motion, noisy, jpeg, dropped, latency) or a TOML file of `Degradations`.
+        #[arg(long, default_value = "clean")]
+        degrade: String,
+    },
+    /// Render random placements through a degraded camera, track them, and print the error
+    /// statistics against ground truth per preset; writes error maps and vision_check.json.
+    VisionCheck {
+        /// Camera calibration (JSON) [default: the built-in lab camera].
+        #[arg(long)]
+        calib: Option<PathBuf>,
+        /// Tracker settings (JSON) [default: the built-in ranges].
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Placements per preset.
+        #[arg(long, default_value_t = 300)]
+        frames: usize,
+        /// Presets or TOML files, comma-separated, or `all`.
+        #[arg(long, default_value = "all")]
+        degrade: String,
+        /// Seed of the placements and the degradations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder.
+        #[arg(long, default_value = "runs/vision-check")]
+        out: PathBuf,
     },
     /// Track robots and objects in frames (PNG) with the OpenCV tracker; one JSON line a frame.
     Track {
@@ -153,7 +179,23 @@ pub fn main() -> ExitCode {
             out,
             frames,
             fidelity,
-        } => render(&scene, calib.as_deref(), &out, frames, fidelity),
+            degrade,
+        } => render(&scene, calib.as_deref(), &out, frames, fidelity, &degrade),
+        Command::VisionCheck {
+            calib,
+            config,
+            frames,
+            degrade,
+            seed,
+            out,
+        } => crate::camera::vision_check_command::vision_check(&crate::camera::vision_check_command::VisionCheckArgs {
+            calib: calib.as_deref(),
+            config: config.as_deref(),
+            frames,
+            degrade: &degrade,
+            seed,
+            out: &out,
+        }),
         Command::FidelityCompare { scene, out } => fidelity_compare(&scene, out),
     }
 }
@@ -184,6 +226,7 @@ fn render(
     out: &std::path::Path,
     frames: usize,
     fidelity: Fidelity,
+    degrade: &str,
 ) -> ExitCode {
     let scene = match Scene::load(path) {
         Ok(s) => s,
@@ -204,9 +247,21 @@ fn render(
         eprintln!("error: --frames must be at least 1");
         return ExitCode::from(2);
     }
-    match crate::camera::frame_writer::render_run(&scene, fidelity.into(), &calib, frames, out) {
+    let degradations = match omni_twin::degradation::Degradations::named_or_file(degrade) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: --degrade: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match crate::camera::frame_writer::render_run(&scene, fidelity.into(), &calib, &degradations, frames, out) {
         Ok(files) => {
-            println!("wrote {} frames and truth.jsonl to {}", files.len() - 1, out.display());
+            println!(
+                "wrote {} frames ({} dropped) and truth.jsonl to {}",
+                files.len() - 1,
+                frames + 1 - files.len(),
+                out.display()
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -10,7 +10,16 @@ fn omnitwin() -> Command {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in [&[][..], &["run"], &["check"], &["list"], &["fidelity-compare"]] {
+    for sub in [
+        &[][..],
+        &["run"],
+        &["check"],
+        &["list"],
+        &["fidelity-compare"],
+        &["render"],
+        &["track"],
+        &["vision-check"],
+    ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
         let text = String::from_utf8(out.stdout).unwrap();
@@ -147,4 +156,128 @@ fn fidelity_compare_draws_both_runs() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(dir.path().join("kinematic-vs-dynamic.png").metadata().unwrap().len() > 10_000);
     assert!(dir.path().join("dynamic/contacts.csv").exists() && dir.path().join("kinematic/poses.csv").exists());
+}
+
+#[test]
+fn degraded_render_then_track_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    let out = omnitwin()
+        .args([
+            "render",
+            "scenes/thesis/4.7-four-robot-square-lab.toml",
+            "--frames",
+            "12",
+            "--degrade",
+            "dropped",
+        ])
+        .arg("--out")
+        .arg(&frames)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let truth = std::fs::read_to_string(frames.join("truth.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = truth.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 12, "one truth line per exposure");
+    let dropped = lines.iter().filter(|l| l["dropped"] == true).count();
+    assert!(dropped > 0 && dropped < 12, "20 % of 12 frames dropped, got {dropped}");
+    let mut pngs: Vec<_> = std::fs::read_dir(&frames)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    pngs.sort();
+    assert_eq!(pngs.len(), 12 - dropped);
+    // The scene's red robot is an object to the default tracker; name it a robot colour.
+    let config = dir.path().join("tracker.json");
+    std::fs::write(&config, r#"{"robot_colours": ["green", "magenta", "blue", "red"]}"#).unwrap();
+    let detections = dir.path().join("detections.jsonl");
+    let out = omnitwin()
+        .arg("track")
+        .arg("--config")
+        .arg(&config)
+        .arg("--out")
+        .arg(&detections)
+        .args(&pngs)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&detections).unwrap();
+    let first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let shown = lines.iter().find(|l| l["frame"] == first["frame"]).unwrap();
+    assert!(shown["delivered_at"].is_number(), "{shown}");
+    let robots = first["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 4, "{first}");
+    for key in ["colour", "x", "y", "psi", "u", "v"] {
+        assert!(robots[0].get(key).is_some(), "robot field {key}: {first}");
+    }
+    let t0 = &shown["robots"];
+    let green = t0.as_array().unwrap().iter().find(|r| r["colour"] == "green").unwrap();
+    let seen = robots.iter().find(|r| r["colour"] == "green").unwrap();
+    let err = (seen["x"].as_f64().unwrap() - green["x"].as_f64().unwrap())
+        .hypot(seen["y"].as_f64().unwrap() - green["y"].as_f64().unwrap());
+    assert!(err < 0.004, "green robot tracked {err} m from the truth");
+}
+
+#[test]
+fn vision_check_prints_the_table_and_writes_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args(["vision-check", "--frames", "20", "--degrade", "lab,noisy"])
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        stdout.contains("position mm med/p95/max") && stdout.contains("noisy"),
+        "{stdout}"
+    );
+    for f in ["vision_check.json", "error_map_lab.png", "error_map_noisy.png"] {
+        assert!(dir.path().join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+    let reports: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("vision_check.json")).unwrap()).unwrap();
+    assert_eq!(reports[0]["preset"], "lab");
+    assert_eq!(reports[0]["detection_rate"], 1.0);
+}
+
+#[test]
+fn bad_degradations_are_refused_with_the_field_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args([
+            "render",
+            "scenes/thesis/4.7-four-robot-square-lab.toml",
+            "--degrade",
+            "foggy",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("f"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("foggy") && err.contains("lab") && err.contains("glare"),
+        "{err}"
+    );
+    assert!(!dir.path().join("f").exists(), "nothing written on bad input");
+    let file = dir.path().join("cam.toml");
+    std::fs::write(&file, "noise_sigma = 3.0\njpeg_quality = 0\n").unwrap();
+    let out = omnitwin()
+        .args(["vision-check", "--frames", "2", "--degrade"])
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path().join("v"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cam.toml") && err.contains("jpeg_quality") && err.contains("1..=100"),
+        "{err}"
+    );
 }

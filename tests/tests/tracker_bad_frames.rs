@@ -1,4 +1,5 @@
-//! Frames the tracker must survive, each with its documented result (never a panic):
+//! Frames the tracker must survive, each with its documented result (never a panic), the
+//! same from the reference and the fast tracker:
 //! - empty buffer or zero size: `TrackError::Empty`;
 //! - a buffer that is not width x height x 3 (wrong size or channel count): `BufferSize`;
 //! - a frame of another size than the calibration: `WrongSize`;
@@ -7,14 +8,36 @@
 //! - two robots of the same colour: both reported, each with its own heading marker;
 //! - a marker cut by the image border: what is visible is reported, nothing panics.
 
+use omni_scenes::camera::vision_check::difference;
 use omni_scenes::scene::Colour;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::frame_renderer::{FrameScene, RobotMarkers, render};
-use omni_vision::{Calibration, PixelFormat, TrackError, Tracker, TrackerConfig};
+use omni_vision::{Calibration, Detections, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};
+use std::sync::{Mutex, OnceLock};
 
-fn tracker() -> Tracker {
-    let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
-    Tracker::new(cal, TrackerConfig::default())
+/// The reference and the fast tracker; every frame goes through both, which must agree.
+struct Both(&'static Mutex<FastTracker>);
+
+impl Both {
+    fn track(&self, pixels: &[u8], w: u32, h: u32, format: PixelFormat) -> Result<Detections, TrackError> {
+        let mut fast = self.0.lock().unwrap();
+        let reference = fast.reference().track(pixels, w, h, format);
+        let quick = fast.track(pixels, w, h, format);
+        match (&reference, &quick) {
+            (Ok(a), Ok(b)) => assert!(difference(a, b) <= 0.1, "fast {b:?} vs reference {a:?}"),
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            _ => panic!("fast {quick:?} vs reference {reference:?}"),
+        }
+        reference
+    }
+}
+
+fn tracker() -> Both {
+    static FAST: OnceLock<Mutex<FastTracker>> = OnceLock::new();
+    Both(FAST.get_or_init(|| {
+        let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+        Mutex::new(FastTracker::new(cal, TrackerConfig::default()).unwrap())
+    }))
 }
 
 fn robot(x: f64, y: f64, colour: Colour) -> RobotMarkers {
@@ -27,6 +50,7 @@ fn robot(x: f64, y: f64, colour: Colour) -> RobotMarkers {
         heading_offset: 0.08,
         heading_diameter: 0.04,
         heading_colour: Colour::Yellow.camera_rgb(),
+        velocity: [0.0; 3],
     }
 }
 

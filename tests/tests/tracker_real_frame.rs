@@ -1,7 +1,8 @@
 //! A frame not made by our renderer: drawn with OpenCV's own calls (`projectPoints`,
 //! `fillPoly`, `circle`) in BGR, with Gaussian sensor noise (`randn`), then tracked.
 
-use omni_vision::{Calibration, PixelFormat, Tracker, TrackerConfig};
+use omni_scenes::camera::vision_check::difference;
+use omni_vision::{Calibration, FastTracker, PixelFormat, TrackerConfig};
 use opencv::core::{self, Mat, Point, Point2d, Point3d, Scalar, Vector};
 use opencv::prelude::*;
 use opencv::{calib3d, imgproc};
@@ -54,9 +55,11 @@ fn markers_drawn_by_opencv_with_noise_are_found_where_drawn() {
     let mut bgr = Mat::default();
     noisy.convert_to(&mut bgr, core::CV_8UC3, 1.0, 0.0).unwrap();
 
-    let tracker = Tracker::new(cal, TrackerConfig::default());
+    let mut fast = FastTracker::new(cal, TrackerConfig::default()).unwrap();
     let bytes = bgr.data_bytes().unwrap();
-    let d = tracker.track(bytes, 640, 480, PixelFormat::Bgr8).unwrap();
+    let d = fast.reference().track(bytes, 640, 480, PixelFormat::Bgr8).unwrap();
+    let quick = fast.track(bytes, 640, 480, PixelFormat::Bgr8).unwrap();
+    assert!(difference(&d, &quick) <= 0.1, "fast {quick:?} vs reference {d:?}");
     assert_eq!(d.robots.len(), 1, "{d:?}");
     let r = &d.robots[0];
     let err = (r.x - x).hypot(r.y - y);

@@ -34,6 +34,8 @@ pub struct RobotMarkers {
     pub heading_diameter: f64,
     /// Heading disc colour (RGB).
     pub heading_colour: [u8; 3],
+    /// World velocity `[vx, vy, omega]` (m/s, m/s, rad/s), for motion blur.
+    pub velocity: [f64; 3],
 }
 
 /// A coloured disc: an obstacle or a target.
@@ -111,10 +113,8 @@ fn fill(pixmap: &mut Pixmap, outline: &[[f64; 2]], rgb: [u8; 3]) {
     }
 }
 
-/// Renders `scene` as the camera of `calib` sees it (no degradations).
-pub fn render(calib: &CameraCalibration, scene: &FrameScene) -> RenderedFrame {
-    let [w, h] = calib.image_size;
-    let mut pixmap = Pixmap::new(w, h).expect("validated image size");
+/// Draws every marker with robots moved `dt` seconds along their velocity.
+fn draw(pixmap: &mut Pixmap, calib: &CameraCalibration, scene: &FrameScene, dt: f64) {
     pixmap.fill(tiny_skia::Color::from_rgba8(
         FLOOR_RGB[0],
         FLOOR_RGB[1],
@@ -125,30 +125,13 @@ pub fn render(calib: &CameraCalibration, scene: &FrameScene) -> RenderedFrame {
     let project = |pts: &mut dyn Iterator<Item = [f64; 3]>| -> Option<Vec<[f64; 2]>> {
         pts.map(|p| calib.project_with(&r, p)).collect()
     };
-    let circle = |c: [f64; 2], radius: f64, z: f64| {
-        (0..CIRCLE_SEGMENTS).map(move |i| {
-            let a = i as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
-            [c[0] + radius * a.cos(), c[1] + radius * a.sin(), z]
-        })
-    };
-    let mut discs = Vec::new();
-    for (i, d) in scene.discs.iter().enumerate() {
+    for d in &scene.discs {
         if let Some(outline) = project(&mut circle(d.centre, d.radius, d.height)) {
-            fill(&mut pixmap, &outline, d.colour);
-        }
-        let world = [d.centre[0], d.centre[1], d.height];
-        if let Some(pixel) = calib.project_with(&r, world) {
-            discs.push(MarkerTruth {
-                index: i,
-                world,
-                pixel,
-                psi: None,
-            });
+            fill(pixmap, &outline, d.colour);
         }
     }
-    let mut robots = Vec::new();
     for m in &scene.robots {
-        let [x, y, psi] = m.pose;
+        let [x, y, psi] = pose_at(m, dt);
         let (s, c) = psi.sin_cos();
         let half = m.centre_size / 2.0;
         let corners = [[-half, -half], [half, -half], [half, half], [-half, half]];
@@ -161,24 +144,121 @@ pub fn render(calib: &CameraCalibration, scene: &FrameScene) -> RenderedFrame {
             })
         });
         if let Some(outline) = project(&mut square.into_iter()) {
-            fill(&mut pixmap, &outline, m.colour);
+            fill(pixmap, &outline, m.colour);
         }
         let head = [x + c * m.heading_offset, y + s * m.heading_offset];
         if let Some(outline) = project(&mut circle(head, m.heading_diameter / 2.0, m.height)) {
-            fill(&mut pixmap, &outline, m.heading_colour);
+            fill(pixmap, &outline, m.heading_colour);
         }
-        let world = [x, y, m.height];
-        if let Some(pixel) = calib.project_with(&r, world) {
-            robots.push(MarkerTruth {
+    }
+}
+
+/// A circle's outline at height `z`.
+fn circle(c: [f64; 2], radius: f64, z: f64) -> impl Iterator<Item = [f64; 3]> {
+    (0..CIRCLE_SEGMENTS).map(move |i| {
+        let a = i as f64 * std::f64::consts::TAU / CIRCLE_SEGMENTS as f64;
+        [c[0] + radius * a.cos(), c[1] + radius * a.sin(), z]
+    })
+}
+
+/// A robot's pose `dt` seconds on at its constant velocity.
+fn pose_at(m: &RobotMarkers, dt: f64) -> [f64; 3] {
+    let [x, y, psi] = m.pose;
+    let [vx, vy, w] = m.velocity;
+    [x + vx * dt, y + vy * dt, psi + w * dt]
+}
+
+/// Where the centres of `scene`'s markers project.
+fn truth(calib: &CameraCalibration, scene: &FrameScene) -> (Vec<MarkerTruth>, Vec<MarkerTruth>) {
+    let r = calib.rotation();
+    let discs = scene
+        .discs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| {
+            let world = [d.centre[0], d.centre[1], d.height];
+            calib.project_with(&r, world).map(|pixel| MarkerTruth {
+                index: i,
+                world,
+                pixel,
+                psi: None,
+            })
+        })
+        .collect();
+    let robots = scene
+        .robots
+        .iter()
+        .filter_map(|m| {
+            let world = [m.pose[0], m.pose[1], m.height];
+            calib.project_with(&r, world).map(|pixel| MarkerTruth {
                 index: m.robot,
                 world,
                 pixel,
-                psi: Some(psi),
-            });
-        }
+                psi: Some(m.pose[2]),
+            })
+        })
+        .collect();
+    (robots, discs)
+}
+
+/// Drops the alpha byte of opaque RGBA.
+fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { rgba_to_rgb_avx2(rgba) };
     }
-    // tiny-skia stores premultiplied RGBA; everything here is opaque, so RGB is direct.
-    let rgb = pixmap.data().chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    rgba_to_rgb_any(rgba)
+}
+
+/// [`rgba_to_rgb`] compiled for AVX2, whose byte shuffles make it several times faster.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rgba_to_rgb_avx2(rgba: &[u8]) -> Vec<u8> {
+    rgba_to_rgb_any(rgba)
+}
+
+#[inline(always)]
+fn rgba_to_rgb_any(rgba: &[u8]) -> Vec<u8> {
+    let mut rgb = vec![0u8; rgba.len() / 4 * 3];
+    for (o, p) in rgb.chunks_exact_mut(3).zip(rgba.chunks_exact(4)) {
+        o.copy_from_slice(&p[..3]);
+    }
+    rgb
+}
+
+/// Renders `scene` as the camera of `calib` sees it in an instant (no degradations).
+pub fn render(calib: &CameraCalibration, scene: &FrameScene) -> RenderedFrame {
+    render_exposure(calib, scene, 0.0, 1)
+}
+
+/// Renders `scene` over an exposure of `exposure` seconds centred on its poses: the mean
+/// of `samples` instants, so moving markers smear as they do on a sensor (motion blur).
+/// Ground truth is the pose at the exposure's centre.
+pub fn render_exposure(calib: &CameraCalibration, scene: &FrameScene, exposure: f64, samples: u32) -> RenderedFrame {
+    let [w, h] = calib.image_size;
+    let mut pixmap = Pixmap::new(w, h).expect("validated image size");
+    let moving = scene.robots.iter().any(|m| m.velocity != [0.0; 3]);
+    let samples = if exposure > 0.0 && moving { samples.max(1) } else { 1 };
+    let rgb = if samples == 1 {
+        draw(&mut pixmap, calib, scene, 0.0);
+        // tiny-skia stores premultiplied RGBA; everything here is opaque, so RGB is direct.
+        rgba_to_rgb(pixmap.data())
+    } else {
+        let mut sum = vec![0u16; w as usize * h as usize * 3];
+        for k in 0..samples {
+            let dt = exposure * ((k as f64 + 0.5) / samples as f64 - 0.5);
+            draw(&mut pixmap, calib, scene, dt);
+            for (acc, p) in sum.chunks_exact_mut(3).zip(pixmap.data().chunks_exact(4)) {
+                for c in 0..3 {
+                    acc[c] += p[c] as u16;
+                }
+            }
+        }
+        let half = samples as u16 / 2;
+        sum.iter().map(|&s| ((s + half) / samples as u16) as u8).collect()
+    };
+    let (robots, discs) = truth(calib, scene);
     RenderedFrame {
         width: w,
         height: h,
@@ -202,6 +282,7 @@ mod tests {
             heading_offset: 0.08,
             heading_diameter: 0.04,
             heading_colour: [255, 230, 0],
+            velocity: [0.0; 3],
         }
     }
 
@@ -225,5 +306,29 @@ mod tests {
         assert_eq!(at(5.0, 5.0), FLOOR_RGB);
         let head = c.project([0.38, -0.2, 0.12]).unwrap();
         assert_eq!(at(head[0], head[1]), [255, 230, 0], "heading disc ahead of the centre");
+    }
+
+    #[test]
+    fn moving_markers_smear_over_the_exposure() {
+        let c = CameraCalibration::default_lab();
+        let mut m = robot(0.0, 0.0);
+        m.velocity = [1.0, 0.0, 0.0];
+        let scene = FrameScene {
+            robots: vec![m],
+            discs: vec![],
+        };
+        let still = render(&c, &scene);
+        let smeared = render_exposure(&c, &scene, 0.04, 16);
+        assert_eq!(still.robots, smeared.robots, "truth at the exposure centre");
+        // 15 mm behind the square: floor when still, part green when it moves 40 mm.
+        let p = c.project([-0.045, 0.0, 0.12]).unwrap();
+        let i = (p[1].round() as usize * 640 + p[0].round() as usize) * 3;
+        assert_eq!(&still.rgb[i..i + 3], &FLOOR_RGB);
+        let g = smeared.rgb[i + 1];
+        assert!(
+            g > FLOOR_RGB[1] + 10 && g < 190,
+            "a blend of floor and marker: {:?}",
+            &smeared.rgb[i..i + 3]
+        );
     }
 }

@@ -4,7 +4,11 @@
 
 pub mod actuator;
 pub mod camera_calibration;
+pub mod camera_stream;
 pub mod dc_motor;
+pub mod degradation;
+pub mod degradation_preset;
+pub mod frame_degrader;
 pub mod frame_renderer;
 pub mod kinematic_base;
 pub mod planar_state;

@@ -3,12 +3,15 @@
 //! and a calibration, so it runs on real camera frames as well as rendered ones.
 
 pub mod calibration;
+pub mod colour_lut;
 pub mod colour_range;
 pub mod detections;
+pub mod fast_tracker;
 pub mod tracker;
 pub mod tracker_config;
 
 pub use calibration::Calibration;
 pub use detections::{Detections, ObjectDetection, RobotDetection};
-pub use tracker::{PixelFormat, TrackError, Tracker};
+pub use fast_tracker::FastTracker;
+pub use tracker::{PixelFormat, TrackError, Tracker, set_opencv_threads};
 pub use tracker_config::TrackerConfig;

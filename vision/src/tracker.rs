@@ -3,9 +3,10 @@
 //! heading markers to centre markers, pixel -> world on the marker's plane, heading by atan2.
 
 use crate::calibration::Calibration;
+use crate::colour_range::ColourRange;
 use crate::detections::{Detections, ObjectDetection, RobotDetection};
 use crate::tracker_config::TrackerConfig;
-use opencv::core::{self, Mat, Point, Scalar, Vec3b, Vector};
+use opencv::core::{self, Mat, MatTraitConst, Point, Scalar, Vec3b, Vector};
 use opencv::imgproc;
 
 /// Channel order of the frame buffer.
@@ -47,22 +48,63 @@ pub enum TrackError {
         /// Calibrated height.
         cal_height: u32,
     },
+    /// The fast tracker's colour table holds at most 7 colours.
+    #[error(
+        "the fast tracker takes at most 7 colours, the settings have {0}: use the reference tracker or fewer colours"
+    )]
+    TooManyColours(usize),
     /// OpenCV failed.
     #[error("OpenCV: {0}")]
     OpenCv(#[from] opencv::Error),
 }
 
-/// One colour blob: centroid (px) and area (px).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Blob {
-    u: f64,
-    v: f64,
-    area: f64,
+/// Caps the threads OpenCV's own loops may use (`cv::setNumThreads`); 1 measures one core.
+pub fn set_opencv_threads(n: i32) -> Result<(), TrackError> {
+    core::set_num_threads(n)?;
+    Ok(())
 }
 
-/// Whether two boxes share an edge or corner (8-connected blobs).
-fn touching(a: &core::Rect, b: &core::Rect) -> bool {
-    a.x <= b.x + b.width && b.x <= a.x + a.width && a.y <= b.y + b.height && b.y <= a.y + a.height
+/// One colour blob: centroid (px) and area (px).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Blob {
+    pub(crate) u: f64,
+    pub(crate) v: f64,
+    pub(crate) area: f64,
+}
+
+/// Whether two boxes overlap or come within `gap` pixels of each other.
+pub(crate) fn near(a: &core::Rect, b: &core::Rect, gap: i32) -> bool {
+    a.x <= b.x + b.width + gap
+        && b.x <= a.x + a.width + gap
+        && a.y <= b.y + b.height + gap
+        && b.y <= a.y + a.height + gap
+}
+
+/// `r` grown by `before` pixels left and up and `after` pixels right and down, clipped to
+/// a `w x h` image.
+pub(crate) fn grow(r: core::Rect, before: i32, after: i32, w: i32, h: i32) -> core::Rect {
+    let (x0, y0) = ((r.x - before).max(0), (r.y - before).max(0));
+    let (x1, y1) = ((r.x + r.width + after).min(w), (r.y + r.height + after).min(h));
+    core::Rect::new(x0, y0, x1 - x0, y1 - y0)
+}
+
+/// The `inRange` mask of one colour in an HSV image, both halves of a wrapping hue OR-ed.
+pub(crate) fn colour_mask(hsv: &impl core::ToInputArray, range: &ColourRange, mask: &mut Mat) -> opencv::Result<()> {
+    let mut part = Mat::default();
+    for (i, (lo, hi)) in range.bounds().into_iter().enumerate() {
+        let (lo, hi) = (
+            Scalar::new(lo[0], lo[1], lo[2], 0.0),
+            Scalar::new(hi[0], hi[1], hi[2], 0.0),
+        );
+        if i == 0 {
+            core::in_range(hsv, &lo, &hi, mask)?;
+        } else {
+            core::in_range(hsv, &lo, &hi, &mut part)?;
+            let m = mask.clone();
+            core::bitwise_or(&m, &part, mask, &core::no_array())?;
+        }
+    }
+    Ok(())
 }
 
 /// The tracker with its calibration and settings.
@@ -87,22 +129,9 @@ impl Tracker {
     fn blobs(&self, hsv: &Mat) -> opencv::Result<Vec<(String, Vec<Blob>)>> {
         let kernel = imgproc::get_structuring_element(imgproc::MORPH_RECT, core::Size::new(3, 3), Point::new(-1, -1))?;
         let mut out = Vec::with_capacity(self.config.colours.len());
-        let (mut mask, mut part, mut eroded, mut edges) =
-            (Mat::default(), Mat::default(), Mat::default(), Mat::default());
+        let (mut mask, mut eroded, mut edges) = (Mat::default(), Mat::default(), Mat::default());
         for range in &self.config.colours {
-            for (i, (lo, hi)) in range.bounds().into_iter().enumerate() {
-                let (lo, hi) = (
-                    Scalar::new(lo[0], lo[1], lo[2], 0.0),
-                    Scalar::new(hi[0], hi[1], hi[2], 0.0),
-                );
-                if i == 0 {
-                    core::in_range(hsv, &lo, &hi, &mut mask)?;
-                } else {
-                    core::in_range(hsv, &lo, &hi, &mut part)?;
-                    let m = mask.clone();
-                    core::bitwise_or(&m, &part, &mut mask, &core::no_array())?;
-                }
-            }
+            colour_mask(hsv, range, &mut mask)?;
             imgproc::erode(
                 &mask,
                 &mut eroded,
@@ -124,12 +153,16 @@ impl Tracker {
             // Canny's edge loops are not always closed, so a contour's own polygon moments
             // can collapse; the blob's moments are taken from the eroded mask inside the
             // contour's bounding box instead (binary image moments: area and centroid).
-            // Open edge loops can also split one blob into several contours: merge contours
-            // whose boxes overlap, then measure each merged box once.
+            // Open edge loops, noise and shading can also split one blob into several
+            // contours: merge contours whose boxes come within `merge_gap_px`, then
+            // measure each merged box once.
             let mut rects: Vec<core::Rect> = Vec::new();
             for c in contours.iter() {
-                let mut r = imgproc::bounding_rect(&c)?;
-                while let Some(i) = rects.iter().position(|q| (*q & r).area() > 0 || touching(q, &r)) {
+                // Canny puts a binary blob's edge just outside it on some sides and just
+                // inside on others (and may miss the tip of a one-pixel line): grown by a
+                // pixel, the box holds the whole eroded blob the edge outlines.
+                let mut r = grow(imgproc::bounding_rect(&c)?, 1, 1, hsv.cols(), hsv.rows());
+                while let Some(i) = rects.iter().position(|q| near(q, &r, self.config.merge_gap_px)) {
                     r |= rects.swap_remove(i);
                 }
                 rects.push(r);
@@ -157,6 +190,20 @@ impl Tracker {
     /// Tracks one frame of `width x height` pixels (3 bytes each, `format` order). The
     /// buffer is wrapped by an OpenCV `Mat` without copying.
     pub fn track(&self, pixels: &[u8], width: u32, height: u32, format: PixelFormat) -> Result<Detections, TrackError> {
+        self.check_frame(pixels, width, height)?;
+        let frame = Mat::new_rows_cols_with_bytes::<Vec3b>(height as i32, width as i32, pixels)?;
+        let mut hsv = Mat::default();
+        let code = match format {
+            PixelFormat::Rgb8 => imgproc::COLOR_RGB2HSV,
+            PixelFormat::Bgr8 => imgproc::COLOR_BGR2HSV,
+        };
+        imgproc::cvt_color(&frame, &mut hsv, code, 0)?;
+        let blobs = self.blobs(&hsv)?;
+        Ok(self.associate(&blobs)?)
+    }
+
+    /// Refuses a frame that is empty, not `width x height x 3` bytes, or not the calibrated size.
+    pub(crate) fn check_frame(&self, pixels: &[u8], width: u32, height: u32) -> Result<(), TrackError> {
         if width == 0 || height == 0 || pixels.is_empty() {
             return Err(TrackError::Empty);
         }
@@ -178,19 +225,11 @@ impl Tracker {
                 cal_height: ch,
             });
         }
-        let frame = Mat::new_rows_cols_with_bytes::<Vec3b>(height as i32, width as i32, pixels)?;
-        let mut hsv = Mat::default();
-        let code = match format {
-            PixelFormat::Rgb8 => imgproc::COLOR_RGB2HSV,
-            PixelFormat::Bgr8 => imgproc::COLOR_BGR2HSV,
-        };
-        imgproc::cvt_color(&frame, &mut hsv, code, 0)?;
-        let blobs = self.blobs(&hsv)?;
-        Ok(self.associate(&blobs)?)
+        Ok(())
     }
 
     /// Pairs heading markers with centre markers and maps everything to the world.
-    fn associate(&self, blobs: &[(String, Vec<Blob>)]) -> opencv::Result<Detections> {
+    pub(crate) fn associate(&self, blobs: &[(String, Vec<Blob>)]) -> opencv::Result<Detections> {
         let cfg = &self.config;
         let world = |b: &[Blob], h: f64| -> opencv::Result<Vec<Option<[f64; 2]>>> {
             let px: Vec<[f64; 2]> = b.iter().map(|b| [b.u, b.v]).collect();

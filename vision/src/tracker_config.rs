@@ -28,6 +28,12 @@ pub struct TrackerConfig {
     pub max_area_px: f64,
     /// A heading marker belongs to a centre marker at most this far away (m).
     pub max_heading_distance: f64,
+    /// Contours whose boxes come within this many pixels are one blob (>= 0): a marker
+    /// broken up by noise or shading is still one marker.
+    pub merge_gap_px: i32,
+    /// The fast tracker's seed grid pitch (px, >= 1): a blob is found if its colour mask
+    /// covers a grid pixel, so every blob at least this wide and tall is.
+    pub fast_grid_px: u32,
 }
 
 impl Default for TrackerConfig {
@@ -43,6 +49,8 @@ impl Default for TrackerConfig {
             min_area_px: 12.0,
             max_area_px: 40_000.0,
             max_heading_distance: 0.15,
+            merge_gap_px: 2,
+            fast_grid_px: 4,
         }
     }
 }

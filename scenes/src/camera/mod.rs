@@ -3,3 +3,5 @@
 pub mod frame_writer;
 pub mod track_frames;
 pub mod view;
+pub mod vision_check;
+pub mod vision_check_command;

@@ -12,24 +12,30 @@ fn fail(message: String) -> ExitCode {
     ExitCode::from(2)
 }
 
-/// Runs the tracker over `frames` and writes `out`.
-pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[PathBuf]) -> ExitCode {
+/// The tracker's calibration (or the built-in lab camera) and settings (or the defaults).
+pub(crate) fn tracker_inputs(
+    calib: Option<&Path>,
+    config: Option<&Path>,
+) -> Result<(Calibration, TrackerConfig), String> {
     let calib = match calib {
-        Some(p) => match Calibration::load(p) {
-            Ok(c) => c,
-            Err(e) => return fail(e.to_string()),
-        },
+        Some(p) => Calibration::load(p).map_err(|e| e.to_string())?,
         None => serde_json::from_str(include_str!("../../../twin/cameras/lab.json")).expect("built-in calibration"),
     };
     let config: TrackerConfig = match config {
-        Some(p) => match std::fs::read_to_string(p)
+        Some(p) => std::fs::read_to_string(p)
             .map_err(|e| e.to_string())
             .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
-        {
-            Ok(c) => c,
-            Err(e) => return fail(format!("{}: {e}", p.display())),
-        },
+            .map_err(|e| format!("{}: {e}", p.display()))?,
         None => TrackerConfig::default(),
+    };
+    Ok((calib, config))
+}
+
+/// Runs the tracker over `frames` and writes `out`.
+pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[PathBuf]) -> ExitCode {
+    let (calib, config) = match tracker_inputs(calib, config) {
+        Ok(x) => x,
+        Err(e) => return fail(e),
     };
     let tracker = Tracker::new(calib, config);
     let mut lines = String::new();

@@ -25,6 +25,7 @@ pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
             heading_offset: p.markers.heading_offset,
             heading_diameter: p.markers.heading_diameter,
             heading_colour: crate::scene::Colour::Yellow.camera_rgb(),
+            velocity: [s.vx, s.vy, s.r],
         })
         .collect();
     let mut discs: Vec<DiscMarker> = scene
