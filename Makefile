@@ -34,3 +34,4 @@ bench: setup
 	cargo bench --bench agent_tick --bench scene_run
 	cargo bench --bench dynamic_scale
 	cargo bench --bench vision_pipeline
+	cargo bench --bench full_loop

@@ -108,6 +108,8 @@ pub enum Fidelity {
     Kinematic,
     /// Rapier chassis, wheel traction, servo or DC-motor actuators, contacts; ideal sensing.
     Dynamic,
+    /// The dynamic plant seen only through the camera and tracker, over the lab network.
+    Full,
 }
 
 impl From<Fidelity> for crate::runner::Fidelity {
@@ -115,6 +117,7 @@ impl From<Fidelity> for crate::runner::Fidelity {
         match f {
             Fidelity::Kinematic => Self::Kinematic,
             Fidelity::Dynamic => Self::Dynamic,
+            Fidelity::Full => Self::Full,
         }
     }
 }
@@ -124,9 +127,9 @@ impl From<Fidelity> for crate::runner::Fidelity {
 pub struct RunArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Fidelity level.
-    #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
-    pub fidelity: Fidelity,
+    /// Fidelity level [default: the scene's `fidelity`, else kinematic].
+    #[arg(long, value_enum)]
+    pub fidelity: Option<Fidelity>,
     /// Output folder [default: runs/<scene name>].
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -327,8 +330,15 @@ fn run(args: RunArgs) -> ExitCode {
         scene.seed = s;
     }
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
+    let mut fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
+    if fidelity == crate::runner::Fidelity::Full
+        && let Some(why) = crate::camera::view::out_of_view(&scene)
+    {
+        eprintln!("note: {why}; running at dynamic fidelity instead");
+        fidelity = crate::runner::Fidelity::Dynamic;
+    }
     let opts = RunOptions {
-        fidelity: args.fidelity.into(),
+        fidelity,
         out_dir: out_dir.clone(),
         progress: !args.quiet,
         plot: !args.no_plot,
@@ -392,6 +402,27 @@ pub fn print_report(s: &Summary) {
             c.robot_obstacle,
             c.robot_wall,
             c.first.as_ref().map(|f| format!(" (first: {f})")).unwrap_or_default()
+        );
+    }
+    if let Some(t) = &s.tracker {
+        println!(
+            "  tracker: {} of {} frames tracked ({} dropped), {:.1} % of robots found, error median {:.1} mm, max {:.1} mm, heading median {:.2} deg",
+            t.frames_tracked,
+            t.frames_exposed,
+            t.frames_dropped,
+            t.detection_rate * 100.0,
+            t.position_error_m[0] * 1e3,
+            t.position_error_m[1] * 1e3,
+            t.heading_error_rad[0].to_degrees()
+        );
+    }
+    if let Some(n) = &s.network {
+        println!(
+            "  network: {} packets, {} lost, {} reordered, mean delay {:.1} ms",
+            n.sent,
+            n.lost,
+            n.reordered,
+            n.mean_delay_s * 1e3
         );
     }
     if let Some(t) = &s.target {

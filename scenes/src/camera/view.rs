@@ -48,3 +48,30 @@ pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
     }
     FrameScene { robots, discs }
 }
+
+/// Why the scene's camera cannot see all of it (`None` when it can): the arena, or for a
+/// scene without one every robot start, obstacle and target, must project into the image
+/// at marker height.
+pub fn out_of_view(scene: &Scene) -> Option<String> {
+    let c = &scene.camera.calibration;
+    let h = scene.profile.physical.chassis.height;
+    let [w, hgt] = c.image_size;
+    let inside = |x: f64, y: f64| {
+        c.project([x, y, h])
+            .is_some_and(|p| p[0] >= 0.0 && p[1] >= 0.0 && p[0] < w as f64 && p[1] < hgt as f64)
+    };
+    let mut points: Vec<[f64; 2]> = match scene.arena {
+        Some(a) => vec![[a[0], a[1]], [a[2], a[1]], [a[2], a[3]], [a[0], a[3]]],
+        None => scene.robots.iter().map(|r| [r.pose.x, r.pose.y]).collect(),
+    };
+    if scene.arena.is_none() {
+        points.extend(scene.obstacles.iter().map(|o| [o.position.x, o.position.y]));
+        points.extend(scene.target.iter().map(|t| [t.position.x, t.position.y]));
+    }
+    points.iter().find(|p| !inside(p[0], p[1])).map(|p| {
+        format!(
+            "the camera does not see ({:.2}, {:.2}) m of the scene (one camera covers the lab arena only)",
+            p[0], p[1]
+        )
+    })
+}

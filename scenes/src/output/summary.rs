@@ -83,6 +83,12 @@ pub struct Summary {
     pub fidelity: String,
     /// Contacts (`dynamic` fidelity only).
     pub contacts: Option<ContactSummary>,
+    /// The lab PC's tracker against the truth (`full` fidelity only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracker: Option<crate::runner::lab_tracker::TrackerStats>,
+    /// The lab network's packets (`full` fidelity only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub network: Option<crate::runner::lab_network::NetworkStats>,
     /// Seed.
     pub seed: u64,
     /// Simulated time (s).

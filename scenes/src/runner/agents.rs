@@ -1,6 +1,7 @@
 //! The robots' controllers: each ticks on its own schedule with what it has received.
 
 use super::clock::{SimClock, SimSet};
+use super::lab_network::{AgentOutbox, NeighbourInbox};
 use super::robot::{BaseCommand, CameraInbox, Controller};
 use bevy::prelude::*;
 use omni_controllers::{AgentInput, AgentMessage, AgentRecord, Vec2};
@@ -31,21 +32,28 @@ fn tick_agents(
     knowledge: Res<WorldKnowledge>,
     mut network: ResMut<Network>,
     mut records: ResMut<AgentRecords>,
-    mut robots: Query<(&mut Controller, &mut CameraInbox, &mut BaseCommand)>,
+    mut robots: Query<(
+        &mut Controller,
+        &mut CameraInbox,
+        &mut BaseCommand,
+        Option<&NeighbourInbox>,
+    )>,
+    outbox: Option<ResMut<AgentOutbox>>,
     mut sent: Local<Vec<AgentMessage>>,
 ) {
     let t = clock.time();
     // Everyone ticking now hears the same messages; this step's broadcasts go out after
     // all have ticked, so the order of ticks does not matter.
     sent.clear();
-    for (mut controller, mut inbox, mut command) in &mut robots {
+    for (mut controller, mut inbox, mut command, heard) in &mut robots {
         if !controller.due(clock.tick) {
             continue;
         }
         let input = AgentInput {
             time: t,
             camera: inbox.0.take(),
-            neighbours: &network.latest,
+            // At `full` fidelity each robot hears its own share of the lossy network.
+            neighbours: heard.map_or(&network.latest, |h| &h.0),
             obstacles: &knowledge.obstacles,
             target: knowledge.target,
         };
@@ -59,6 +67,10 @@ fn tick_agents(
         controller.last = Some(out.record);
         records.0.push(out.record);
         sent.push(out.message);
+    }
+    if let Some(mut outbox) = outbox {
+        outbox.0.append(&mut sent);
+        return;
     }
     for m in sent.drain(..) {
         if let Some(slot) = network.latest.get_mut(m.robot) {

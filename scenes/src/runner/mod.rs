@@ -6,6 +6,9 @@ pub mod csv_writer;
 pub mod dynamic_plant;
 pub mod ideal_sensing;
 pub mod kinematic_plant;
+pub mod lab_camera;
+pub mod lab_network;
+pub mod lab_tracker;
 pub mod metrics;
 pub mod recorder;
 pub mod robot;
@@ -88,6 +91,8 @@ pub enum Fidelity {
     Kinematic,
     /// Rapier chassis, traction and actuators, ideal sensing.
     Dynamic,
+    /// The dynamic plant seen through the camera and tracker, over the lab network.
+    Full,
 }
 
 impl Fidelity {
@@ -96,6 +101,7 @@ impl Fidelity {
         match self {
             Self::Kinematic => "kinematic",
             Self::Dynamic => "dynamic",
+            Self::Full => "full",
         }
     }
 }
@@ -118,6 +124,31 @@ impl Plugin for DynamicFidelityPlugin {
     }
 }
 
+/// The `full` fidelity: the rapier world, seen only through the camera and the tracker,
+/// with poses and broadcasts over the lab network.
+pub struct FullFidelityPlugin {
+    /// The scene (camera, network, what the camera sees).
+    pub scene: Scene,
+}
+
+impl Plugin for FullFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            lab_camera::LabCameraPlugin {
+                scene: self.scene.clone(),
+            },
+            lab_tracker::LabTrackerPlugin,
+            lab_network::LabNetworkPlugin,
+            DynamicPlantPlugin,
+        ))
+        .insert_resource(lab_network::LabNetwork::new(
+            self.scene.network,
+            self.scene.robots.len(),
+            self.scene.seed,
+        ));
+    }
+}
+
 /// Builds the headless app for `scene` at `fidelity`: clock, agents, plant, metrics and,
 /// if given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
 pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
@@ -133,6 +164,12 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
     match fidelity {
         Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
         Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
+        Fidelity::Full => {
+            let tracker =
+                lab_tracker::LabTracker::new(scene).map_err(|message| RunError::Agent { robot: 0, message })?;
+            app.insert_resource(tracker)
+                .add_plugins(FullFidelityPlugin { scene: scene.clone() })
+        }
     };
     if let Some(r) = recorder {
         app.insert_resource(r).add_plugins(RecorderPlugin);
@@ -149,7 +186,7 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
         obstacles,
         ..Default::default()
     });
-    let mut dynamic = (fidelity == Fidelity::Dynamic).then(|| {
+    let mut dynamic = (fidelity != Fidelity::Kinematic).then(|| {
         let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
         for o in &scene.obstacles {
             world.add_obstacle(o.position.x, o.position.y, o.radius);
@@ -166,6 +203,7 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
         omni_twin::profile::ActuatorParams::DcMotor(_) => 0.0,
     };
     let mut messages = Vec::with_capacity(scene.robots.len());
+    let mut controller_phase = SplitMix64::new(scene.seed ^ 0x0070_6861_7365);
     for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
         let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
             robot: i + 1,
@@ -184,7 +222,12 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
             Controller {
                 agent,
                 every: scene.agent_every,
-                phase: 0,
+                // At `full` fidelity each robot's clock has its own phase, as in the lab.
+                phase: if fidelity == Fidelity::Full {
+                    controller_phase.next_u64() % scene.agent_every
+                } else {
+                    0
+                },
                 last: None,
             },
             CameraInbox::default(),
@@ -207,6 +250,16 @@ pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) 
             speed_commanded: scene.profile.speed_commanded,
             contacts: Vec::new(),
         });
+    }
+    if fidelity == Fidelity::Full {
+        let mut q = app.world_mut().query_filtered::<Entity, With<RobotIndex>>();
+        let robots: Vec<Entity> = q.iter(app.world()).collect();
+        for e in robots {
+            app.world_mut().entity_mut(e).insert((
+                lab_network::NeighbourInbox(messages.clone()),
+                lab_network::PoseStamp::default(),
+            ));
+        }
     }
     // Robots announce themselves before the first tick.
     app.insert_resource(Network { latest: messages });
@@ -254,7 +307,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let adjusted;
-    let scene = if opts.fidelity == Fidelity::Dynamic {
+    let scene = if opts.fidelity != Fidelity::Kinematic {
         adjusted = scene.for_dynamic();
         &adjusted
     } else {
@@ -262,8 +315,11 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     };
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
     let mut app = build_app(scene, opts.fidelity, Some(recorder))?;
-    if opts.fidelity == Fidelity::Dynamic {
+    if opts.fidelity != Fidelity::Kinematic {
         app.insert_resource(DynamicLogs::create(dir, scene.log_every).map_err(io(dir))?);
+    }
+    if let Some(mut t) = app.world_mut().get_resource_mut::<lab_tracker::LabTracker>() {
+        t.open_log(dir).map_err(io(dir))?;
     }
 
     let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
@@ -296,6 +352,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         logs.finish(&open).map_err(io(dir))?;
         files.push(dir.join("contacts.csv"));
         files.push(dir.join("wheels.csv"));
+    }
+    if let Some(mut t) = world.get_resource_mut::<lab_tracker::LabTracker>() {
+        t.finish().map_err(io(dir))?;
+        files.push(dir.join("tracker.csv"));
     }
 
     let summary = summarise(scene, opts.fidelity, world, wall);
@@ -398,6 +458,11 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
         contacts: world
             .get_resource::<DynamicWorld>()
             .map(|d| contact_summary(&d.contacts)),
+        tracker: world.get_resource::<lab_tracker::LabTracker>().map(|t| {
+            let c = world.resource::<lab_camera::LabCamera>();
+            t.stats(c.exposed, c.dropped)
+        }),
+        network: world.get_resource::<lab_network::LabNetwork>().map(|n| n.stats),
         seed: scene.seed,
         duration_s: scene.duration,
         step_s: scene.step,

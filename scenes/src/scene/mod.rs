@@ -101,6 +101,38 @@ pub struct Scene {
     pub mission: MissionPlan,
     /// `d_c` (m) for the `dynamic` fidelity, if the scene changes it.
     pub dynamic_collision_distance: Option<f64>,
+    /// The fidelity the scene runs at unless told otherwise.
+    pub fidelity: crate::runner::Fidelity,
+    /// The `full` fidelity's camera and tracker.
+    pub camera: SceneCamera,
+    /// The `full` fidelity's network.
+    pub network: SceneNetwork,
+}
+
+/// The overhead camera and lab PC of the `full` fidelity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneCamera {
+    /// Frames per second (Hz), in (0, 120].
+    pub rate: f64,
+    /// Time of the first frame (s).
+    pub phase: f64,
+    /// The camera.
+    pub calibration: omni_twin::camera_calibration::CameraCalibration,
+    /// What the camera does to frames (latency included).
+    pub degradations: omni_twin::degradation::Degradations,
+    /// Use the fast tracker instead of the reference pipeline.
+    pub fast_tracker: bool,
+}
+
+/// The lab network of the `full` fidelity: camera poses and robot broadcasts.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneNetwork {
+    /// Delay of every packet (s), in [0, 2].
+    pub delay: f64,
+    /// Extra uniform delay in `[0, jitter]` (s), in [0, 1]; packets may overtake.
+    pub jitter: f64,
+    /// Loss probability per packet and receiver, in [0, 1).
+    pub loss: f64,
 }
 
 impl Scene {

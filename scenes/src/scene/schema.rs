@@ -36,6 +36,80 @@ pub struct SceneFile {
     pub target: Option<TargetSpec>,
     /// Changes for the `dynamic` and later fidelities, where robots have a body.
     pub dynamic: Option<DynamicSpec>,
+    /// The fidelity `omnitwin run` uses unless `--fidelity` says otherwise.
+    #[serde(default)]
+    pub fidelity: FidelitySpec,
+    /// The overhead camera and lab PC tracker of the `full` fidelity.
+    #[serde(default)]
+    pub camera: CameraSpec,
+    /// The lab network of the `full` fidelity.
+    #[serde(default)]
+    pub network: NetworkSpec,
+}
+
+/// `fidelity`.
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FidelitySpec {
+    /// `x' = u`, ideal sensing.
+    #[default]
+    Kinematic,
+    /// Rapier chassis, ideal sensing.
+    Dynamic,
+    /// Rapier chassis, camera, tracker, network.
+    Full,
+}
+
+/// `[camera]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSpec {
+    /// Frames per second (Hz).
+    pub rate: f64,
+    /// Time of the first frame (s), in `[0, 1/rate)`.
+    pub phase: f64,
+    /// Calibration JSON, relative to the scene file [default: the built-in lab camera].
+    pub calibration: Option<String>,
+    /// Degradation preset or TOML file (relative to the scene file).
+    pub degrade: String,
+    /// `fast` (default) or `reference` (the thesis' OpenCV steps, same detections).
+    pub tracker: TrackerSpec,
+}
+
+impl Default for CameraSpec {
+    fn default() -> Self {
+        Self {
+            rate: 4.0,
+            phase: 0.0,
+            calibration: None,
+            degrade: "lab".into(),
+            // The fast tracker gives the reference pipeline's detections (tests hold it
+            // to 0.1 px) at a tenth of the cost, so it is the loop's default.
+            tracker: TrackerSpec::Fast,
+        }
+    }
+}
+
+/// `camera.tracker`.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrackerSpec {
+    /// The reference pipeline.
+    Reference,
+    /// The fast tracker.
+    Fast,
+}
+
+/// `[network]`.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkSpec {
+    /// Delay of every packet (s).
+    pub delay: f64,
+    /// Extra delay drawn uniformly in `[0, jitter]` per packet (s); packets may overtake.
+    pub jitter: f64,
+    /// Probability that a packet is lost, per receiver.
+    pub loss: f64,
 }
 
 /// `[dynamic]`: what a point-agent simulation needs changed once robots have a chassis.

@@ -389,6 +389,66 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         collision_distance: collision.map(|o| o.distance),
         mission,
         dynamic_collision_distance,
+        fidelity: match raw.fidelity {
+            FidelitySpec::Kinematic => crate::runner::Fidelity::Kinematic,
+            FidelitySpec::Dynamic => crate::runner::Fidelity::Dynamic,
+            FidelitySpec::Full => crate::runner::Fidelity::Full,
+        },
+        camera: camera(ctx, &raw.camera, scene_dir)?,
+        network: network(ctx, &raw.network)?,
+    })
+}
+
+fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, SceneError> {
+    if !(c.rate > 0.0 && c.rate <= 120.0) {
+        return Err(ctx.err(
+            "camera.rate",
+            format!("must be in (0, 120] frames per second, found {}", c.rate),
+        ));
+    }
+    if !(c.phase >= 0.0 && c.phase < 1.0 / c.rate) {
+        return Err(ctx.err(
+            "camera.phase",
+            format!("must be in [0, 1/rate) = [0, {:.4}) s, found {}", 1.0 / c.rate, c.phase),
+        ));
+    }
+    let calibration = match &c.calibration {
+        None => omni_twin::camera_calibration::CameraCalibration::default_lab(),
+        Some(p) => omni_twin::camera_calibration::CameraCalibration::load(&dir.join(p))
+            .map_err(|e| ctx.err("camera.calibration", e.to_string()))?,
+    };
+    let local = dir.join(&c.degrade);
+    let named = if omni_twin::degradation_preset::preset(&c.degrade).is_some() || !local.exists() {
+        c.degrade.clone()
+    } else {
+        local.display().to_string()
+    };
+    let degradations = omni_twin::degradation::Degradations::named_or_file(&named)
+        .map_err(|e| ctx.err("camera.degrade", e.to_string()))?;
+    Ok(super::SceneCamera {
+        rate: c.rate,
+        phase: c.phase,
+        calibration,
+        degradations,
+        fast_tracker: c.tracker == TrackerSpec::Fast,
+    })
+}
+
+fn network(ctx: &Ctx, n: &NetworkSpec) -> Result<super::SceneNetwork, SceneError> {
+    let check = |field: &str, v: f64, ok: bool, range: &str| {
+        if ok && v.is_finite() {
+            Ok(())
+        } else {
+            Err(ctx.err(field, format!("must be in {range}, found {v}")))
+        }
+    };
+    check("network.delay", n.delay, (0.0..=2.0).contains(&n.delay), "[0, 2] s")?;
+    check("network.jitter", n.jitter, (0.0..=1.0).contains(&n.jitter), "[0, 1] s")?;
+    check("network.loss", n.loss, (0.0..1.0).contains(&n.loss), "[0, 1)")?;
+    Ok(super::SceneNetwork {
+        delay: n.delay,
+        jitter: n.jitter,
+        loss: n.loss,
     })
 }
 
