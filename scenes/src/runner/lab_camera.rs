@@ -21,6 +21,8 @@ pub struct LabCamera {
     pub exposed: u64,
     /// Frames dropped.
     pub dropped: u64,
+    /// Wall time spent rendering and degrading (s), for performance reports only.
+    pub wall_s: f64,
 }
 
 impl LabCamera {
@@ -34,6 +36,7 @@ impl LabCamera {
             phase: c.phase,
             exposed: 0,
             dropped: 0,
+            wall_s: 0.0,
         }
     }
 
@@ -55,6 +58,7 @@ fn expose(
     mut arrived: ResMut<ArrivedFrames>,
     robots: Query<(&RobotIndex, &TrueState)>,
 ) {
+    let started = std::time::Instant::now();
     if camera.due(&clock) {
         let mut states: Vec<(usize, PlanarState)> = robots.iter().map(|(i, s)| (i.0, s.0)).collect();
         states.sort_by_key(|s| s.0);
@@ -66,6 +70,7 @@ fn expose(
             camera.dropped += 1;
         }
     }
+    camera.wall_s += started.elapsed().as_secs_f64();
     arrived.0.clear();
     while let Some(f) = camera.stream.deliver(clock.time()) {
         arrived.0.push(f);

@@ -59,6 +59,8 @@ pub struct LabTracker {
     tracked: u64,
     /// The first write error, reported at the end of the run.
     pub error: Option<io::Error>,
+    /// Wall time spent tracking (s), for performance reports only.
+    pub wall_s: f64,
 }
 
 /// The tracker settings for `scene`: its robots' colours are robots, obstacles sit at the
@@ -116,6 +118,7 @@ impl LabTracker {
             latency_sum: 0.0,
             tracked: 0,
             error: None,
+            wall_s: 0.0,
         })
     }
 
@@ -176,10 +179,12 @@ fn track(
     let tracker = &mut *tracker;
     for shot in &arrived.0 {
         let f = &shot.frame;
+        let started = std::time::Instant::now();
         let detections = match &mut tracker.pipeline {
             Pipeline::Reference(t) => t.track(&f.rgb, f.width, f.height, PixelFormat::Rgb8),
             Pipeline::Fast(t) => t.track(&f.rgb, f.width, f.height, PixelFormat::Rgb8),
         };
+        tracker.wall_s += started.elapsed().as_secs_f64();
         // A frame the tracker refuses is a frame lost; the robots dead-reckon meanwhile.
         let Ok(d) = detections else { continue };
         tracker.tracked += 1;
