@@ -2,14 +2,19 @@
 # `make demo` and `make test` share one dev build (dependencies optimised), so the
 # CLI, the tests and the demo never compile the workspace twice.
 
-SCENE ?= scenes/thesis/6-search-and-rescue.toml
+SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
+
+# Every build of CI has the off-screen renderer, so lint, tests and the demo share one;
+# `lint` also checks the headless build that compiles no renderer.
+FEATURES = --features omni-scenes/render
 
 .PHONY: setup demo test lint ci bench
 
-# System packages: OpenCV's core, imgproc and calib3d (the tracker) and clang (the opencv
-# crate generates its bindings with libclang). Installed with apt when missing; the plots
-# use a bundled font.
-SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev clang libclang-dev
+# System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
+# crate generates its bindings with libclang) and Mesa's Vulkan drivers (off-screen
+# rendering without a GPU). Installed with apt when missing; the plots use a bundled font.
+SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev clang libclang-dev \
+	mesa-vulkan-drivers libvulkan1
 
 setup:
 	@command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first"; exit 1; }
@@ -19,14 +24,15 @@ setup:
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $(SYSTEM_PACKAGES) >/dev/null; }
 
 demo: setup
-	cargo run -p omni-scenes --bin omnitwin -- run $(SCENE)
+	cargo run $(FEATURES) -p omni-scenes --bin omnitwin -- run $(SCENE) --render offscreen
 
 test: setup
-	cargo test --workspace
+	cargo test --workspace $(FEATURES)
 
 lint: setup
 	cargo fmt --all -- --check
-	cargo clippy --workspace --all-targets -- -D warnings
+	cargo clippy --workspace --all-targets $(FEATURES) -- -D warnings
+	cargo check -p omni-scenes --all-targets
 
 ci: lint test demo
 

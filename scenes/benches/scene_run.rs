@@ -15,6 +15,7 @@ fn bench(c: &mut Criterion) {
         out_dir: dir.path().to_path_buf(),
         progress: false,
         plot: false,
+        video: None,
     };
     let mut group = c.benchmark_group("search_and_rescue_60s");
     group.sample_size(20);

@@ -145,6 +145,24 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Draw the run: `offscreen` renders it with bevy into video.gif and last_frame.png
+    /// (built with `--features render`; Mesa's software Vulkan does without a GPU).
+    #[arg(long, value_enum, default_value_t = RenderMode::None)]
+    pub render: RenderMode,
+    /// Simulated milliseconds between video frames.
+    #[arg(long, default_value_t = 100)]
+    pub frame_ms: u64,
+}
+
+/// How a run is drawn besides its plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RenderMode {
+    /// Headless: no renderer at all.
+    None,
+    /// bevy's renderer on an image target, written as a video.
+    Offscreen,
+    /// A window (needs a display).
+    Window,
 }
 
 /// Parses the command line and runs it.
@@ -290,6 +308,7 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             out_dir: out.join(f.name()),
             progress: true,
             plot: true,
+            video: None,
         };
         match run_scene(&scene, &opts) {
             Ok(r) => {
@@ -329,6 +348,31 @@ fn run(args: RunArgs) -> ExitCode {
     if let Some(s) = args.seed {
         scene.seed = s;
     }
+    let video = match args.render {
+        RenderMode::None => None,
+        RenderMode::Offscreen => {
+            if args.frame_ms == 0 {
+                eprintln!("error: --frame-ms must be at least 1");
+                return ExitCode::from(2);
+            }
+            Some(crate::runner::VideoSettings {
+                every: args.frame_ms as f64 / 1000.0,
+                ..Default::default()
+            })
+        }
+        RenderMode::Window => {
+            let display = std::env::var_os("DISPLAY").or_else(|| std::env::var_os("WAYLAND_DISPLAY"));
+            eprintln!(
+                "error: --render window: {}; use --render offscreen to write the video instead",
+                if display.is_none() {
+                    "there is no display here (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+                } else {
+                    "this omnitwin has no window support compiled in"
+                }
+            );
+            return ExitCode::from(2);
+        }
+    };
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
     let mut fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
     if fidelity == crate::runner::Fidelity::Full
@@ -342,6 +386,7 @@ fn run(args: RunArgs) -> ExitCode {
         out_dir: out_dir.clone(),
         progress: !args.quiet,
         plot: !args.no_plot,
+        video,
     };
     match run_scene(&scene, &opts) {
         Ok(report) => {

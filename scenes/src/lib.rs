@@ -6,6 +6,8 @@
 pub mod camera;
 pub mod cli;
 pub mod output;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod runner;
 pub mod scene;
 

@@ -107,6 +107,7 @@ pub fn run_with(scene: &Scene, fidelity: Fidelity, plot: bool) -> RunArtifacts {
         out_dir: dir.path().to_path_buf(),
         progress: false,
         plot,
+        video: None,
     };
     run_scene(scene, &opts).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let summary: Value =

@@ -58,6 +58,9 @@ pub enum RunError {
     /// The figure could not be drawn.
     #[error("trajectories.png: {0}")]
     Plot(#[from] PlotError),
+    /// Off-screen rendering is not available.
+    #[error("off-screen rendering: {0}")]
+    Render(String),
 }
 
 /// How to run a scene.
@@ -71,6 +74,27 @@ pub struct RunOptions {
     pub progress: bool,
     /// Draw `trajectories.png`.
     pub plot: bool,
+    /// Render the run off-screen into `video.gif` and `last_frame.png` (needs the
+    /// `render` feature).
+    pub video: Option<VideoSettings>,
+}
+
+/// What `--render offscreen` writes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VideoSettings {
+    /// Frame size (px).
+    pub size: [u32; 2],
+    /// Simulated time between frames (s).
+    pub every: f64,
+}
+
+impl Default for VideoSettings {
+    fn default() -> Self {
+        Self {
+            size: [800, 640],
+            every: 0.1,
+        }
+    }
 }
 
 /// What a run produced.
@@ -153,7 +177,29 @@ impl Plugin for FullFidelityPlugin {
 /// if given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
 pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
     let mut app = App::new();
-    app.add_plugins(MinimalPlugins).add_plugins((
+    app.add_plugins(MinimalPlugins);
+    populate(app, scene, fidelity, recorder)
+}
+
+/// [`build_app`] with bevy's renderer drawing the run into an image (`render` feature).
+#[cfg(feature = "render")]
+pub fn build_render_app(
+    scene: &Scene,
+    fidelity: Fidelity,
+    recorder: Option<Recorder>,
+    video: VideoSettings,
+) -> Result<App, RunError> {
+    let mut app = App::new();
+    app.add_plugins(crate::render::base_plugins())
+        .add_plugins(crate::render::OffscreenPlugin {
+            scene: scene.clone(),
+            settings: video,
+        });
+    populate(app, scene, fidelity, recorder)
+}
+
+fn populate(mut app: App, scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
+    app.add_plugins((
         ClockPlugin {
             step: scene.step,
             steps: scene.steps(),
@@ -284,6 +330,36 @@ pub fn run_to_end(app: &mut App, mut progress: impl FnMut(f64)) {
     }
 }
 
+/// Advances a rendering `app` to its end, `every` world steps per update, capturing the
+/// frame of each update; returns the frames (RGBA8) in order.
+#[cfg(feature = "render")]
+pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) -> Vec<Vec<u8>> {
+    use crate::render::{CaptureRequest, CapturedFrames};
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick > clock.end {
+            break;
+        }
+        let n = every.min(clock.end + 1 - clock.tick) as u32;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.world_mut().resource_mut::<CaptureRequest>().now = true;
+        app.update();
+        progress(clock.tick as f64 / (clock.end + 1) as f64);
+    }
+    // Read-back trails the render by an update or two.
+    let wanted = app.world().resource::<CaptureRequest>().requested as usize;
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    for _ in 0..10 {
+        if app.world().resource::<CapturedFrames>().0.lock().expect("frames").len() >= wanted {
+            break;
+        }
+        app.update();
+    }
+    let mut frames = std::mem::take(&mut *app.world().resource::<CapturedFrames>().0.lock().expect("frames"));
+    frames.sort_by_key(|f| f.0);
+    frames.into_iter().map(|f| f.1).collect()
+}
+
 /// Advances `app` until its clock reaches `tick` (or its end).
 pub fn run_until(app: &mut App, tick: u64) {
     loop {
@@ -314,7 +390,17 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         scene
     };
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
-    let mut app = build_app(scene, opts.fidelity, Some(recorder))?;
+    let mut app = match opts.video {
+        None => build_app(scene, opts.fidelity, Some(recorder))?,
+        #[cfg(feature = "render")]
+        Some(v) => build_render_app(scene, opts.fidelity, Some(recorder), v)?,
+        #[cfg(not(feature = "render"))]
+        Some(_) => {
+            return Err(RunError::Render(
+                "this omnitwin was built without it: build with `--features render`".into(),
+            ));
+        }
+    };
     if opts.fidelity != Fidelity::Kinematic {
         app.insert_resource(DynamicLogs::create(dir, scene.log_every).map_err(io(dir))?);
     }
@@ -331,13 +417,27 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     bar.set_message(format!("{} ({:.0} s simulated)", scene.name, scene.duration));
     let started = Instant::now();
     let mut shown = false;
-    run_to_end(&mut app, |f| {
+    let progress = |f: f64| {
         if opts.progress && !shown && started.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             shown = true;
         }
         bar.set_position((f * 1000.0) as u64);
-    });
+    };
+    #[cfg(feature = "render")]
+    let frames = match opts.video {
+        Some(v) => Some(run_rendered(
+            &mut app,
+            ((v.every / scene.step).round() as u64).max(1),
+            progress,
+        )),
+        None => {
+            run_to_end(&mut app, progress);
+            None
+        }
+    };
+    #[cfg(not(feature = "render"))]
+    run_to_end(&mut app, progress);
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
 
@@ -364,6 +464,15 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
     files.push(summary_path);
 
+    #[cfg(feature = "render")]
+    if let (Some(frames), Some(v)) = (frames, opts.video) {
+        let delay = (v.every * 1000.0).round() as u32;
+        let written = crate::render::video::write(dir, &frames, v.size[0], v.size[1], delay).map_err(io(dir))?;
+        if written.is_empty() {
+            return Err(RunError::Render("no frame came back from the renderer".into()));
+        }
+        files.extend(written);
+    }
     if opts.plot {
         let path = dir.join("trajectories.png");
         trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
