@@ -23,8 +23,13 @@ setup:
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $(SYSTEM_PACKAGES) >/dev/null; }
 
+# The demo runs the omnitwin binary of the test build: `cargo run -p omni-scenes` would
+# resolve features without the other members and rebuild bevy's renderer a second time.
+CARGO_TARGET_DIR ?= target
+
 demo: setup
-	cargo run $(FEATURES) -p omni-scenes --bin omnitwin -- run $(SCENE) --render offscreen
+	cargo test --workspace $(FEATURES) --no-run
+	$(CARGO_TARGET_DIR)/debug/omnitwin run $(SCENE) --render offscreen
 
 test: setup
 	cargo test --workspace $(FEATURES)
