@@ -335,12 +335,24 @@ pub fn run_to_end(app: &mut App, mut progress: impl FnMut(f64)) {
 #[cfg(feature = "render")]
 pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) -> Vec<Vec<u8>> {
     use crate::render::{CaptureRequest, CapturedFrames};
+    // Two updates without stepping first: the camera is spawned and its target prepared
+    // on the GPU, so the first frame captured shows t = 0 rather than an empty texture.
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    app.update();
+    app.update();
+    let mut first = true;
     loop {
         let clock = *app.world().resource::<SimClock>();
         if clock.tick > clock.end {
             break;
         }
-        let n = every.min(clock.end + 1 - clock.tick) as u32;
+        // The first frame is the start; each later one follows `every` world steps.
+        let n = if first {
+            0
+        } else {
+            every.min(clock.end + 1 - clock.tick) as u32
+        };
+        first = false;
         app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
         app.world_mut().resource_mut::<CaptureRequest>().now = true;
         app.update();
