@@ -4,6 +4,7 @@
 
 use crate::runner::seed::SplitMix64;
 use crate::scene::Colour;
+use omni_controllers::geometry::wrap_angle;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::camera_stream::{CameraStream, Exposure};
 use omni_twin::degradation::Degradations;
@@ -162,17 +163,14 @@ pub fn placement(rng: &mut SplitMix64) -> FrameScene {
     FrameScene { robots, discs }
 }
 
-fn percentiles(mut v: Vec<f64>) -> [f64; 3] {
+/// Median, 95th percentile and maximum of `v` (NaN when empty).
+pub fn percentiles(mut v: Vec<f64>) -> [f64; 3] {
     if v.is_empty() {
         return [f64::NAN; 3];
     }
     v.sort_by(f64::total_cmp);
     let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
     [at(0.5), at(0.95), v[v.len() - 1]]
-}
-
-fn wrap(a: f64) -> f64 {
-    (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
 /// Renders, degrades, tracks and scores `frames` placements drawn from `seed`.
@@ -226,7 +224,7 @@ pub fn check(
                 .find(|r| r.colour == name && (r.x - m.pose[0]).hypot(r.y - m.pose[1]) <= MATCH_DISTANCE);
             let error = hit.map(|r| {
                 found += 1;
-                head.push(wrap(r.psi - now[2]).abs().to_degrees());
+                head.push(wrap_angle(r.psi - now[2]).abs().to_degrees());
                 let e = (r.x - now[0]).hypot(r.y - now[1]);
                 pos.push(e * 1e3);
                 if let Ok(v) = tracker_calib.pixels_to_plane(&[[r.u, r.v]], 0.0)

@@ -6,9 +6,11 @@ use super::clock::{SimClock, SimSet};
 use super::csv_writer::CsvWriter;
 use super::lab_camera::ArrivedFrames;
 use super::lab_network::{LabNetwork, LabPcSet, Packet};
+use crate::camera::vision_check::percentiles;
 use crate::scene::{Colour, Scene};
 use bevy::prelude::*;
 use omni_controllers::Pose2;
+use omni_controllers::geometry::wrap_angle;
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -131,13 +133,8 @@ impl LabTracker {
     /// Statistics so far; `exposed` and `dropped` come from the camera.
     pub fn stats(&self, exposed: u64, dropped: u64) -> TrackerStats {
         let med_max = |v: &[f64]| {
-            let mut v = v.to_vec();
-            v.sort_by(f64::total_cmp);
-            if v.is_empty() {
-                [f64::NAN; 2]
-            } else {
-                [v[v.len() / 2], v[v.len() - 1]]
-            }
+            let p = percentiles(v.to_vec());
+            [p[0], p[2]]
         };
         TrackerStats {
             frames_exposed: exposed,
@@ -211,11 +208,7 @@ fn track(
             }
             let error = pose.zip(truth).map(|(p, t)| {
                 let e = (p.x - t.world[0]).hypot(p.y - t.world[1]);
-                let dpsi = t.psi.map(|psi| {
-                    let d =
-                        (p.psi - psi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-                    d.abs()
-                });
+                let dpsi = t.psi.map(|psi| wrap_angle(p.psi - psi).abs());
                 tracker.position_errors.push(e);
                 if let Some(h) = dpsi {
                     tracker.heading_errors.push(h);
