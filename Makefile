@@ -4,17 +4,18 @@
 
 SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 
-# Every build of CI has the off-screen renderer, so lint, tests and the demo share one;
-# `lint` also checks the headless build that compiles no renderer.
-FEATURES = --features omni-scenes/render
+# Every build of CI has the renderer and the window backend, so lint, tests and the demo
+# share one; `lint` also checks the headless build that compiles no renderer.
+FEATURES = --features omni-scenes/window
 
 .PHONY: setup demo test lint ci bench
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
-# crate generates its bindings with libclang) and Mesa's Vulkan drivers (off-screen
-# rendering without a GPU). Installed with apt when missing; the plots use a bundled font.
+# crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
+# GPU), the X11 client libraries winit loads for `--render window`, and Xvfb (the window
+# test's X server). Installed with apt when missing; the plots use a bundled font.
 SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev clang libclang-dev \
-	mesa-vulkan-drivers libvulkan1
+	mesa-vulkan-drivers libvulkan1 libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb
 
 setup:
 	@command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first"; exit 1; }

@@ -16,6 +16,7 @@ fn bench(c: &mut Criterion) {
         progress: false,
         plot: false,
         video: None,
+        window: false,
     };
     let mut group = c.benchmark_group("search_and_rescue_60s");
     group.sample_size(20);

@@ -309,6 +309,7 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
             progress: true,
             plot: true,
             video: None,
+            window: false,
         };
         match run_scene(&scene, &opts) {
             Ok(r) => {
@@ -361,18 +362,28 @@ fn run(args: RunArgs) -> ExitCode {
             })
         }
         RenderMode::Window => {
-            let display = std::env::var_os("DISPLAY").or_else(|| std::env::var_os("WAYLAND_DISPLAY"));
-            eprintln!(
-                "error: --render window: {}; use --render offscreen to write the video instead",
-                if display.is_none() {
+            #[cfg(feature = "window")]
+            let problem = crate::render::window::display_problem();
+            #[cfg(not(feature = "window"))]
+            let problem = Some(
+                if std::env::var_os("DISPLAY")
+                    .or_else(|| std::env::var_os("WAYLAND_DISPLAY"))
+                    .is_none()
+                {
                     "there is no display here (neither DISPLAY nor WAYLAND_DISPLAY is set)"
                 } else {
-                    "this omnitwin has no window support compiled in"
+                    "this omnitwin has no window support compiled in (build with `--features omni-scenes/window`)"
                 }
+                .to_string(),
             );
-            return ExitCode::from(2);
+            if let Some(why) = problem {
+                eprintln!("error: --render window: {why}; use --render offscreen to write the video instead");
+                return ExitCode::from(2);
+            }
+            None
         }
     };
+    let window = args.render == RenderMode::Window;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
     let mut fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
     if fidelity == crate::runner::Fidelity::Full
@@ -387,6 +398,7 @@ fn run(args: RunArgs) -> ExitCode {
         progress: !args.quiet,
         plot: !args.no_plot,
         video,
+        window,
     };
     match run_scene(&scene, &opts) {
         Ok(report) => {

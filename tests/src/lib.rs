@@ -108,6 +108,7 @@ pub fn run_with(scene: &Scene, fidelity: Fidelity, plot: bool) -> RunArtifacts {
         progress: false,
         plot,
         video: None,
+        window: false,
     };
     run_scene(scene, &opts).unwrap_or_else(|e| panic!("{}: {e}", scene.name));
     let summary: Value =

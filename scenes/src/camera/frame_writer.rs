@@ -26,7 +26,8 @@ pub fn render_run(
         move |source| RunError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let scene = if fidelity == Fidelity::Dynamic {
+    // As `run` does: every fidelity with physics takes the scene's `[dynamic]` adjustments.
+    let scene = if fidelity != Fidelity::Kinematic {
         scene.for_dynamic()
     } else {
         scene.clone()

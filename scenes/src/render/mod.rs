@@ -1,9 +1,12 @@
 //! `--render offscreen`: bevy's 2-D renderer draws the run into an image target (on Mesa's
 //! software Vulkan when there is no GPU); frames are read back with bevy's screenshot and
-//! written as `last_frame.png` and an animated `video.gif`.
+//! written as `last_frame.png` and an animated `video.gif`. With the `window` feature the
+//! same view is shown in a window (`--render window`).
 
 pub mod top_view;
 pub mod video;
+#[cfg(feature = "window")]
+pub mod window;
 
 use crate::runner::VideoSettings;
 use crate::scene::Scene;
@@ -29,14 +32,18 @@ pub struct CaptureRequest {
     pub now: bool,
 }
 
-/// The plugins of an app that renders: bevy's defaults without a window.
+/// The plugins of an app that renders: bevy's defaults without a window (and without
+/// winit's event loop, which needs a display, when the `window` feature compiles it in).
 pub fn base_plugins() -> impl PluginGroup {
-    DefaultPlugins.set(WindowPlugin {
+    let plugins = DefaultPlugins.set(WindowPlugin {
         primary_window: None,
         exit_condition: ExitCondition::DontExit,
         close_when_requested: false,
         ..default()
-    })
+    });
+    #[cfg(feature = "window")]
+    let plugins = plugins.disable::<bevy::winit::WinitPlugin>();
+    plugins
 }
 
 /// Draws the run and captures frames on request.
@@ -65,7 +72,7 @@ impl Plugin for OffscreenPlugin {
             .init_resource::<CapturedFrames>()
             .init_resource::<CaptureRequest>()
             .add_systems(Startup, move |mut commands: Commands| {
-                top_view::setup(&mut commands, h2.clone(), w, h)
+                top_view::setup(&mut commands, Some(h2.clone()), w, h)
             })
             .add_systems(Update, top_view::draw)
             .add_systems(Last, capture);

@@ -76,9 +76,13 @@ fn colour(c: Colour) -> Color {
     Color::srgb_u8(r, g, b)
 }
 
-/// Spawns the camera rendering into `target` and the status text.
-pub fn setup(commands: &mut Commands, target: Handle<Image>, _w: u32, h: u32) {
-    commands.spawn((Camera2d, RenderTarget::Image(target.into())));
+/// Spawns the camera rendering into `target` (the primary window when `None`) and the
+/// status text.
+pub fn setup(commands: &mut Commands, target: Option<Handle<Image>>, _w: u32, h: u32) {
+    match target {
+        Some(image) => commands.spawn((Camera2d, RenderTarget::Image(image.into()))),
+        None => commands.spawn(Camera2d),
+    };
     commands.insert_resource(ClearColor(Color::srgb_u8(245, 245, 240)));
     commands.spawn((
         StatusText,

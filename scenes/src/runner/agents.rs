@@ -23,9 +23,10 @@ pub struct WorldKnowledge {
     pub target: Option<Vec2>,
 }
 
-/// Agent records of the current step, for the recorder.
+/// Agent records of the current step with the exposure time (s) of the camera pose each
+/// tick used, for the recorder.
 #[derive(Resource, Debug, Default)]
-pub struct AgentRecords(pub Vec<AgentRecord>);
+pub struct AgentRecords(pub Vec<(AgentRecord, Option<f64>)>);
 
 fn tick_agents(
     clock: Res<SimClock>,
@@ -49,9 +50,10 @@ fn tick_agents(
         if !controller.due(clock.tick) {
             continue;
         }
+        let received = inbox.0.take();
         let input = AgentInput {
             time: t,
-            camera: inbox.0.take(),
+            camera: received.map(|r| r.pose),
             // At `full` fidelity each robot hears its own share of the lossy network.
             neighbours: heard.map_or(&network.latest, |h| &h.0),
             obstacles: &knowledge.obstacles,
@@ -65,7 +67,7 @@ fn tick_agents(
             servo_commands: out.servo_commands,
         };
         controller.last = Some(out.record);
-        records.0.push(out.record);
+        records.0.push((out.record, received.map(|r| r.exposed_at)));
         sent.push(out.message);
     }
     if let Some(mut outbox) = outbox {

@@ -1,14 +1,17 @@
 //! Ideal sensing: each robot receives its true pose at the moment it ticks.
 
 use super::clock::{SimClock, SimSet};
-use super::robot::{CameraInbox, Controller, TrueState};
+use super::robot::{CameraInbox, Controller, ReceivedPose, TrueState};
 use bevy::prelude::*;
 use omni_controllers::Pose2;
 
 fn sense(clock: Res<SimClock>, mut robots: Query<(&TrueState, &Controller, &mut CameraInbox)>) {
     for (truth, controller, mut inbox) in &mut robots {
         if controller.due(clock.tick) {
-            inbox.0 = Some(Pose2::new(truth.0.x, truth.0.y, truth.0.psi));
+            inbox.0 = Some(ReceivedPose {
+                pose: Pose2::new(truth.0.x, truth.0.y, truth.0.psi),
+                exposed_at: clock.time(),
+            });
         }
     }
 }

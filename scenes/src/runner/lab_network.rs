@@ -3,7 +3,7 @@
 //! loss per packet and receiver, all drawn from the scene's seed.
 
 use super::clock::{SimClock, SimSet};
-use super::robot::{CameraInbox, RobotIndex};
+use super::robot::{CameraInbox, ReceivedPose, RobotIndex};
 use super::seed::SplitMix64;
 use crate::scene::SceneNetwork;
 use bevy::prelude::*;
@@ -153,7 +153,7 @@ fn deliver(
                 // A robot keeps the freshest pose by its exposure time: a late packet
                 // that an earlier-exposed frame overtook is ignored.
                 Packet::Pose { to, pose, exposed_at } if to == index.0 && stamp.0.is_none_or(|t| exposed_at > t) => {
-                    inbox.0 = Some(pose);
+                    inbox.0 = Some(ReceivedPose { pose, exposed_at });
                     stamp.0 = Some(exposed_at);
                 }
                 Packet::Message { to, message } if to == index.0 => {

@@ -77,6 +77,9 @@ pub struct RunOptions {
     /// Render the run off-screen into `video.gif` and `last_frame.png` (needs the
     /// `render` feature).
     pub video: Option<VideoSettings>,
+    /// Show the run in a window as it runs, in real time (needs the `window` feature and a
+    /// display); `last_frame.png` is the window's last frame.
+    pub window: bool,
 }
 
 /// What `--render offscreen` writes.
@@ -198,7 +201,12 @@ pub fn build_render_app(
     populate(app, scene, fidelity, recorder)
 }
 
-fn populate(mut app: App, scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
+pub(crate) fn populate(
+    mut app: App,
+    scene: &Scene,
+    fidelity: Fidelity,
+    recorder: Option<Recorder>,
+) -> Result<App, RunError> {
     app.add_plugins((
         ClockPlugin {
             step: scene.step,
@@ -403,6 +411,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     };
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
     let mut app = match opts.video {
+        #[cfg(feature = "window")]
+        _ if opts.window => crate::render::window::build_window_app(scene, opts.fidelity, Some(recorder))?,
+        #[cfg(not(feature = "window"))]
+        _ if opts.window => {
+            return Err(RunError::Render(
+                "this omnitwin has no window support: build with `--features window`".into(),
+            ));
+        }
         None => build_app(scene, opts.fidelity, Some(recorder))?,
         #[cfg(feature = "render")]
         Some(v) => build_render_app(scene, opts.fidelity, Some(recorder), v)?,
@@ -418,6 +434,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     }
     if let Some(mut t) = app.world_mut().get_resource_mut::<lab_tracker::LabTracker>() {
         t.open_log(dir).map_err(io(dir))?;
+    }
+    #[cfg(feature = "window")]
+    if opts.window {
+        return crate::render::window::run_in_window(app, scene, opts);
     }
 
     let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
@@ -452,9 +472,25 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     run_to_end(&mut app, progress);
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
+    #[cfg(not(feature = "render"))]
+    let frames = None;
+    finish_run(app.world_mut(), scene, opts, wall, frames)
+}
 
+/// Closes the logs of a finished run in `world` and writes its summary, video and plot.
+pub(crate) fn finish_run(
+    world: &mut World,
+    scene: &Scene,
+    opts: &RunOptions,
+    wall: f64,
+    frames: Option<Vec<Vec<u8>>>,
+) -> Result<RunReport, RunError> {
+    let dir = &opts.out_dir;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Io { path, source }
+    };
     let mut files = Vec::new();
-    let world = app.world_mut();
     let mut recorder = world.remove_resource::<Recorder>().expect("recorder installed");
     recorder.finish().map_err(io(dir))?;
     files.push(dir.join("poses.csv"));
@@ -485,6 +521,8 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         }
         files.extend(written);
     }
+    #[cfg(not(feature = "render"))]
+    drop(frames);
     if opts.plot {
         let path = dir.join("trajectories.png");
         trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;

@@ -13,7 +13,8 @@ use std::path::Path;
 pub const POSES_HEADER: &str = "t,robot,x,y,psi";
 
 /// Header of `agents.csv`. Robots, obstacles and `collision_with` count from 1; 0 means none.
-pub const AGENTS_HEADER: &str = "t,robot,camera,camera_x,camera_y,camera_psi,est_x,est_y,est_psi,neighbours,\
+/// `camera_exposed` is when the frame of the received camera pose was exposed (s).
+pub const AGENTS_HEADER: &str = "t,robot,camera,camera_x,camera_y,camera_psi,camera_exposed,est_x,est_y,est_psi,neighbours,\
 mission_state,formation,mission_vx,mission_vy,lowest_vx,lowest_vy,obstacle_active,collision_with,\
 group_obstacle_active,vx,vy,r,w1,w2,w3,servo1,servo2,servo3";
 
@@ -64,7 +65,7 @@ impl Recorder {
     }
 }
 
-fn write_agent(w: &mut CsvWriter, r: &AgentRecord) -> io::Result<()> {
+fn write_agent(w: &mut CsvWriter, r: &AgentRecord, exposed_at: Option<f64>) -> io::Result<()> {
     w.f(r.time);
     w.u(r.robot as u64 + 1);
     match r.camera {
@@ -73,12 +74,16 @@ fn write_agent(w: &mut CsvWriter, r: &AgentRecord) -> io::Result<()> {
             w.f(c.x);
             w.f(c.y);
             w.f(c.psi);
+            match exposed_at {
+                Some(e) => w.f(e),
+                None => w.empty(),
+            }
         }
         None => {
             w.u(0);
-            w.empty();
-            w.empty();
-            w.empty();
+            for _ in 0..4 {
+                w.empty();
+            }
         }
     }
     for v in [r.estimate.x, r.estimate.y, r.estimate.psi] {
@@ -116,9 +121,9 @@ fn record(
     let rec = &mut *recorder;
     let result = (|| -> io::Result<()> {
         if let Some(w) = rec.agents.as_mut() {
-            records.0.sort_by_key(|r| r.robot);
-            for r in records.0.drain(..) {
-                write_agent(w, &r)?;
+            records.0.sort_by_key(|r| r.0.robot);
+            for (r, exposed_at) in records.0.drain(..) {
+                write_agent(w, &r, exposed_at)?;
             }
         }
         if !clock.tick.is_multiple_of(rec.log_every) {

@@ -12,9 +12,18 @@ pub struct RobotIndex(pub usize);
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct TrueState(pub PlanarState);
 
+/// A camera pose as a robot receives it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReceivedPose {
+    /// The tracked pose (m, rad).
+    pub pose: Pose2,
+    /// When the frame it came from was exposed (s of simulated time).
+    pub exposed_at: f64,
+}
+
 /// The measurement waiting for the robot's next tick.
 #[derive(Component, Clone, Copy, Debug, Default)]
-pub struct CameraInbox(pub Option<Pose2>);
+pub struct CameraInbox(pub Option<ReceivedPose>);
 
 /// The latest command from the robot's controller to its base.
 #[derive(Component, Clone, Copy, Debug, Default)]

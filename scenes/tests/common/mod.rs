@@ -1,0 +1,43 @@
+//! Checks shared by the rendering tests.
+#![allow(dead_code)]
+
+use omni_scenes::render::top_view::ViewMapping;
+use omni_scenes::scene::Scene;
+use std::path::Path;
+
+/// Asserts that each robot's colour is drawn around its true pose at time `t` (s) of the
+/// run in `dir`, in `dir/last_frame.png` (which must be `w x h` px).
+pub fn robots_drawn_where_they_are(scene: &Scene, dir: &Path, t: f64, w: u32, h: u32) {
+    let img = image::open(dir.join("last_frame.png")).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (w, h));
+    let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let last: Vec<Vec<f64>> = poses
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
+        .filter(|r: &Vec<f64>| (r[0] - t).abs() < 1e-9)
+        .collect();
+    assert_eq!(last.len(), scene.robots.len(), "{last:?}");
+    let map = ViewMapping::fit(scene, w, h);
+    for row in &last {
+        let robot = &scene.robots[row[1] as usize - 1];
+        let p = map.px(row[2], row[3]);
+        let (cx, cy) = (w as f32 / 2.0 + p.x, h as f32 / 2.0 - p.y);
+        let want = robot.colour.camera_rgb();
+        let near = |x: u32, y: u32| {
+            let q = img.get_pixel(x, y).0;
+            (0..3).all(|c| (q[c] as i32 - want[c] as i32).abs() < 40)
+        };
+        let r = map.len(0.05) as i32;
+        let found = (-r..=r)
+            .flat_map(|dx| (-r..=r).map(move |dy| (dx, dy)))
+            .filter(|(dx, dy)| near((cx as i32 + dx) as u32, (cy as i32 + dy) as u32))
+            .count();
+        assert!(
+            found >= 10,
+            "robot {} ({:?}) not drawn at ({cx:.0}, {cy:.0}): {found} pixels",
+            row[1],
+            robot.colour
+        );
+    }
+}
