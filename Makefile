@@ -47,3 +47,4 @@ bench: setup
 	cargo bench --bench dynamic_scale
 	cargo bench --bench vision_pipeline
 	cargo bench --bench full_loop
+	cargo bench --workspace $(FEATURES) --bench offscreen_render

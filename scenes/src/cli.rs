@@ -93,6 +93,35 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Replay lab logs (Robotino CSV or omnitwin agents.csv) through the twin, kinematically
+    /// and by wheel odometry; write metrics.json, overlays.png and speed_ratio_polar.png.
+    Compare {
+        /// Robot profile: a built-in name (robotino, ntnu-omni) or a profile TOML file.
+        #[arg(long, default_value = "robotino")]
+        profile: String,
+        /// Calibrated parameters (from `omnitwin calibrate`) applied to the profile.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Log files.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+    },
+    /// Fit the twin's speed loop, traction and load distribution to lab logs; write the
+    /// parameter file.
+    Calibrate {
+        /// Robot profile: a built-in name or a profile TOML file.
+        #[arg(long, default_value = "robotino")]
+        profile: String,
+        /// Parameter file to write (JSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Log files: motor identification logs fit the speed loop, camera runs traction.
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+    },
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -218,6 +247,15 @@ pub fn main() -> ExitCode {
             out: &out,
         }),
         Command::FidelityCompare { scene, out } => fidelity_compare(&scene, out),
+        Command::Compare {
+            profile,
+            params,
+            out,
+            logs,
+        } => crate::lab_log::compare_command::compare_main(&profile, params.as_deref(), &out, &logs),
+        Command::Calibrate { profile, out, logs } => {
+            crate::lab_log::compare_command::calibrate_main(&profile, &out, &logs)
+        }
     }
 }
 

@@ -59,8 +59,14 @@ impl WheelActuator for DcMotorActuator {
             let i_ss = (u - p.back_emf_constant * self.motor_speed) / p.resistance;
             self.current = i_ss + (self.current - i_ss) * decay;
             let torque = p.torque_constant * self.current - load;
-            self.motor_speed =
-                (self.motor_speed * p.rotor_inertia + torque * h) / (p.rotor_inertia + p.viscous_friction * h);
+            let free = (self.motor_speed * p.rotor_inertia + torque * h) / (p.rotor_inertia + p.viscous_friction * h);
+            // Dry friction opposes motion and can at most stop the rotor within the substep.
+            let stop = p.coulomb_friction * h / (p.rotor_inertia + p.viscous_friction * h);
+            self.motor_speed = if free.abs() <= stop {
+                0.0
+            } else {
+                free - stop * free.signum()
+            };
         }
         self.motor_speed / p.gear_ratio
     }

@@ -32,6 +32,10 @@ pub struct Chassis {
     pub inertia: f64,
     /// Height of the top plate (m, > 0).
     pub height: f64,
+    /// Centre of mass in the body frame (m; default the centre): it splits the weight over
+    /// the wheels, and with it traction and roller resistance.
+    #[serde(default)]
+    pub centre_of_mass: [f64; 2],
 }
 
 /// `[wheels]`.
@@ -54,7 +58,8 @@ pub struct Floor {
     pub mu: f64,
     /// Drive force per slip speed before saturation (N s/m, > 0).
     pub slip_stiffness: f64,
-    /// Sideways rolling resistance of the rollers (N s/m, >= 0).
+    /// Sideways rolling resistance of the rollers at a wheel carrying a third of the
+    /// weight (N s/m, >= 0); each wheel's scales with its normal load.
     pub roller_resistance: f64,
 }
 
@@ -100,6 +105,9 @@ pub struct DcMotorParams {
     pub rotor_inertia: f64,
     /// Viscous loss at the motor (N m s/rad, >= 0).
     pub viscous_friction: f64,
+    /// Dry (Coulomb) friction of motor and gearbox, at the motor (N m, >= 0; default 0).
+    #[serde(default)]
+    pub coulomb_friction: f64,
     /// Supply voltage, the PI output limit (V, > 0).
     pub supply_voltage: f64,
     /// Proportional gain (V per rad/s, >= 0).
@@ -234,6 +242,9 @@ impl RobotProfile {
         check("chassis.mass", c.mass, 0.0, 1000.0, true)?;
         check("chassis.inertia", c.inertia, 0.0, 1000.0, true)?;
         check("chassis.height", c.height, 0.0, 2.0, true)?;
+        for (i, v) in c.centre_of_mass.iter().enumerate() {
+            check(&format!("chassis.centre_of_mass[{}]", i + 1), *v, -0.5, 0.5, false)?;
+        }
         if c.outline.len() < 3 {
             return Err(bad("chassis.outline", "needs at least three vertices"));
         }
@@ -282,6 +293,7 @@ impl RobotProfile {
                     ("dc_motor.gear_ratio", d.gear_ratio, 1.0, 1e4, false),
                     ("dc_motor.rotor_inertia", d.rotor_inertia, 0.0, 10.0, true),
                     ("dc_motor.viscous_friction", d.viscous_friction, 0.0, 10.0, false),
+                    ("dc_motor.coulomb_friction", d.coulomb_friction, 0.0, 10.0, false),
                     ("dc_motor.supply_voltage", d.supply_voltage, 0.0, 1e3, true),
                     ("dc_motor.speed_kp", d.speed_kp, 0.0, 1e3, false),
                     ("dc_motor.speed_ki", d.speed_ki, 0.0, 1e5, false),

@@ -144,13 +144,15 @@ pub fn solve(
     // Per constraint, hoisted out of the sweeps: target speed, softness gamma, 1/(A + gamma),
     // impulse limit, and the velocity change per unit impulse.
     let drive_gamma = 1.0 / (floor.slip_stiffness * dt);
-    let axle_gamma = 1.0 / (floor.roller_resistance.max(1e-9) * dt);
+    // Roller resistance is a rolling friction: it scales with each wheel's share of the load.
+    let mean_load = (loads.iter().sum::<f64>() / 3.0).max(1e-9);
+    let axle_gamma = |k: usize| 1.0 / ((floor.roller_resistance * loads[k % 3].max(0.0) / mean_load).max(1e-9) * dt);
     let consts: [(f64, f64, f64, f64, [f64; 2], f64); 6] = std::array::from_fn(|k| {
         let (dir, r, inv_m) = rows[k];
         let (target, gamma) = if k < 3 {
             (rim_speeds[k], drive_gamma)
         } else {
-            (0.0, axle_gamma)
+            (0.0, axle_gamma(k))
         };
         let limit = floor.mu * loads[k % 3].max(0.0) * dt;
         let dv = [dir[0] * body.inv_mass, dir[1] * body.inv_mass];

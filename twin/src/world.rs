@@ -175,7 +175,7 @@ impl TwinWorld {
         };
         self.robots.push(RobotBody {
             body,
-            loads: traction::static_normal_loads(&wheels, c.mass, [0.0, 0.0]),
+            loads: traction::static_normal_loads(&wheels, c.mass, c.centre_of_mass),
             wheels,
             actuators,
             floor: profile.floor.clone(),

@@ -1,0 +1,430 @@
+//! Calibration: fits the twin's physical parameters to lab runs with argmin's Nelder-Mead,
+//! every parameter kept inside its physical range by a smooth map from the optimiser's
+//! unbounded space. Two stages, each on the logs that isolate it:
+//! - the speed loop and motor friction (`speed_kp`, `speed_ki`, `coulomb_friction`,
+//!   `viscous_friction`) on runs without a camera (the motor identification logs): each
+//!   motor replayed alone, its speed against the logged one;
+//! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`) and the load
+//!   distribution (`chassis.centre_of_mass`) on runs with a camera: the whole twin replayed,
+//!   its track against the camera's.
+//!
+//! Same inputs give the same parameter file: the optimiser is deterministic and the runs
+//! are evaluated in a fixed order.
+
+use super::lab_run::LabRun;
+use super::replay;
+use super::run_metrics::{commanded_distance, track_error};
+use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use omni_twin::actuator::WheelActuator;
+use omni_twin::dc_motor::DcMotorActuator;
+use omni_twin::profile::{ActuatorParams, RobotProfile};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One fitted parameter: its place in the profile and its physical range.
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    name: &'static str,
+    lo: f64,
+    hi: f64,
+    /// Searched on a log scale (the range spans decades).
+    log: bool,
+}
+
+const MOTOR: [Bound; 4] = [
+    Bound {
+        name: "dc_motor.speed_kp",
+        lo: 0.005,
+        hi: 5.0,
+        log: true,
+    },
+    Bound {
+        name: "dc_motor.speed_ki",
+        lo: 0.001,
+        hi: 50.0,
+        log: true,
+    },
+    Bound {
+        name: "dc_motor.coulomb_friction",
+        lo: 1e-5,
+        hi: 0.05,
+        log: true,
+    },
+    Bound {
+        name: "dc_motor.viscous_friction",
+        lo: 1e-7,
+        hi: 1e-3,
+        log: true,
+    },
+];
+
+const FLOOR: [Bound; 5] = [
+    Bound {
+        name: "floor.mu",
+        lo: 0.05,
+        hi: 1.5,
+        log: false,
+    },
+    Bound {
+        name: "floor.slip_stiffness",
+        lo: 10.0,
+        hi: 1e5,
+        log: true,
+    },
+    Bound {
+        name: "floor.roller_resistance",
+        lo: 0.1,
+        hi: 1e3,
+        log: true,
+    },
+    Bound {
+        name: "chassis.centre_of_mass[1]",
+        lo: -0.06,
+        hi: 0.06,
+        log: false,
+    },
+    Bound {
+        name: "chassis.centre_of_mass[2]",
+        lo: -0.06,
+        hi: 0.06,
+        log: false,
+    },
+];
+
+impl Bound {
+    /// The physical value of the optimiser's coordinate `x` (any real).
+    fn value(&self, x: f64) -> f64 {
+        let u = 0.5 + 0.5 * x.tanh();
+        let v = if self.log {
+            (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
+        } else {
+            self.lo + u * (self.hi - self.lo)
+        };
+        // exp(ln) can land an ulp outside the range.
+        v.clamp(self.lo, self.hi)
+    }
+
+    /// The coordinate of physical value `v` (clamped into the range).
+    fn coordinate(&self, v: f64) -> f64 {
+        let v = v.clamp(self.lo, self.hi);
+        let u = if self.log {
+            (v.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (v - self.lo) / (self.hi - self.lo)
+        };
+        (2.0 * u.clamp(1e-6, 1.0 - 1e-6) - 1.0).atanh()
+    }
+}
+
+/// Reads and writes the fitted fields of a profile by name.
+fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
+    match name {
+        "floor.mu" => Some(&mut p.floor.mu),
+        "floor.slip_stiffness" => Some(&mut p.floor.slip_stiffness),
+        "floor.roller_resistance" => Some(&mut p.floor.roller_resistance),
+        "chassis.centre_of_mass[1]" => Some(&mut p.chassis.centre_of_mass[0]),
+        "chassis.centre_of_mass[2]" => Some(&mut p.chassis.centre_of_mass[1]),
+        _ => match &mut p.actuator {
+            ActuatorParams::DcMotor(d) => match name {
+                "dc_motor.speed_kp" => Some(&mut d.speed_kp),
+                "dc_motor.speed_ki" => Some(&mut d.speed_ki),
+                "dc_motor.coulomb_friction" => Some(&mut d.coulomb_friction),
+                "dc_motor.viscous_friction" => Some(&mut d.viscous_friction),
+                _ => None,
+            },
+            ActuatorParams::Servo(_) => None,
+        },
+    }
+}
+
+/// A parameter file: fitted values by profile field, and how the fit went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibratedParams {
+    /// The profile they belong to.
+    pub profile: String,
+    /// Field (as `floor.mu`) and value, in the profile's units.
+    pub values: Vec<(String, f64)>,
+    /// Runs fitted per stage, costs before and after.
+    pub fit: Vec<StageReport>,
+}
+
+/// One stage of a fit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageReport {
+    /// `motor` or `floor`.
+    pub stage: String,
+    /// Runs used.
+    pub runs: usize,
+    /// Cost with the profile's own values.
+    pub initial_cost: f64,
+    /// Cost with the fitted values.
+    pub final_cost: f64,
+    /// Cost evaluations.
+    pub evaluations: u64,
+    /// What the cost is.
+    pub cost: String,
+}
+
+/// Why a calibration or a parameter file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    /// Nothing to fit on.
+    #[error("no usable runs: give logs with a camera (traction) or motor identification logs (speed loop)")]
+    NoRuns,
+    /// The profile is not one the fit knows.
+    #[error("the calibration fits DC-motor profiles (robotino); `{0}` has servos")]
+    Unsupported(String),
+    /// The parameter file is unreadable or does not fit the profile.
+    #[error("{file}: {message}")]
+    File {
+        /// The file.
+        file: String,
+        /// Why, and the fix.
+        message: String,
+    },
+    /// The optimiser failed.
+    #[error("optimiser: {0}")]
+    Optimiser(String),
+}
+
+impl CalibratedParams {
+    /// Applies the values to `profile` and checks the result.
+    pub fn apply(&self, profile: &mut RobotProfile) -> Result<(), String> {
+        if self.profile != profile.name {
+            return Err(format!(
+                "made for profile `{}`, not `{}`: use --profile {}",
+                self.profile, profile.name, self.profile
+            ));
+        }
+        for (name, v) in &self.values {
+            let slot = field(profile, name).ok_or_else(|| format!("`{name}` is not a field the fit sets"))?;
+            *slot = *v;
+        }
+        profile.validate().map_err(|e| e.to_string())
+    }
+
+    /// Reads a parameter file.
+    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
+        let bad = |message: String| CalibrationError::File {
+            file: path.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        serde_json::from_str(&text).map_err(|e| bad(format!("{e}: write it with `omnitwin calibrate`")))
+    }
+}
+
+/// Applies coordinates `x` of `bounds` to a copy of `base`.
+fn with(base: &RobotProfile, bounds: &[Bound], x: &[f64]) -> RobotProfile {
+    let mut p = base.clone();
+    for (b, &xi) in bounds.iter().zip(x) {
+        if let Some(slot) = field(&mut p, b.name) {
+            *slot = b.value(xi);
+        }
+    }
+    p
+}
+
+/// Evaluates `f` over `items` on up to two threads, results in input order.
+pub fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(2);
+    let chunk = items.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = items
+            .chunks(chunk)
+            .map(|c| s.spawn(|| c.iter().map(&f).collect::<Vec<_>>()))
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().expect("worker")).collect()
+    })
+}
+
+/// Mean square speed error (rad/s at the motor) of each motor of `run` replayed alone with
+/// no load (the identification logs run with the wheels off the floor).
+pub fn motor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
+    let ActuatorParams::DcMotor(d) = &profile.actuator else {
+        return f64::NAN;
+    };
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for k in 0..3 {
+        let mut m = DcMotorActuator::new(d.clone());
+        let mut t = 0.0;
+        for w in run.samples.windows(2) {
+            m.set_command(w[0].shaft_commands[k]);
+            let steps = ((w[1].t - t) / replay::REPLAY_STEP).round().max(0.0) as usize;
+            for _ in 0..steps {
+                m.step(replay::REPLAY_STEP, 0.0);
+                t += replay::REPLAY_STEP;
+            }
+            if let Some(measured) = w[1].shaft_speeds {
+                let e = (m.state().shaft_speed - measured[k]) * d.gear_ratio;
+                sum += e * e;
+                n += 1;
+            }
+        }
+    }
+    if n == 0 { 0.0 } else { sum / n as f64 }
+}
+
+/// Squared final and trajectory errors of the twin's replay of `run`, relative to the
+/// commanded distance.
+pub fn floor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
+    let Ok(track) = replay::twin(run, profile) else {
+        return f64::NAN;
+    };
+    let e = track_error(run, &track);
+    let d = commanded_distance(run).max(0.05);
+    (e.final_error_m / d).powi(2) + (e.ate_m / d).powi(2)
+}
+
+struct Stage<'a> {
+    runs: &'a [LabRun],
+    base: &'a RobotProfile,
+    bounds: &'a [Bound],
+    cost: fn(&LabRun, &RobotProfile) -> f64,
+}
+
+impl Stage<'_> {
+    fn mean_cost(&self, x: &[f64]) -> f64 {
+        let p = with(self.base, self.bounds, x);
+        let costs = par_map(self.runs, |r| (self.cost)(r, &p));
+        let c = costs.iter().sum::<f64>() / costs.len() as f64;
+        if c.is_finite() { c } else { 1e9 }
+    }
+}
+
+impl CostFunction for Stage<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Self::Param) -> Result<f64, ArgminError> {
+        Ok(self.mean_cost(x))
+    }
+}
+
+/// Fits `bounds` on `runs` from `base`'s values; returns the fitted profile and the report.
+fn fit(
+    stage: &str,
+    what: &str,
+    runs: &[LabRun],
+    base: &RobotProfile,
+    bounds: &[Bound],
+    cost: fn(&LabRun, &RobotProfile) -> f64,
+    iterations: u64,
+) -> Result<(RobotProfile, StageReport), CalibrationError> {
+    let problem = Stage {
+        runs,
+        base,
+        bounds,
+        cost,
+    };
+    let mut probe = base.clone();
+    let x0: Vec<f64> = bounds
+        .iter()
+        .map(|b| b.coordinate(field(&mut probe, b.name).map_or(b.lo, |v| *v)))
+        .collect();
+    let initial_cost = problem.mean_cost(&x0);
+    // The start and one vertex a step of 0.6 (a good part of each range) along each axis.
+    let mut simplex = vec![x0.clone()];
+    for i in 0..x0.len() {
+        let mut v = x0.clone();
+        v[i] += if v[i] > 0.0 { -0.6 } else { 0.6 };
+        simplex.push(v);
+    }
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-7)
+        .map_err(|e| CalibrationError::Optimiser(e.to_string()))?;
+    let result = Executor::new(problem, solver)
+        .configure(|s| s.max_iters(iterations))
+        .run()
+        .map_err(|e| CalibrationError::Optimiser(e.to_string()))?;
+    let state = result.state();
+    let best = state.get_best_param().cloned().unwrap_or(x0);
+    let evaluations = state.get_func_counts().values().sum::<u64>();
+    let final_cost = state.get_best_cost();
+    Ok((
+        with(base, bounds, &best),
+        StageReport {
+            stage: stage.into(),
+            runs: runs.len(),
+            initial_cost,
+            final_cost,
+            evaluations,
+            cost: what.into(),
+        },
+    ))
+}
+
+/// Fits `profile` to `runs`: the speed loop on the runs without a camera, then traction and
+/// load on those with one.
+pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedParams, CalibrationError> {
+    if !matches!(profile.actuator, ActuatorParams::DcMotor(_)) {
+        return Err(CalibrationError::Unsupported(profile.name.clone()));
+    }
+    let (tracked, motor_only): (Vec<LabRun>, Vec<LabRun>) =
+        runs.iter().cloned().partition(|r| r.first_pose().is_some());
+    let motor_only: Vec<LabRun> = motor_only
+        .into_iter()
+        .filter(|r| r.samples.iter().any(|s| s.shaft_speeds.is_some()))
+        .collect();
+    if tracked.is_empty() && motor_only.is_empty() {
+        return Err(CalibrationError::NoRuns);
+    }
+    let mut p = profile.clone();
+    let mut fit_reports = Vec::new();
+    let mut names: Vec<&Bound> = Vec::new();
+    if !motor_only.is_empty() {
+        let (q, r) = fit(
+            "motor",
+            "mean square motor speed error ((rad/s)^2 at the motor)",
+            &motor_only,
+            &p,
+            &MOTOR,
+            motor_cost,
+            150,
+        )?;
+        p = q;
+        fit_reports.push(r);
+        names.extend(MOTOR.iter());
+    }
+    if !tracked.is_empty() {
+        let (q, r) = fit(
+            "floor",
+            "mean of (final error / commanded distance)^2 + (ATE / commanded distance)^2",
+            &tracked,
+            &p,
+            &FLOOR,
+            floor_cost,
+            120,
+        )?;
+        p = q;
+        fit_reports.push(r);
+        names.extend(FLOOR.iter());
+    }
+    let values = names
+        .iter()
+        .map(|b| (b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)))
+        .collect();
+    Ok(CalibratedParams {
+        profile: profile.name.clone(),
+        values,
+        fit: fit_reports,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_map_every_real_into_the_physical_range_and_back() {
+        for b in MOTOR.iter().chain(&FLOOR) {
+            for x in [-50.0, -1.0, 0.0, 0.3, 2.0, 50.0] {
+                let v = b.value(x);
+                assert!(v >= b.lo && v <= b.hi, "{} = {v}", b.name);
+            }
+            let mid = b.value(0.2);
+            assert!((b.value(b.coordinate(mid)) - mid).abs() <= 1e-9 * mid.abs().max(1.0));
+        }
+    }
+}

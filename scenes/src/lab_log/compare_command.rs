@@ -1,0 +1,391 @@
+//! `omnitwin compare` and `omnitwin calibrate`: batches of lab logs on both cores, with a
+//! progress bar; a file that cannot be read is reported and the rest still run.
+
+use super::calibration::{CalibratedParams, calibrate, par_map};
+use super::lab_run::LabRun;
+use super::log_error::LogError;
+use super::replay::{self, Trajectory};
+use super::run_metrics::{commanded_distance, lab_track, track_error, wheel_speed_rmse};
+use omni_twin::profile::RobotProfile;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// One run compared: lab, twin, kinematic replay and wheel odometry side by side.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunComparison {
+    /// The log.
+    pub file: String,
+    /// Commanded direction in the robot frame (deg).
+    pub direction_deg: f64,
+    /// Commanded speed (m/s).
+    pub speed_mps: f64,
+    /// Distance the camera saw travelled (m).
+    pub distance_m: f64,
+    /// Distance commanded (m).
+    pub commanded_distance_m: f64,
+    /// Twin: final position error (m).
+    pub twin_final_error_m: f64,
+    /// Twin: RMSE over the camera samples (m).
+    pub twin_ate_m: f64,
+    /// Kinematic replay of the commands: final position error (m).
+    pub kinematic_final_error_m: f64,
+    /// Kinematic replay: RMSE (m).
+    pub kinematic_ate_m: f64,
+    /// Wheel odometry: final position error (m), where the log has encoders.
+    pub odometry_final_error_m: Option<f64>,
+    /// Wheel odometry: RMSE (m).
+    pub odometry_ate_m: Option<f64>,
+    /// Lab distance over commanded distance.
+    pub lab_speed_ratio: f64,
+    /// Twin distance over commanded distance.
+    pub twin_speed_ratio: f64,
+    /// Kinematic replay distance over commanded distance.
+    pub kinematic_speed_ratio: f64,
+    /// Heading change the camera saw (deg).
+    pub lab_heading_drift_deg: f64,
+    /// Heading change of the twin (deg).
+    pub twin_heading_drift_deg: f64,
+    /// Twin wheel speeds against the logged measured ones, RMSE (rad/s at the motor).
+    pub twin_motor_speed_rmse: Option<f64>,
+}
+
+/// The trajectories of one comparison, for the plots.
+pub struct ComparedTracks {
+    /// Camera poses (x, y).
+    pub lab: Vec<(f64, f64)>,
+    /// Twin.
+    pub twin: Vec<(f64, f64)>,
+    /// Kinematic replay.
+    pub kinematic: Vec<(f64, f64)>,
+    /// Odometry, if logged.
+    pub odometry: Vec<(f64, f64)>,
+}
+
+fn xy(t: &Trajectory) -> Vec<(f64, f64)> {
+    t.poses.iter().map(|p| (p.x, p.y)).collect()
+}
+
+/// Replays `run` three ways and measures each against the camera.
+pub fn compare_run(run: &LabRun, profile: &RobotProfile) -> Result<(RunComparison, ComparedTracks), String> {
+    let twin = replay::twin(run, profile).map_err(|e| e.to_string())?;
+    let kinematic = replay::kinematic(run).map_err(|e| e.to_string())?;
+    let odometry = replay::odometry(run, profile);
+    let lab = lab_track(run);
+    let (et, ek) = (track_error(run, &twin), track_error(run, &kinematic));
+    let eo = odometry.as_ref().map(|o| track_error(run, o));
+    let commanded = commanded_distance(run).max(1e-9);
+    let c = RunComparison {
+        file: run.file.display().to_string(),
+        direction_deg: run.direction_deg(),
+        speed_mps: run.speed(),
+        distance_m: lab.distance_m,
+        commanded_distance_m: commanded,
+        twin_final_error_m: et.final_error_m,
+        twin_ate_m: et.ate_m,
+        kinematic_final_error_m: ek.final_error_m,
+        kinematic_ate_m: ek.ate_m,
+        odometry_final_error_m: eo.map(|e| e.final_error_m),
+        odometry_ate_m: eo.map(|e| e.ate_m),
+        lab_speed_ratio: lab.distance_m / commanded,
+        twin_speed_ratio: et.distance_m / commanded,
+        kinematic_speed_ratio: ek.distance_m / commanded,
+        lab_heading_drift_deg: lab.heading_drift_deg,
+        twin_heading_drift_deg: et.heading_drift_deg,
+        twin_motor_speed_rmse: wheel_speed_rmse(run, &twin).map(|r| r * super::robotino_log::GEAR_RATIO),
+    };
+    let cam: Vec<(f64, f64)> = run
+        .samples
+        .iter()
+        .filter_map(|s| s.camera.map(|p| (p.x, p.y)))
+        .collect();
+    Ok((
+        c,
+        ComparedTracks {
+            lab: cam,
+            twin: xy(&twin),
+            kinematic: xy(&kinematic),
+            odometry: odometry.as_ref().map(xy).unwrap_or_default(),
+        },
+    ))
+}
+
+/// One number of a comparison, where it has it.
+type Column = fn(&RunComparison) -> Option<f64>;
+
+/// A file of the batch that could not be used.
+#[derive(Clone, Debug, Serialize)]
+pub struct FailedRun {
+    /// The file.
+    pub file: String,
+    /// Why.
+    pub error: String,
+}
+
+/// Median of finite values; `None` when there are none.
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
+}
+
+fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, ~{eta} left)")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// Reads every file on both cores; unreadable ones come back as failures.
+pub fn read_batch(files: &[PathBuf]) -> (Vec<LabRun>, Vec<FailedRun>) {
+    let bar = progress(files.len(), "reading");
+    let read: Vec<Result<LabRun, LogError>> = par_map(files, |f| {
+        let r = super::read_any(f, 1);
+        bar.inc(1);
+        r
+    });
+    bar.finish_and_clear();
+    let mut runs = Vec::new();
+    let mut failed = Vec::new();
+    for (f, r) in files.iter().zip(read) {
+        match r {
+            Ok(run) => runs.push(run),
+            Err(e) => failed.push(FailedRun {
+                file: f.display().to_string(),
+                error: e.to_string(),
+            }),
+        }
+    }
+    (runs, failed)
+}
+
+/// What `compare` found: per run and the medians.
+pub struct Comparison {
+    /// The `metrics.json` document.
+    pub metrics: serde_json::Value,
+    /// Runs compared.
+    pub runs: Vec<RunComparison>,
+    /// Their tracks, same order.
+    pub tracks: Vec<ComparedTracks>,
+    /// Files that failed.
+    pub failed: Vec<FailedRun>,
+}
+
+/// Compares `runs` with the twin of `profile`.
+pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRun>) -> Comparison {
+    let bar = progress(runs.len(), "replaying");
+    let results = par_map(runs, |r| {
+        let c = compare_run(r, profile);
+        bar.inc(1);
+        c
+    });
+    bar.finish_and_clear();
+    let mut done = Vec::new();
+    let mut tracks = Vec::new();
+    for (run, r) in runs.iter().zip(results) {
+        match r {
+            Ok((c, t)) => {
+                done.push(c);
+                tracks.push(t);
+            }
+            Err(error) => failed.push(FailedRun {
+                file: run.file.display().to_string(),
+                error,
+            }),
+        }
+    }
+    let mut doc = serde_json::Map::new();
+    doc.insert("profile".into(), profile.name.clone().into());
+    doc.insert("runs".into(), serde_json::to_value(&done).expect("serialises"));
+    let column = |f: Column| median(done.iter().filter_map(f).collect());
+    let medians: [(&str, Column); 9] = [
+        ("twin_final_error_m", |r| Some(r.twin_final_error_m)),
+        ("twin_ate_m", |r| Some(r.twin_ate_m)),
+        ("kinematic_final_error_m", |r| Some(r.kinematic_final_error_m)),
+        ("kinematic_ate_m", |r| Some(r.kinematic_ate_m)),
+        ("odometry_final_error_m", |r| r.odometry_final_error_m),
+        ("odometry_ate_m", |r| r.odometry_ate_m),
+        ("twin_final_error_of_distance", |r| {
+            Some(r.twin_final_error_m / r.distance_m)
+        }),
+        ("speed_ratio_difference", |r| {
+            Some((r.twin_speed_ratio - r.lab_speed_ratio).abs())
+        }),
+        ("twin_motor_speed_rmse", |r| r.twin_motor_speed_rmse),
+    ];
+    for (name, f) in medians {
+        doc.insert(format!("median_{name}"), column(f).into());
+    }
+    let within = done
+        .iter()
+        .filter(|r| (r.twin_speed_ratio - r.lab_speed_ratio).abs() <= 0.05)
+        .count();
+    doc.insert(
+        "speed_ratio_within_0_05".into(),
+        (within as f64 / done.len().max(1) as f64).into(),
+    );
+    doc.insert("failed".into(), serde_json::to_value(&failed).expect("serialises"));
+    Comparison {
+        metrics: serde_json::Value::Object(doc),
+        runs: done,
+        tracks,
+        failed,
+    }
+}
+
+/// `omnitwin compare`: writes `metrics.json` and the plots into `out`.
+pub fn compare_command(profile: &RobotProfile, files: &[PathBuf], out: &Path) -> Result<Comparison, String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let (runs, failed) = read_batch(files);
+    let c = compare(&runs, profile, failed);
+    let path = out.join("metrics.json");
+    let json = serde_json::to_string_pretty(&c.metrics).expect("serialises");
+    crate::runner::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    super::compare_plot::overlays(&out.join("overlays.png"), &c.runs, &c.tracks).map_err(|e| e.0)?;
+    super::compare_plot::polar(&out.join("speed_ratio_polar.png"), &c.runs).map_err(|e| e.0)?;
+    Ok(c)
+}
+
+/// `omnitwin calibrate`: fits and writes the parameter file.
+pub fn calibrate_command(
+    profile: &RobotProfile,
+    files: &[PathBuf],
+    out: &Path,
+) -> Result<(CalibratedParams, Vec<FailedRun>), String> {
+    let (runs, failed) = read_batch(files);
+    let params = calibrate(&runs, profile).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&params).expect("serialises");
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    crate::runner::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok((params, failed))
+}
+
+/// A built-in profile by name, or a profile TOML file.
+pub fn load_profile(name: &str) -> Result<RobotProfile, String> {
+    if let Some(p) = RobotProfile::built_in(name) {
+        return Ok(p);
+    }
+    let path = Path::new(name);
+    if !path.exists() {
+        return Err(format!(
+            "--profile {name}: neither a built-in profile ({}) nor a file",
+            RobotProfile::built_in_names().join(", ")
+        ));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
+    RobotProfile::parse(&text).map_err(|e| format!("{name}: {e}"))
+}
+
+fn report_failures(failed: &[FailedRun]) {
+    for f in failed {
+        eprintln!("error: {}", f.error);
+    }
+}
+
+/// `omnitwin compare` from the command line: exit 0, 1 when some files failed (the rest
+/// are in metrics.json), 2 on bad arguments.
+pub fn compare_main(profile: &str, params: Option<&Path>, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    let mut p = match load_profile(profile) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Some(file) = params {
+        let applied = CalibratedParams::load(file)
+            .map_err(|e| e.to_string())
+            .and_then(|c| c.apply(&mut p).map_err(|e| format!("{}: {e}", file.display())));
+        if let Err(e) = applied {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    match compare_command(&p, files, out) {
+        Ok(c) => {
+            report_failures(&c.failed);
+            let m = &c.metrics;
+            let show = |k: &str| m[k].as_f64().map_or("-".into(), |v| format!("{v:.4}"));
+            println!(
+                "{} runs compared ({} failed). Median final error: twin {} m, kinematic {} m, odometry {} m; \
+                 median ATE: twin {} m, kinematic {} m",
+                c.runs.len(),
+                c.failed.len(),
+                show("median_twin_final_error_m"),
+                show("median_kinematic_final_error_m"),
+                show("median_odometry_final_error_m"),
+                show("median_twin_ate_m"),
+                show("median_kinematic_ate_m"),
+            );
+            println!(
+                "twin final error {} of the distance (median); speed ratio within 0.05 of the lab's in {:.0} % of runs",
+                show("median_twin_final_error_of_distance"),
+                m["speed_ratio_within_0_05"].as_f64().unwrap_or(0.0) * 100.0
+            );
+            println!(
+                "wrote {}/{{metrics.json, overlays.png, speed_ratio_polar.png}}",
+                out.display()
+            );
+            if c.failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `omnitwin calibrate` from the command line.
+pub fn calibrate_main(profile: &str, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
+    use std::process::ExitCode;
+    let p = match load_profile(profile) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let started = std::time::Instant::now();
+    match calibrate_command(&p, files, out) {
+        Ok((params, failed)) => {
+            report_failures(&failed);
+            for s in &params.fit {
+                println!(
+                    "{}: {} runs, cost {:.5} -> {:.5} ({} evaluations)",
+                    s.stage, s.runs, s.initial_cost, s.final_cost, s.evaluations
+                );
+            }
+            for (name, v) in &params.values {
+                println!("  {name} = {v:.6}");
+            }
+            println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
+            if failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

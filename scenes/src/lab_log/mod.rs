@@ -1,0 +1,26 @@
+//! Lab logs against the twin: readers for the Robotino format and our own robot log, replay
+//! of the logged wheel commands through the twin, trajectory metrics and calibration.
+
+pub mod calibration;
+pub mod compare_command;
+pub mod compare_plot;
+pub mod lab_run;
+pub mod log_error;
+pub mod replay;
+pub mod robotino_log;
+pub mod run_metrics;
+pub mod twin_log;
+
+pub use lab_run::{LabRun, LabSample};
+pub use log_error::LogError;
+
+/// Reads a log in whichever format it is: the Robotino's (`;`-separated, three header
+/// lines) or the twin's `agents.csv` (robot 1 unless `robot` says otherwise).
+pub fn read_any(path: &std::path::Path, robot: usize) -> Result<LabRun, LogError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, e))?;
+    if text.lines().next().is_some_and(|l| l.starts_with("t,robot,")) {
+        twin_log::parse(path, &text, robot)
+    } else {
+        robotino_log::parse(path, &text)
+    }
+}

@@ -1,0 +1,81 @@
+//! Lab-log comparison end to end: vendored Robotino runs read, replayed three ways and
+//! measured; and our own robot log, written by the closed-loop twin, compared against the
+//! same twin and against one with a different floor.
+
+use omni_scenes::lab_log::compare_command::{compare, compare_run, load_profile};
+use omni_scenes::lab_log::read_any;
+use omni_scenes::runner::Fidelity;
+use omni_tests::{repo_root, run_with, thesis_scene};
+
+#[test]
+fn robotino_runs_replay_three_ways() {
+    let profile = load_profile("robotino").unwrap();
+    for (file, direction) in [("exp144.csv", 0.0), ("exp156.csv", 60.0)] {
+        let run = read_any(&repo_root().join("tests/data/robotino").join(file), 1).unwrap();
+        assert!((run.direction_deg() - direction).abs() < 0.5, "{file}");
+        assert!((run.speed() - 0.3).abs() < 1e-6);
+        let (c, tracks) = compare_run(&run, &profile).unwrap();
+        eprintln!("{c:?}");
+        // What the README says of these runs: the robot covers 51-65 % of the commanded
+        // distance; a kinematic replay covers all of it and misses by 40-50 % of it.
+        assert!((0.5..0.7).contains(&c.lab_speed_ratio), "{}", c.lab_speed_ratio);
+        assert!((c.kinematic_speed_ratio - 1.0).abs() < 0.01);
+        assert!(c.kinematic_final_error_m > 0.3 * c.commanded_distance_m);
+        // The twin's own speed loop and traction lose distance, so it beats the kinematic replay.
+        assert!(c.twin_speed_ratio < 0.99, "{}", c.twin_speed_ratio);
+        assert!(c.twin_final_error_m < c.kinematic_final_error_m);
+        assert!(c.odometry_final_error_m.is_some() && c.twin_motor_speed_rmse.is_some());
+        assert_eq!(tracks.twin.len(), tracks.kinematic.len());
+        assert!(tracks.lab.len() > 50, "the camera's ~17 Hz poses");
+    }
+}
+
+#[test]
+fn own_log_compares_worse_against_a_different_floor() {
+    let scene = thesis_scene("3.7-single-robot-obstacle-lab");
+    let run = run_with(&scene.for_dynamic(), Fidelity::Dynamic, false);
+    let log = read_any(&run.file("agents.csv"), 1).unwrap();
+    assert!(log.samples.iter().all(|s| s.servo_commands.is_some()));
+    let same = scene.profile.physical.clone();
+    let mut slippery = same.clone();
+    slippery.floor.mu *= 0.2;
+    slippery.floor.roller_resistance *= 20.0;
+    let a = compare(std::slice::from_ref(&log), &same, Vec::new());
+    let b = compare(std::slice::from_ref(&log), &slippery, Vec::new());
+    let (ea, eb) = (a.runs[0].twin_ate_m, b.runs[0].twin_ate_m);
+    eprintln!("own log replayed: ATE {ea:.4} m on the same floor, {eb:.4} m on a slippery one");
+    assert!(ea < 0.05, "the same twin replays its own log closely: {ea} m");
+    assert!(eb > 2.0 * ea + 0.01, "a different floor shows: {eb} m against {ea} m");
+    assert!(a.metrics["median_twin_ate_m"].as_f64().unwrap() == ea);
+}
+
+#[test]
+fn bad_logs_fail_alone_and_say_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = repo_root().join("tests/data/robotino/exp156.csv");
+    let text = std::fs::read_to_string(&good).unwrap();
+    let cut = dir.path().join("cut.csv");
+    let cut_text = &text[..text.len() - 40];
+    std::fs::write(&cut, cut_text).unwrap();
+    let units = dir.path().join("units.csv");
+    std::fs::write(&units, text.replacen("ms;m/s;", "s;m/s;", 1)).unwrap();
+    let files = vec![good, cut.clone(), units.clone(), dir.path().join("missing.csv")];
+    let (runs, failed) = omni_scenes::lab_log::compare_command::read_batch(&files);
+    assert_eq!(runs.len(), 1, "the good file still runs");
+    assert_eq!(failed.len(), 3);
+    let lines = cut_text.lines().count();
+    assert!(
+        failed[0]
+            .error
+            .starts_with(&format!("{}:{lines} column `", cut.display())),
+        "{}",
+        failed[0].error
+    );
+    assert!(failed[0].error.contains("cut short"), "{}", failed[0].error);
+    assert!(
+        failed[1].error.contains(":2 column `t`: unit is `s`, expected `ms`"),
+        "{}",
+        failed[1].error
+    );
+    assert!(failed[2].error.contains("cannot read"), "{}", failed[2].error);
+}
