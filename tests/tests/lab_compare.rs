@@ -79,3 +79,35 @@ fn bad_logs_fail_alone_and_say_where() {
     );
     assert!(failed[2].error.contains("cannot read"), "{}", failed[2].error);
 }
+
+#[test]
+fn calibration_is_reproducible_physical_and_better_than_the_start() {
+    use omni_scenes::lab_log::calibration::calibrate;
+    let runs: Vec<_> = ["exp144.csv", "exp156.csv"]
+        .iter()
+        .map(|f| read_any(&repo_root().join("tests/data/robotino").join(f), 1).unwrap())
+        .collect();
+    let profile = load_profile("robotino").unwrap();
+    let a = calibrate(&runs, &profile).unwrap();
+    let b = calibrate(&runs, &profile).unwrap();
+    assert_eq!(
+        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(&b).unwrap(),
+        "same inputs, same parameter file"
+    );
+    for s in &a.fit {
+        assert!(s.final_cost < s.initial_cost, "{s:?}");
+    }
+    // The values are inside the profile's physical ranges, and the fitted twin replays the
+    // runs closer than the profile's own values did.
+    let mut fitted = profile.clone();
+    a.apply(&mut fitted).unwrap();
+    for run in &runs {
+        let (before, _) = compare_run(run, &profile).unwrap();
+        let (after, _) = compare_run(run, &fitted).unwrap();
+        assert!(after.twin_final_error_m < before.twin_final_error_m, "{after:?}");
+    }
+    // A parameter file for another profile is refused with the fix.
+    let mut other = load_profile("ntnu-omni").unwrap();
+    assert!(a.apply(&mut other).unwrap_err().contains("use --profile robotino"));
+}

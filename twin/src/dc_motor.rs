@@ -3,10 +3,13 @@
 //! `L di/dt = u - R i - k_e w_m`, `J dw_m/dt = k_t i - b w_m - tau_load / N`, with
 //! `u = clamp(kp e + ki int e, +-V)` on the motor speed error and anti-windup. The
 //! electrical part is integrated exactly over each internal substep (it is stiff: L/R is
-//! 1.5 ms for the Robotino), the mechanical part semi-implicitly.
+//! 1.5 ms for the Robotino), the mechanical part semi-implicitly. A command reaches the
+//! loop `command_delay` after it is set (the Robotino's logs show about 0.13 s from a
+//! set-speed change to the first motion).
 
 use crate::actuator::{ActuatorState, WheelActuator};
 use crate::profile::DcMotorParams;
+use std::collections::VecDeque;
 
 /// Internal substeps per physics step; the loop is stiff at the motor side.
 const SUBSTEPS: usize = 10;
@@ -20,6 +23,10 @@ pub struct DcMotorActuator {
     current: f64,
     voltage: f64,
     integral: f64,
+    /// Time since the drive was made (s).
+    clock: f64,
+    /// Commands on their way to the loop: (due time, wheel speed).
+    pending: VecDeque<(f64, f64)>,
 }
 
 impl DcMotorActuator {
@@ -32,24 +39,39 @@ impl DcMotorActuator {
             current: 0.0,
             voltage: 0.0,
             integral: 0.0,
+            clock: 0.0,
+            pending: VecDeque::new(),
         }
     }
 }
 
 impl WheelActuator for DcMotorActuator {
     fn set_command(&mut self, command: f64) {
-        self.command = command.clamp(-self.p.max_shaft_speed, self.p.max_shaft_speed);
+        let command = command.clamp(-self.p.max_shaft_speed, self.p.max_shaft_speed);
+        if self.p.command_delay > 0.0 {
+            self.pending.push_back((self.clock + self.p.command_delay, command));
+        } else {
+            self.command = command;
+        }
     }
 
     fn step(&mut self, dt: f64, load_torque: f64) -> f64 {
         let p = &self.p;
         let h = dt / SUBSTEPS as f64;
-        let target = self.command * p.gear_ratio;
         let load = load_torque / p.gear_ratio;
         let decay = (-h * p.resistance / p.inductance).exp();
         for _ in 0..SUBSTEPS {
+            self.clock += h;
+            while let Some(&(due, c)) = self.pending.front() {
+                if due > self.clock + 1e-12 {
+                    break;
+                }
+                self.command = c;
+                self.pending.pop_front();
+            }
+            let target = self.command * p.gear_ratio;
             let e = target - self.motor_speed;
-            let raw = p.speed_kp * e + p.speed_ki * (self.integral + e * h);
+            let raw = p.speed_feedforward * target + p.speed_kp * e + p.speed_ki * (self.integral + e * h);
             let u = raw.clamp(-p.supply_voltage, p.supply_voltage);
             // Anti-windup: integrate only while not pushing further into saturation.
             if raw == u || raw.signum() != e.signum() {

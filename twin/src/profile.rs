@@ -56,11 +56,15 @@ pub struct Wheels {
 pub struct Floor {
     /// Friction coefficient wheel-floor (0, 2].
     pub mu: f64,
-    /// Drive force per slip speed before saturation (N s/m, > 0).
+    /// Drive force per slip speed before saturation at a wheel carrying a third of the
+    /// weight (N s/m, > 0); each wheel's scales with its normal load, as a tyre's does.
     pub slip_stiffness: f64,
     /// Sideways rolling resistance of the rollers at a wheel carrying a third of the
     /// weight (N s/m, >= 0); each wheel's scales with its normal load.
     pub roller_resistance: f64,
+    /// Dry rolling resistance of the rollers: force over normal load ([0, 1]; default 0). Being independent of speed, it costs a slow robot more.
+    #[serde(default)]
+    pub rolling_resistance: f64,
 }
 
 /// `[contact]`: chassis contacts with robots, obstacles and walls.
@@ -108,10 +112,17 @@ pub struct DcMotorParams {
     /// Dry (Coulomb) friction of motor and gearbox, at the motor (N m, >= 0; default 0).
     #[serde(default)]
     pub coulomb_friction: f64,
+    /// Time from a set speed to the speed loop (s, 0..=1; default 0): the command path.
+    #[serde(default)]
+    pub command_delay: f64,
     /// Supply voltage, the PI output limit (V, > 0).
     pub supply_voltage: f64,
     /// Proportional gain (V per rad/s, >= 0).
     pub speed_kp: f64,
+    /// Feed-forward of the motor speed set point (V per rad/s, >= 0; default 0): a
+    /// controller that knows the back-EMF needs little integral action.
+    #[serde(default)]
+    pub speed_feedforward: f64,
     /// Integral gain (V per rad, >= 0).
     pub speed_ki: f64,
     /// Wheel speed the controllers may ask for (rad/s, > 0).
@@ -275,6 +286,13 @@ impl RobotProfile {
         check("floor.mu", self.floor.mu, 0.0, 2.0, true)?;
         check("floor.slip_stiffness", self.floor.slip_stiffness, 0.0, 1e6, true)?;
         check("floor.roller_resistance", self.floor.roller_resistance, 0.0, 1e4, false)?;
+        check(
+            "floor.rolling_resistance",
+            self.floor.rolling_resistance,
+            0.0,
+            1.0,
+            false,
+        )?;
         check("contact.restitution", self.contact.restitution, 0.0, 1.0, false)?;
         check("contact.friction", self.contact.friction, 0.0, 2.0, false)?;
         match &self.actuator {
@@ -294,8 +312,10 @@ impl RobotProfile {
                     ("dc_motor.rotor_inertia", d.rotor_inertia, 0.0, 10.0, true),
                     ("dc_motor.viscous_friction", d.viscous_friction, 0.0, 10.0, false),
                     ("dc_motor.coulomb_friction", d.coulomb_friction, 0.0, 10.0, false),
+                    ("dc_motor.command_delay", d.command_delay, 0.0, 1.0, false),
                     ("dc_motor.supply_voltage", d.supply_voltage, 0.0, 1e3, true),
                     ("dc_motor.speed_kp", d.speed_kp, 0.0, 1e3, false),
+                    ("dc_motor.speed_feedforward", d.speed_feedforward, 0.0, 10.0, false),
                     ("dc_motor.speed_ki", d.speed_ki, 0.0, 1e5, false),
                     ("dc_motor.max_shaft_speed", d.max_shaft_speed, 0.0, 1e4, true),
                 ] {

@@ -12,8 +12,12 @@
 
 use crate::profile::{Floor, Wheels};
 
-/// Most Gauss-Seidel sweeps over the six wheel constraints.
-const ITERATIONS: usize = 8;
+/// Constraints per robot: drive (0..3), viscous roller resistance (3..6) and dry rolling
+/// resistance (6..9), all along a wheel's drive or axle direction.
+pub const ROWS: usize = 9;
+
+/// Most Gauss-Seidel sweeps over the wheel constraints.
+const ITERATIONS: usize = 50;
 
 /// Sweeps stop once no impulse changes by more than this (N s).
 const CONVERGED: f64 = 1e-10;
@@ -117,7 +121,7 @@ pub fn solve(
     set: &WheelSet,
     rim_speeds: [f64; 3],
     dt: f64,
-    warm: &mut [f64; 6],
+    warm: &mut [f64; ROWS],
 ) -> [WheelTraction; 3] {
     let WheelSet {
         wheels,
@@ -125,12 +129,13 @@ pub fn solve(
         radius,
         floor,
     } = *set;
-    // Six constraints: drive (0..3) and axle (3..6), world frame.
-    let mut rows = [([0.0; 2], [0.0; 2], 0.0f64); 6]; // (direction, offset, effective inverse mass)
+    // Drive (0..3), then the axle twice (3..9), world frame.
+    let mut rows = [([0.0; 2], [0.0; 2], 0.0f64); ROWS]; // (direction, offset, effective inverse mass)
     let sc = body.psi.sin_cos();
     for (i, w) in wheels.iter().enumerate() {
         let r = rot(sc, w.position);
-        for (k, dir) in [(i, rot(sc, w.drive)), (i + 3, rot(sc, w.axle))] {
+        let axle = rot(sc, w.axle);
+        for (k, dir) in [(i, rot(sc, w.drive)), (i + 3, axle), (i + 6, axle)] {
             let arm = cross(r, dir);
             rows[k] = (dir, r, body.inv_mass + arm * arm * body.inv_inertia);
         }
@@ -143,18 +148,21 @@ pub fn solve(
     let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
     // Per constraint, hoisted out of the sweeps: target speed, softness gamma, 1/(A + gamma),
     // impulse limit, and the velocity change per unit impulse.
-    let drive_gamma = 1.0 / (floor.slip_stiffness * dt);
-    // Roller resistance is a rolling friction: it scales with each wheel's share of the load.
+    // Slip stiffness and roller resistance (a rolling friction) both scale with each wheel's
+    // share of the load; an off-centre mass then turns the robot as it drives.
     let mean_load = (loads.iter().sum::<f64>() / 3.0).max(1e-9);
-    let axle_gamma = |k: usize| 1.0 / ((floor.roller_resistance * loads[k % 3].max(0.0) / mean_load).max(1e-9) * dt);
-    let consts: [(f64, f64, f64, f64, [f64; 2], f64); 6] = std::array::from_fn(|k| {
+    let share = |k: usize| loads[k % 3].max(0.0) / mean_load;
+    let drive_gamma = |k: usize| 1.0 / ((floor.slip_stiffness * share(k)).max(1e-9) * dt);
+    let axle_gamma = |k: usize| 1.0 / ((floor.roller_resistance * share(k)).max(1e-9) * dt);
+    let consts: [(f64, f64, f64, f64, [f64; 2], f64); ROWS] = std::array::from_fn(|k| {
         let (dir, r, inv_m) = rows[k];
-        let (target, gamma) = if k < 3 {
-            (rim_speeds[k], drive_gamma)
-        } else {
-            (0.0, axle_gamma(k))
+        let load = loads[k % 3].max(0.0);
+        let (target, gamma, limit) = match k {
+            0..3 => (rim_speeds[k], drive_gamma(k), floor.mu * load * dt),
+            3..6 => (0.0, axle_gamma(k), floor.mu * load * dt),
+            // Dry rolling resistance: holds the axle still up to `c_rr N`.
+            _ => (0.0, 0.0, floor.rolling_resistance * load * dt),
         };
-        let limit = floor.mu * loads[k % 3].max(0.0) * dt;
         let dv = [dir[0] * body.inv_mass, dir[1] * body.inv_mass];
         (
             target,
@@ -165,8 +173,8 @@ pub fn solve(
             cross(r, dir) * body.inv_inertia,
         )
     });
-    let mut lambda = [0.0f64; 6];
-    for k in 0..6 {
+    let mut lambda = [0.0f64; ROWS];
+    for k in 0..ROWS {
         let (_, _, _, limit, dv, dw) = consts[k];
         lambda[k] = warm[k].clamp(-limit, limit);
         v = [v[0] + dv[0] * lambda[k], v[1] + dv[1] * lambda[k]];
@@ -174,7 +182,7 @@ pub fn solve(
     }
     for _ in 0..ITERATIONS {
         let mut largest = 0.0f64;
-        for k in 0..6 {
+        for k in 0..ROWS {
             let (target, gamma, inv_den, limit, dv, dw) = consts[k];
             let error = target - contact_speed(v, wz, k);
             let new = (lambda[k] + (error - gamma * lambda[k]) * inv_den).clamp(-limit, limit);
@@ -192,7 +200,7 @@ pub fn solve(
     std::array::from_fn(|i| {
         let (d, r, _) = rows[i];
         let (a, _, _) = rows[i + 3];
-        let (ld, la) = (lambda[i], lambda[i + 3]);
+        let (ld, la) = (lambda[i], lambda[i + 3] + lambda[i + 6]);
         WheelTraction {
             impulse: [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la],
             offset: r,
@@ -238,7 +246,7 @@ mod tests {
             radius: 0.0177,
             floor: &p.floor,
         };
-        let t = solve(&body, &set, [100.0, 0.0, 0.0], 0.001, &mut [0.0; 6]);
+        let t = solve(&body, &set, [100.0, 0.0, 0.0], 0.001, &mut [0.0; ROWS]);
         assert!(t[0].drive_force <= p.floor.mu * 4.9 + 1e-9);
         assert!(t[0].drive_force > 0.0 && t[0].load_torque > 0.0);
     }

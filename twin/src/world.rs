@@ -75,7 +75,7 @@ struct RobotBody {
     inv_inertia: f64,
     traction: [WheelTraction; 3],
     /// Last step's wheel impulses, to warm-start the traction solve.
-    warm: [f64; 6],
+    warm: [f64; traction::ROWS],
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -183,7 +183,7 @@ impl TwinWorld {
             inv_mass: 1.0 / c.mass,
             inv_inertia: 1.0 / c.inertia,
             traction: [WheelTraction::default(); 3],
-            warm: [0.0; 6],
+            warm: [0.0; traction::ROWS],
         });
         index
     }

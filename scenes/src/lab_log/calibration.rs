@@ -1,9 +1,10 @@
 //! Calibration: fits the twin's physical parameters to lab runs with argmin's Nelder-Mead,
 //! every parameter kept inside its physical range by a smooth map from the optimiser's
-//! unbounded space. Two stages, each on the logs that isolate it:
-//! - the speed loop and motor friction (`speed_kp`, `speed_ki`, `coulomb_friction`,
-//!   `viscous_friction`) on runs without a camera (the motor identification logs): each
-//!   motor replayed alone, its speed against the logged one;
+//! unbounded space. Two stages:
+//! - the speed loop and drive (`speed_kp`, `speed_ki`, `speed_feedforward`,
+//!   `coulomb_friction`, `viscous_friction`, `command_delay`) on every run with logged motor
+//!   speeds (identification runs and camera runs alike): the whole twin replayed, its motor
+//!   speeds against the logged ones;
 //! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`) and the load
 //!   distribution (`chassis.centre_of_mass`) on runs with a camera: the whole twin replayed,
 //!   its track against the camera's.
@@ -16,8 +17,6 @@ use super::replay;
 use super::run_metrics::{commanded_distance, track_error};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
-use omni_twin::actuator::WheelActuator;
-use omni_twin::dc_motor::DcMotorActuator;
 use omni_twin::profile::{ActuatorParams, RobotProfile};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -32,64 +31,28 @@ struct Bound {
     log: bool,
 }
 
-const MOTOR: [Bound; 4] = [
-    Bound {
-        name: "dc_motor.speed_kp",
-        lo: 0.005,
-        hi: 5.0,
-        log: true,
-    },
-    Bound {
-        name: "dc_motor.speed_ki",
-        lo: 0.001,
-        hi: 50.0,
-        log: true,
-    },
-    Bound {
-        name: "dc_motor.coulomb_friction",
-        lo: 1e-5,
-        hi: 0.05,
-        log: true,
-    },
-    Bound {
-        name: "dc_motor.viscous_friction",
-        lo: 1e-7,
-        hi: 1e-3,
-        log: true,
-    },
+/// A bound of `name` from `lo` to `hi`, searched on a log scale when `log`.
+const fn bound(name: &'static str, lo: f64, hi: f64, log: bool) -> Bound {
+    Bound { name, lo, hi, log }
+}
+
+const MOTOR: [Bound; 6] = [
+    bound("dc_motor.speed_kp", 0.01, 5.0, true),
+    bound("dc_motor.speed_ki", 1e-4, 50.0, true),
+    bound("dc_motor.speed_feedforward", 0.0, 0.1, false),
+    bound("dc_motor.coulomb_friction", 1e-5, 0.05, true),
+    bound("dc_motor.viscous_friction", 1e-7, 1e-3, true),
+    bound("dc_motor.command_delay", 0.0, 0.3, false),
 ];
 
-const FLOOR: [Bound; 5] = [
-    Bound {
-        name: "floor.mu",
-        lo: 0.05,
-        hi: 1.5,
-        log: false,
-    },
-    Bound {
-        name: "floor.slip_stiffness",
-        lo: 10.0,
-        hi: 1e5,
-        log: true,
-    },
-    Bound {
-        name: "floor.roller_resistance",
-        lo: 0.1,
-        hi: 1e3,
-        log: true,
-    },
-    Bound {
-        name: "chassis.centre_of_mass[1]",
-        lo: -0.06,
-        hi: 0.06,
-        log: false,
-    },
-    Bound {
-        name: "chassis.centre_of_mass[2]",
-        lo: -0.06,
-        hi: 0.06,
-        log: false,
-    },
+const FLOOR: [Bound; 6] = [
+    // The first three are gridded before the simplex starts.
+    bound("floor.slip_stiffness", 10.0, 1e5, true),
+    bound("floor.roller_resistance", 0.1, 1e3, true),
+    bound("floor.rolling_resistance", 0.0, 0.3, false),
+    bound("floor.mu", 0.05, 1.5, false),
+    bound("chassis.centre_of_mass[1]", -0.06, 0.06, false),
+    bound("chassis.centre_of_mass[2]", -0.06, 0.06, false),
 ];
 
 impl Bound {
@@ -113,7 +76,9 @@ impl Bound {
         } else {
             (v - self.lo) / (self.hi - self.lo)
         };
-        (2.0 * u.clamp(1e-6, 1.0 - 1e-6) - 1.0).atanh()
+        // Kept off the flat ends of tanh, where the simplex could not move a value that
+        // starts at a bound.
+        (2.0 * u.clamp(0.05, 0.95) - 1.0).atanh()
     }
 }
 
@@ -123,14 +88,17 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
         "floor.mu" => Some(&mut p.floor.mu),
         "floor.slip_stiffness" => Some(&mut p.floor.slip_stiffness),
         "floor.roller_resistance" => Some(&mut p.floor.roller_resistance),
+        "floor.rolling_resistance" => Some(&mut p.floor.rolling_resistance),
         "chassis.centre_of_mass[1]" => Some(&mut p.chassis.centre_of_mass[0]),
         "chassis.centre_of_mass[2]" => Some(&mut p.chassis.centre_of_mass[1]),
         _ => match &mut p.actuator {
             ActuatorParams::DcMotor(d) => match name {
                 "dc_motor.speed_kp" => Some(&mut d.speed_kp),
                 "dc_motor.speed_ki" => Some(&mut d.speed_ki),
+                "dc_motor.speed_feedforward" => Some(&mut d.speed_feedforward),
                 "dc_motor.coulomb_friction" => Some(&mut d.coulomb_friction),
                 "dc_motor.viscous_friction" => Some(&mut d.viscous_friction),
+                "dc_motor.command_delay" => Some(&mut d.command_delay),
                 _ => None,
             },
             ActuatorParams::Servo(_) => None,
@@ -239,33 +207,43 @@ pub fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec
     })
 }
 
-/// Mean square speed error (rad/s at the motor) of each motor of `run` replayed alone with
-/// no load (the identification logs run with the wheels off the floor).
+/// Mean square motor speed error ((rad/s)^2 at the motor) of the twin's replay of `run`
+/// against the logged measured speeds; a run without a camera starts at the origin (the
+/// identification runs turn the robot on the spot).
 pub fn motor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
     let ActuatorParams::DcMotor(d) = &profile.actuator else {
         return f64::NAN;
     };
+    let (start, p0) = run
+        .first_pose()
+        .unwrap_or((0, omni_controllers::Pose2::new(0.0, 0.0, 0.0)));
+    let Ok(track) = replay::twin_from(run, profile, start, p0) else {
+        return f64::NAN;
+    };
+    // Steady samples only: set speeds unchanged for SETTLE_S. The response's first 0.1 s
+    // varies by a sample or two from step to step, and would otherwise drown the offsets
+    // the speed loop leaves under load, which decide the distance travelled.
     let mut sum = 0.0;
     let mut n = 0usize;
-    for k in 0..3 {
-        let mut m = DcMotorActuator::new(d.clone());
-        let mut t = 0.0;
-        for w in run.samples.windows(2) {
-            m.set_command(w[0].shaft_commands[k]);
-            let steps = ((w[1].t - t) / replay::REPLAY_STEP).round().max(0.0) as usize;
-            for _ in 0..steps {
-                m.step(replay::REPLAY_STEP, 0.0);
-                t += replay::REPLAY_STEP;
-            }
-            if let Some(measured) = w[1].shaft_speeds {
-                let e = (m.state().shaft_speed - measured[k]) * d.gear_ratio;
-                sum += e * e;
+    let mut changed = 0.0;
+    for (k, w) in track.shaft_speeds.iter().enumerate() {
+        let i = track.start + k;
+        let s = &run.samples[i];
+        if i > 0 && run.samples[i - 1].shaft_commands != s.shaft_commands {
+            changed = s.t;
+        }
+        if let Some(m) = s.shaft_speeds.filter(|_| s.t - changed >= SETTLE_S) {
+            for j in 0..3 {
+                sum += ((w[j] - m[j]) * d.gear_ratio).powi(2);
                 n += 1;
             }
         }
     }
     if n == 0 { 0.0 } else { sum / n as f64 }
 }
+
+/// Time after a set-speed change before the motor speeds count in the fit (s).
+const SETTLE_S: f64 = 0.4;
 
 /// Squared final and trajectory errors of the twin's replay of `run`, relative to the
 /// commanded distance.
@@ -306,24 +284,37 @@ impl CostFunction for Stage<'_> {
 fn fit(
     stage: &str,
     what: &str,
-    runs: &[LabRun],
-    base: &RobotProfile,
-    bounds: &[Bound],
-    cost: fn(&LabRun, &RobotProfile) -> f64,
+    problem: Stage,
     iterations: u64,
+    grid: usize,
 ) -> Result<(RobotProfile, StageReport), CalibrationError> {
-    let problem = Stage {
-        runs,
-        base,
-        bounds,
-        cost,
-    };
+    let (base, bounds, n_runs) = (problem.base, problem.bounds, problem.runs.len());
     let mut probe = base.clone();
-    let x0: Vec<f64> = bounds
+    let mut x0: Vec<f64> = bounds
         .iter()
         .map(|b| b.coordinate(field(&mut probe, b.name).map_or(b.lo, |v| *v)))
         .collect();
     let initial_cost = problem.mean_cost(&x0);
+    let mut grid_evaluations = 0u64;
+    // Nelder-Mead is local: start it from the best of a coarse grid over the first `grid`
+    // parameters (low, middle, high of each range), the rest at the profile's values.
+    if grid > 0 {
+        let mut best = (initial_cost, x0.clone());
+        for k in 0..3usize.pow(grid as u32) {
+            let mut x = x0.clone();
+            let mut code = k;
+            for xi in x.iter_mut().take(grid) {
+                *xi = [-1.2, 0.0, 1.2][code % 3];
+                code /= 3;
+            }
+            let c = problem.mean_cost(&x);
+            grid_evaluations += 1;
+            if c < best.0 {
+                best = (c, x);
+            }
+        }
+        x0 = best.1;
+    }
     // The start and one vertex a step of 0.6 (a good part of each range) along each axis.
     let mut simplex = vec![x0.clone()];
     for i in 0..x0.len() {
@@ -340,13 +331,13 @@ fn fit(
         .map_err(|e| CalibrationError::Optimiser(e.to_string()))?;
     let state = result.state();
     let best = state.get_best_param().cloned().unwrap_or(x0);
-    let evaluations = state.get_func_counts().values().sum::<u64>();
+    let evaluations = state.get_func_counts().values().sum::<u64>() + grid_evaluations;
     let final_cost = state.get_best_cost();
     Ok((
         with(base, bounds, &best),
         StageReport {
             stage: stage.into(),
-            runs: runs.len(),
+            runs: n_runs,
             initial_cost,
             final_cost,
             evaluations,
@@ -361,27 +352,34 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
     if !matches!(profile.actuator, ActuatorParams::DcMotor(_)) {
         return Err(CalibrationError::Unsupported(profile.name.clone()));
     }
-    let (tracked, motor_only): (Vec<LabRun>, Vec<LabRun>) =
-        runs.iter().cloned().partition(|r| r.first_pose().is_some());
-    let motor_only: Vec<LabRun> = motor_only
-        .into_iter()
+    let tracked: Vec<LabRun> = runs.iter().filter(|r| r.first_pose().is_some()).cloned().collect();
+    // The speed loop: the runs without a camera and every third camera run (their motor
+    // speeds vary little between neighbouring directions; this keeps the fit fast).
+    let with_speeds: Vec<LabRun> = runs
+        .iter()
         .filter(|r| r.samples.iter().any(|s| s.shaft_speeds.is_some()))
+        .enumerate()
+        .filter(|(k, r)| r.first_pose().is_none() || k % 3 == 0)
+        .map(|(_, r)| r.clone())
         .collect();
-    if tracked.is_empty() && motor_only.is_empty() {
+    if tracked.is_empty() && with_speeds.is_empty() {
         return Err(CalibrationError::NoRuns);
     }
     let mut p = profile.clone();
     let mut fit_reports = Vec::new();
     let mut names: Vec<&Bound> = Vec::new();
-    if !motor_only.is_empty() {
+    if !with_speeds.is_empty() {
         let (q, r) = fit(
             "motor",
-            "mean square motor speed error ((rad/s)^2 at the motor)",
-            &motor_only,
-            &p,
-            &MOTOR,
-            motor_cost,
-            150,
+            "mean square motor speed error ((rad/s)^2 at the motor), twin replay",
+            Stage {
+                runs: &with_speeds,
+                base: &p,
+                bounds: &MOTOR,
+                cost: motor_cost,
+            },
+            120,
+            3,
         )?;
         p = q;
         fit_reports.push(r);
@@ -391,11 +389,14 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         let (q, r) = fit(
             "floor",
             "mean of (final error / commanded distance)^2 + (ATE / commanded distance)^2",
-            &tracked,
-            &p,
-            &FLOOR,
-            floor_cost,
+            Stage {
+                runs: &tracked,
+                base: &p,
+                bounds: &FLOOR,
+                cost: floor_cost,
+            },
             120,
+            3,
         )?;
         p = q;
         fit_reports.push(r);

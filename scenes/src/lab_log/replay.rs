@@ -38,6 +38,12 @@ pub enum ReplayError {
 /// The twin's trajectory: the logged commands drive `profile`'s wheels.
 pub fn twin(run: &LabRun, profile: &RobotProfile) -> Result<Trajectory, ReplayError> {
     let (start, p0) = run.first_pose().ok_or(ReplayError::NoCameraPose)?;
+    twin_from(run, profile, start, p0)
+}
+
+/// [`twin`] from sample `start` at pose `p0`: also for logs without a camera (the motor
+/// identification runs, where only the wheel speeds matter).
+pub fn twin_from(run: &LabRun, profile: &RobotProfile, start: usize, p0: Pose2) -> Result<Trajectory, ReplayError> {
     let servo = matches!(profile.actuator, ActuatorParams::Servo(_));
     let mut world = TwinWorld::new(REPLAY_STEP);
     world.add_robot(profile, p0.x, p0.y, p0.psi, [1.0; 3]);
