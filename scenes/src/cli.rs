@@ -102,6 +102,9 @@ pub enum Command {
         /// Calibrated parameters (from `omnitwin calibrate`) applied to the profile.
         #[arg(long)]
         params: Option<PathBuf>,
+        /// The camera's `camera_params.json` (pixel size) [default: the Robotino study's].
+        #[arg(long)]
+        camera_params: Option<PathBuf>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -118,6 +121,9 @@ pub enum Command {
         /// Parameter file to write (JSON).
         #[arg(long)]
         out: PathBuf,
+        /// The camera's `camera_params.json` (pixel size) [default: the Robotino study's].
+        #[arg(long)]
+        camera_params: Option<PathBuf>,
         /// Log files: motor identification logs fit the speed loop, camera runs traction.
         #[arg(required = true)]
         logs: Vec<PathBuf>,
@@ -250,12 +256,22 @@ pub fn main() -> ExitCode {
         Command::Compare {
             profile,
             params,
+            camera_params,
             out,
             logs,
-        } => crate::lab_log::compare_command::compare_main(&profile, params.as_deref(), &out, &logs),
-        Command::Calibrate { profile, out, logs } => {
-            crate::lab_log::compare_command::calibrate_main(&profile, &out, &logs)
-        }
+        } => crate::lab_log::compare_command::compare_main(
+            &profile,
+            params.as_deref(),
+            camera_params.as_deref(),
+            &out,
+            &logs,
+        ),
+        Command::Calibrate {
+            profile,
+            out,
+            camera_params,
+            logs,
+        } => crate::lab_log::compare_command::calibrate_main(&profile, camera_params.as_deref(), &out, &logs),
     }
 }
 

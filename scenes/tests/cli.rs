@@ -19,6 +19,8 @@ fn every_subcommand_has_help() {
         &["render"],
         &["track"],
         &["vision-check"],
+        &["compare"],
+        &["calibrate"],
     ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
@@ -278,6 +280,83 @@ fn bad_degradations_are_refused_with_the_field_named() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("cam.toml") && err.contains("jpeg_quality") && err.contains("1..=100"),
+        "{err}"
+    );
+}
+
+#[test]
+fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let logs = ["tests/data/robotino/exp144.csv", "tests/data/robotino/exp156.csv"];
+    let params = dir.path().join("params.json");
+    let out = omnitwin()
+        .args(["calibrate", "--profile", "robotino", "--out"])
+        .arg(&params)
+        .args(logs)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cmp = dir.path().join("cmp");
+    let out = omnitwin()
+        .args(["compare", "--profile", "robotino", "--params"])
+        .arg(&params)
+        .arg("--out")
+        .arg(&cmp)
+        .args(logs)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(cmp.join("metrics.json")).unwrap()).unwrap();
+    let runs = m["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for key in [
+        "file",
+        "distance_m",
+        "twin_final_error_m",
+        "twin_ate_m",
+        "kinematic_final_error_m",
+        "kinematic_ate_m",
+        "odometry_final_error_m",
+        "lab_speed_ratio",
+        "twin_speed_ratio",
+    ] {
+        assert!(!runs[0][key].is_null(), "{key}");
+    }
+    assert!(m["median_twin_final_error_m"].as_f64().unwrap() < m["median_kinematic_final_error_m"].as_f64().unwrap());
+    for f in ["overlays.png", "speed_ratio_polar.png"] {
+        assert!(cmp.join(f).metadata().unwrap().len() > 1000, "{f}");
+    }
+
+    // Bad parameter and camera files: exit 2, naming the file and the fix.
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{\"pixel_resolution_x\": -1, \"pixel_resolution_y\": 1}").unwrap();
+    let out = omnitwin()
+        .args(["compare", "--camera-params"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&cmp)
+        .args(logs)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.json") && err.contains("pixel_resolution_x = -1: use a positive size"),
+        "{err}"
+    );
+    let out = omnitwin()
+        .args(["compare", "--params"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&cmp)
+        .args(logs)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.json") && err.contains("write it with `omnitwin calibrate`"),
         "{err}"
     );
 }

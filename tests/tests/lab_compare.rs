@@ -60,7 +60,7 @@ fn bad_logs_fail_alone_and_say_where() {
     let units = dir.path().join("units.csv");
     std::fs::write(&units, text.replacen("ms;m/s;", "s;m/s;", 1)).unwrap();
     let files = vec![good, cut.clone(), units.clone(), dir.path().join("missing.csv")];
-    let (runs, failed) = omni_scenes::lab_log::compare_command::read_batch(&files);
+    let (runs, failed) = omni_scenes::lab_log::compare_command::read_batch(&files, Default::default());
     assert_eq!(runs.len(), 1, "the good file still runs");
     assert_eq!(failed.len(), 3);
     let lines = cut_text.lines().count();

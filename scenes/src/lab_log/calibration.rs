@@ -14,7 +14,7 @@
 
 use super::lab_run::LabRun;
 use super::replay;
-use super::run_metrics::{commanded_distance, track_error};
+use super::run_metrics::{commanded_distance, steady_wheel_speed_mse, track_error};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use omni_twin::profile::{ActuatorParams, RobotProfile};
@@ -220,30 +220,13 @@ pub fn motor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
     let Ok(track) = replay::twin_from(run, profile, start, p0) else {
         return f64::NAN;
     };
-    // Steady samples only: set speeds unchanged for SETTLE_S. The response's first 0.1 s
-    // varies by a sample or two from step to step, and would otherwise drown the offsets
-    // the speed loop leaves under load, which decide the distance travelled.
-    let mut sum = 0.0;
-    let mut n = 0usize;
-    let mut changed = 0.0;
-    for (k, w) in track.shaft_speeds.iter().enumerate() {
-        let i = track.start + k;
-        let s = &run.samples[i];
-        if i > 0 && run.samples[i - 1].shaft_commands != s.shaft_commands {
-            changed = s.t;
-        }
-        if let Some(m) = s.shaft_speeds.filter(|_| s.t - changed >= SETTLE_S) {
-            for j in 0..3 {
-                sum += ((w[j] - m[j]) * d.gear_ratio).powi(2);
-                n += 1;
-            }
-        }
-    }
-    if n == 0 { 0.0 } else { sum / n as f64 }
+    steady_wheel_speed_mse(run, &track, SETTLE_S) * d.gear_ratio.powi(2)
 }
 
-/// Time after a set-speed change before the motor speeds count in the fit (s).
-const SETTLE_S: f64 = 0.4;
+/// Time after a set-speed change before the motor speeds count in the fit (s): the
+/// response's first 0.1 s varies by a sample or two from step to step, and would drown
+/// the offsets the speed loop leaves under load, which decide the distance travelled.
+pub const SETTLE_S: f64 = 0.4;
 
 /// Squared final and trajectory errors of the twin's replay of `run`, relative to the
 /// commanded distance.

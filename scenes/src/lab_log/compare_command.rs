@@ -4,7 +4,9 @@
 use super::calibration::{CalibratedParams, calibrate, par_map};
 use super::lab_run::LabRun;
 use super::log_error::LogError;
+use super::motor_response::{MotorComparison, MotorSeries, compare_motors};
 use super::replay::{self, Trajectory};
+use super::robotino_log::CameraScale;
 use super::run_metrics::{commanded_distance, lab_track, track_error, wheel_speed_rmse};
 use omni_twin::profile::RobotProfile;
 use serde::Serialize;
@@ -147,11 +149,12 @@ fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Reads every file on both cores; unreadable ones come back as failures.
-pub fn read_batch(files: &[PathBuf]) -> (Vec<LabRun>, Vec<FailedRun>) {
+/// Reads every file on both cores (Robotino pixels at `scale`); unreadable ones come back
+/// as failures.
+pub fn read_batch(files: &[PathBuf], scale: CameraScale) -> (Vec<LabRun>, Vec<FailedRun>) {
     let bar = progress(files.len(), "reading");
     let read: Vec<Result<LabRun, LogError>> = par_map(files, |f| {
-        let r = super::read_any(f, 1);
+        let r = super::read_any_with(f, 1, scale);
         bar.inc(1);
         r
     });
@@ -178,12 +181,30 @@ pub struct Comparison {
     pub runs: Vec<RunComparison>,
     /// Their tracks, same order.
     pub tracks: Vec<ComparedTracks>,
+    /// Motor logs compared, with motor 1's speeds over time.
+    pub motors: Vec<(MotorComparison, MotorSeries)>,
     /// Files that failed.
     pub failed: Vec<FailedRun>,
 }
 
 /// Compares `runs` with the twin of `profile`.
 pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRun>) -> Comparison {
+    // Logs without a camera but with motor speeds are motor identification runs.
+    let (runs, motor_logs): (Vec<LabRun>, Vec<LabRun>) = runs
+        .iter()
+        .cloned()
+        .partition(|r| r.first_pose().is_some() || r.samples.iter().all(|s| s.shaft_speeds.is_none()));
+    let runs = &runs[..];
+    let mut motors = Vec::new();
+    for r in &motor_logs {
+        match compare_motors(r, profile) {
+            Ok(m) => motors.push(m),
+            Err(error) => failed.push(FailedRun {
+                file: r.file.display().to_string(),
+                error,
+            }),
+        }
+    }
     let bar = progress(runs.len(), "replaying");
     let results = par_map(runs, |r| {
         let c = compare_run(r, profile);
@@ -235,25 +256,52 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
         "speed_ratio_within_0_05".into(),
         (within as f64 / done.len().max(1) as f64).into(),
     );
+    let motor_rows: Vec<&MotorComparison> = motors.iter().map(|m| &m.0).collect();
+    doc.insert(
+        "motor_runs".into(),
+        serde_json::to_value(&motor_rows).expect("serialises"),
+    );
+    doc.insert(
+        "median_steady_motor_speed_rmse".into(),
+        median(motor_rows.iter().map(|m| m.steady_motor_speed_rmse).collect()).into(),
+    );
     doc.insert("failed".into(), serde_json::to_value(&failed).expect("serialises"));
     Comparison {
         metrics: serde_json::Value::Object(doc),
         runs: done,
         tracks,
+        motors,
         failed,
     }
 }
 
 /// `omnitwin compare`: writes `metrics.json` and the plots into `out`.
-pub fn compare_command(profile: &RobotProfile, files: &[PathBuf], out: &Path) -> Result<Comparison, String> {
+pub fn compare_command(
+    profile: &RobotProfile,
+    files: &[PathBuf],
+    scale: CameraScale,
+    out: &Path,
+) -> Result<Comparison, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let (runs, failed) = read_batch(files);
+    let (runs, failed) = read_batch(files, scale);
     let c = compare(&runs, profile, failed);
     let path = out.join("metrics.json");
     let json = serde_json::to_string_pretty(&c.metrics).expect("serialises");
     crate::runner::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
-    super::compare_plot::overlays(&out.join("overlays.png"), &c.runs, &c.tracks).map_err(|e| e.0)?;
-    super::compare_plot::polar(&out.join("speed_ratio_polar.png"), &c.runs).map_err(|e| e.0)?;
+    if !c.runs.is_empty() {
+        super::compare_plot::overlays(&out.join("overlays.png"), &c.runs, &c.tracks).map_err(|e| e.0)?;
+        super::compare_plot::polar(&out.join("speed_ratio_polar.png"), &c.runs).map_err(|e| e.0)?;
+    }
+    for (m, series) in &c.motors {
+        let stem = Path::new(&m.file)
+            .file_stem()
+            .map_or("log".into(), |s| s.to_string_lossy().into_owned());
+        let title = format!(
+            "{stem}: motor 1, twin against the log; RMSE {:.1} rad/s, {:.1} rad/s steady",
+            m.motor_speed_rmse, m.steady_motor_speed_rmse
+        );
+        super::motor_response::draw(&out.join(format!("motor_{stem}.png")), &title, series).map_err(|e| e.0)?;
+    }
     Ok(c)
 }
 
@@ -261,9 +309,10 @@ pub fn compare_command(profile: &RobotProfile, files: &[PathBuf], out: &Path) ->
 pub fn calibrate_command(
     profile: &RobotProfile,
     files: &[PathBuf],
+    scale: CameraScale,
     out: &Path,
 ) -> Result<(CalibratedParams, Vec<FailedRun>), String> {
-    let (runs, failed) = read_batch(files);
+    let (runs, failed) = read_batch(files, scale);
     let params = calibrate(&runs, profile).map_err(|e| e.to_string())?;
     let json = serde_json::to_string_pretty(&params).expect("serialises");
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -289,6 +338,13 @@ pub fn load_profile(name: &str) -> Result<RobotProfile, String> {
     RobotProfile::parse(&text).map_err(|e| format!("{name}: {e}"))
 }
 
+/// The camera's pixel size from `--camera-params`, else the study's.
+fn load_scale(camera: Option<&Path>) -> Result<CameraScale, String> {
+    camera.map_or(Ok(CameraScale::default()), |f| {
+        CameraScale::load(f).map_err(|e| e.to_string())
+    })
+}
+
 fn report_failures(failed: &[FailedRun]) {
     for f in failed {
         eprintln!("error: {}", f.error);
@@ -297,10 +353,16 @@ fn report_failures(failed: &[FailedRun]) {
 
 /// `omnitwin compare` from the command line: exit 0, 1 when some files failed (the rest
 /// are in metrics.json), 2 on bad arguments.
-pub fn compare_main(profile: &str, params: Option<&Path>, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
+pub fn compare_main(
+    profile: &str,
+    params: Option<&Path>,
+    camera: Option<&Path>,
+    out: &Path,
+    files: &[PathBuf],
+) -> std::process::ExitCode {
     use std::process::ExitCode;
-    let mut p = match load_profile(profile) {
-        Ok(p) => p,
+    let (mut p, scale) = match load_profile(profile).and_then(|p| Ok((p, load_scale(camera)?))) {
+        Ok(x) => x,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
@@ -315,7 +377,7 @@ pub fn compare_main(profile: &str, params: Option<&Path>, out: &Path, files: &[P
             return ExitCode::from(2);
         }
     }
-    match compare_command(&p, files, out) {
+    match compare_command(&p, files, scale, out) {
         Ok(c) => {
             report_failures(&c.failed);
             let m = &c.metrics;
@@ -336,10 +398,13 @@ pub fn compare_main(profile: &str, params: Option<&Path>, out: &Path, files: &[P
                 show("median_twin_final_error_of_distance"),
                 m["speed_ratio_within_0_05"].as_f64().unwrap_or(0.0) * 100.0
             );
-            println!(
-                "wrote {}/{{metrics.json, overlays.png, speed_ratio_polar.png}}",
-                out.display()
-            );
+            for (m, _) in &c.motors {
+                println!(
+                    "{}: twin motor speeds {:.2} rad/s RMSE, {:.2} rad/s on steady samples",
+                    m.file, m.motor_speed_rmse, m.steady_motor_speed_rmse
+                );
+            }
+            println!("wrote {}/metrics.json and its figures", out.display());
             if c.failed.is_empty() {
                 ExitCode::SUCCESS
             } else {
@@ -354,17 +419,17 @@ pub fn compare_main(profile: &str, params: Option<&Path>, out: &Path, files: &[P
 }
 
 /// `omnitwin calibrate` from the command line.
-pub fn calibrate_main(profile: &str, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
+pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
     use std::process::ExitCode;
-    let p = match load_profile(profile) {
-        Ok(p) => p,
+    let (p, scale) = match load_profile(profile).and_then(|p| Ok((p, load_scale(camera)?))) {
+        Ok(x) => x,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
     let started = std::time::Instant::now();
-    match calibrate_command(&p, files, out) {
+    match calibrate_command(&p, files, scale, out) {
         Ok((params, failed)) => {
             report_failures(&failed);
             for s in &params.fit {

@@ -6,6 +6,7 @@ pub mod compare_command;
 pub mod compare_plot;
 pub mod lab_run;
 pub mod log_error;
+pub mod motor_response;
 pub mod replay;
 pub mod robotino_log;
 pub mod run_metrics;
@@ -17,10 +18,19 @@ pub use log_error::LogError;
 /// Reads a log in whichever format it is: the Robotino's (`;`-separated, three header
 /// lines) or the twin's `agents.csv` (robot 1 unless `robot` says otherwise).
 pub fn read_any(path: &std::path::Path, robot: usize) -> Result<LabRun, LogError> {
+    read_any_with(path, robot, robotino_log::CameraScale::default())
+}
+
+/// [`read_any`] with the camera's pixel size for Robotino logs.
+pub fn read_any_with(
+    path: &std::path::Path,
+    robot: usize,
+    scale: robotino_log::CameraScale,
+) -> Result<LabRun, LogError> {
     let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, e))?;
     if text.lines().next().is_some_and(|l| l.starts_with("t,robot,")) {
         twin_log::parse(path, &text, robot)
     } else {
-        robotino_log::parse(path, &text)
+        robotino_log::parse_with(path, &text, scale)
     }
 }

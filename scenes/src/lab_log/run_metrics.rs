@@ -122,6 +122,28 @@ pub fn wheel_speed_rmse(run: &LabRun, prediction: &Trajectory) -> Option<f64> {
     (n > 0).then(|| (sum / n as f64).sqrt())
 }
 
+/// Mean square of the predicted wheel speeds against the logged ones ((rad/s)^2 at the
+/// wheel) over the samples whose set speeds have not changed for `settle` s.
+pub fn steady_wheel_speed_mse(run: &LabRun, prediction: &Trajectory, settle: f64) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    let mut changed = 0.0;
+    for (k, w) in prediction.shaft_speeds.iter().enumerate() {
+        let i = prediction.start + k;
+        let Some(s) = run.samples.get(i) else { break };
+        if i > 0 && run.samples[i - 1].shaft_commands != s.shaft_commands {
+            changed = s.t;
+        }
+        if let Some(m) = s.shaft_speeds.filter(|_| s.t - changed >= settle) {
+            for j in 0..3 {
+                sum += (w[j] - m[j]).powi(2);
+                n += 1;
+            }
+        }
+    }
+    if n == 0 { 0.0 } else { sum / n as f64 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
