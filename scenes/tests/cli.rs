@@ -331,32 +331,20 @@ fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
     // Bad parameter and camera files: exit 2, naming the file and the fix.
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, "{\"pixel_resolution_x\": -1, \"pixel_resolution_y\": 1}").unwrap();
-    let out = omnitwin()
-        .args(["compare", "--camera-params"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(&cmp)
-        .args(logs)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("bad.json") && err.contains("pixel_resolution_x = -1: use a positive size"),
-        "{err}"
-    );
-    let out = omnitwin()
-        .args(["compare", "--params"])
-        .arg(&bad)
-        .arg("--out")
-        .arg(&cmp)
-        .args(logs)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("bad.json") && err.contains("write it with `omnitwin calibrate`"),
-        "{err}"
-    );
+    for (flag, why) in [
+        ("--camera-params", "pixel_resolution_x = -1: use a positive size"),
+        ("--params", "write it with `omnitwin calibrate`"),
+    ] {
+        let out = omnitwin()
+            .args(["compare", flag])
+            .arg(&bad)
+            .arg("--out")
+            .arg(&cmp)
+            .args(logs)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flag}: {err}");
+        assert!(err.contains("bad.json") && err.contains(why), "{flag}: {err}");
+    }
 }

@@ -138,36 +138,44 @@ pub fn median(mut v: Vec<f64>) -> Option<f64> {
     })
 }
 
-fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(n as u64);
+impl FailedRun {
+    /// `file` failed because of `error`.
+    pub fn new(file: &Path, error: impl std::fmt::Display) -> Self {
+        Self {
+            file: file.display().to_string(),
+            error: error.to_string(),
+        }
+    }
+}
+
+/// [`par_map`] with a progress bar saying `what`.
+fn with_progress<T: Sync, R: Send>(items: &[T], what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let bar = indicatif::ProgressBar::new(items.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, ~{eta} left)")
             .expect("static template")
             .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
-    bar
+    let out = par_map(items, |x| {
+        let r = f(x);
+        bar.inc(1);
+        r
+    });
+    bar.finish_and_clear();
+    out
 }
 
 /// Reads every file on both cores (Robotino pixels at `scale`); unreadable ones come back
 /// as failures.
 pub fn read_batch(files: &[PathBuf], scale: CameraScale) -> (Vec<LabRun>, Vec<FailedRun>) {
-    let bar = progress(files.len(), "reading");
-    let read: Vec<Result<LabRun, LogError>> = par_map(files, |f| {
-        let r = super::read_any_with(f, 1, scale);
-        bar.inc(1);
-        r
-    });
-    bar.finish_and_clear();
+    let read: Vec<Result<LabRun, LogError>> = with_progress(files, "reading", |f| super::read_any_with(f, 1, scale));
     let mut runs = Vec::new();
     let mut failed = Vec::new();
     for (f, r) in files.iter().zip(read) {
         match r {
             Ok(run) => runs.push(run),
-            Err(e) => failed.push(FailedRun {
-                file: f.display().to_string(),
-                error: e.to_string(),
-            }),
+            Err(e) => failed.push(FailedRun::new(f, e)),
         }
     }
     (runs, failed)
@@ -199,19 +207,10 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
     for r in &motor_logs {
         match compare_motors(r, profile) {
             Ok(m) => motors.push(m),
-            Err(error) => failed.push(FailedRun {
-                file: r.file.display().to_string(),
-                error,
-            }),
+            Err(error) => failed.push(FailedRun::new(&r.file, error)),
         }
     }
-    let bar = progress(runs.len(), "replaying");
-    let results = par_map(runs, |r| {
-        let c = compare_run(r, profile);
-        bar.inc(1);
-        c
-    });
-    bar.finish_and_clear();
+    let results = with_progress(runs, "replaying", |r| compare_run(r, profile));
     let mut done = Vec::new();
     let mut tracks = Vec::new();
     for (run, r) in runs.iter().zip(results) {
@@ -220,10 +219,7 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
                 done.push(c);
                 tracks.push(t);
             }
-            Err(error) => failed.push(FailedRun {
-                file: run.file.display().to_string(),
-                error,
-            }),
+            Err(error) => failed.push(FailedRun::new(&run.file, error)),
         }
     }
     let mut doc = serde_json::Map::new();
