@@ -341,6 +341,15 @@ fn load_scale(camera: Option<&Path>) -> Result<CameraScale, String> {
     })
 }
 
+/// Exit 1 when some files of the batch failed (the rest were written), else 0.
+fn batch_exit(failed: &[FailedRun]) -> std::process::ExitCode {
+    if failed.is_empty() {
+        std::process::ExitCode::SUCCESS
+    } else {
+        std::process::ExitCode::FAILURE
+    }
+}
+
 fn report_failures(failed: &[FailedRun]) {
     for f in failed {
         eprintln!("error: {}", f.error);
@@ -401,11 +410,7 @@ pub fn compare_main(
                 );
             }
             println!("wrote {}/metrics.json and its figures", out.display());
-            if c.failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
+            batch_exit(&c.failed)
         }
         Err(e) => {
             eprintln!("error: {e}");
@@ -438,11 +443,7 @@ pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &
                 println!("  {name} = {v:.6}");
             }
             println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
-            if failed.is_empty() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
+            batch_exit(&failed)
         }
         Err(e) => {
             eprintln!("error: {e}");

@@ -3,6 +3,7 @@
 
 use super::compare_command::{ComparedTracks, RunComparison};
 use crate::output::trajectory_plot::{PlotError, circle, ensure_font};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -10,6 +11,36 @@ const LAB: RGBColor = RGBColor(20, 20, 20);
 const TWIN: RGBColor = RGBColor(31, 119, 180);
 const KINEMATIC: RGBColor = RGBColor(150, 150, 150);
 const ODOMETRY: RGBColor = RGBColor(255, 127, 14);
+
+/// A chart in metres or seconds on both axes, drawn into a PNG.
+pub(super) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws `points` as a 2 px line labelled `label` in the legend.
+pub(super) fn labelled_line(
+    chart: &mut Chart,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    colour: RGBColor,
+    label: &str,
+) -> Result<(), String> {
+    chart
+        .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+        .map_err(|x| x.to_string())?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    Ok(())
+}
+
+/// Draws the legend at `position` with `size` px text.
+pub(super) fn legend<'a>(chart: &mut Chart<'a, 'a>, position: SeriesLabelPosition, size: u32) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", size))
+        .draw()
+        .map_err(|x| x.to_string())
+}
 
 /// Up to four runs, evenly spread over the batch, each in its own panel.
 pub fn overlays(path: &Path, runs: &[RunComparison], tracks: &[ComparedTracks]) -> Result<(), PlotError> {
@@ -62,19 +93,9 @@ pub fn overlays(path: &Path, runs: &[RunComparison], tracks: &[ComparedTracks]) 
             if pts.is_empty() {
                 continue;
             }
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
-                .map_err(|x| e(&x))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            labelled_line(&mut chart, pts.iter().copied(), colour, label).map_err(|x| e(&x))?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|x| e(&x))?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight, 13).map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))
 }
@@ -147,13 +168,6 @@ pub fn polar(path: &Path, runs: &[RunComparison]) -> Result<(), PlotError> {
             .label(label)
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, colour.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|x| e(&x))?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 15).map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
 }

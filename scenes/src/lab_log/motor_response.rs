@@ -2,6 +2,7 @@
 //! the logged ones, as numbers and as a figure of each step response.
 
 use super::calibration::SETTLE_S;
+use super::compare_plot::{labelled_line, legend};
 use super::lab_run::LabRun;
 use super::replay;
 use super::run_metrics::{steady_wheel_speed_mse, wheel_speed_rmse};
@@ -90,21 +91,8 @@ pub fn draw(path: &Path, title: &str, series: &MotorSeries) -> Result<(), PlotEr
         (RGBColor(31, 119, 180), "twin", |s| s.3),
     ];
     for (colour, label, f) in lines {
-        chart
-            .draw_series(LineSeries::new(
-                series.iter().map(|s| (s.0, f(s))),
-                colour.stroke_width(2),
-            ))
-            .map_err(|x| e(&x))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        labelled_line(&mut chart, series.iter().map(|s| (s.0, f(s))), colour, label).map_err(|x| e(&x))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(|x| e(&x))?;
+    legend(&mut chart, SeriesLabelPosition::MiddleRight, 15).map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))
 }
