@@ -5,9 +5,10 @@
 //!   `coulomb_friction`, `viscous_friction`, `command_delay`) on every run with logged motor
 //!   speeds (identification runs and camera runs alike): the whole twin replayed, its motor
 //!   speeds against the logged ones;
-//! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`) and the load
-//!   distribution (`chassis.centre_of_mass`) on runs with a camera: the whole twin replayed,
-//!   its track against the camera's.
+//! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`,
+//!   `floor.rolling_resistance`), the load distribution (`chassis.centre_of_mass`) and again
+//!   the drive's dry friction on runs with a camera: the whole twin replayed, its track
+//!   against the camera's.
 //!
 //! Same inputs give the same parameter file: the optimiser is deterministic and the runs
 //! are evaluated in a fixed order.
@@ -40,12 +41,12 @@ const MOTOR: [Bound; 6] = [
     bound("dc_motor.speed_kp", 0.01, 5.0, true),
     bound("dc_motor.speed_ki", 1e-4, 50.0, true),
     bound("dc_motor.speed_feedforward", 0.0, 0.1, false),
-    bound("dc_motor.coulomb_friction", 1e-5, 0.05, true),
+    bound("dc_motor.coulomb_friction", 1e-4, 0.02, true),
     bound("dc_motor.viscous_friction", 1e-7, 1e-3, true),
     bound("dc_motor.command_delay", 0.0, 0.3, false),
 ];
 
-const FLOOR: [Bound; 6] = [
+const FLOOR: [Bound; 7] = [
     // The first three are gridded before the simplex starts.
     bound("floor.slip_stiffness", 10.0, 1e5, true),
     bound("floor.roller_resistance", 0.1, 1e3, true),
@@ -53,6 +54,9 @@ const FLOOR: [Bound; 6] = [
     bound("floor.mu", 0.05, 1.5, false),
     bound("chassis.centre_of_mass[1]", -0.06, 0.06, false),
     bound("chassis.centre_of_mass[2]", -0.06, 0.06, false),
+    // Refitted here: the drive's dry friction also decides how the robot turns (each wheel
+    // falls short by a sign-dependent amount), which only the tracks show.
+    bound("dc_motor.coulomb_friction", 1e-4, 0.02, true),
 ];
 
 impl Bound {
@@ -385,10 +389,12 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         fit_reports.push(r);
         names.extend(FLOOR.iter());
     }
-    let values = names
-        .iter()
-        .map(|b| (b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)))
-        .collect();
+    let mut values: Vec<(String, f64)> = Vec::new();
+    for b in names {
+        if !values.iter().any(|(n, _)| n == b.name) {
+            values.push((b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)));
+        }
+    }
     Ok(CalibratedParams {
         profile: profile.name.clone(),
         values,

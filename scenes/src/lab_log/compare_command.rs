@@ -47,6 +47,11 @@ pub struct RunComparison {
     pub lab_heading_drift_deg: f64,
     /// Heading change of the twin (deg).
     pub twin_heading_drift_deg: f64,
+    /// Course the camera saw: direction of the start-to-end displacement in the starting
+    /// robot frame (deg).
+    pub lab_course_deg: f64,
+    /// Course of the twin (deg).
+    pub twin_course_deg: f64,
     /// Twin wheel speeds against the logged measured ones, RMSE (rad/s at the motor).
     pub twin_motor_speed_rmse: Option<f64>,
 }
@@ -93,6 +98,8 @@ pub fn compare_run(run: &LabRun, profile: &RobotProfile) -> Result<(RunCompariso
         kinematic_speed_ratio: ek.distance_m / commanded,
         lab_heading_drift_deg: lab.heading_drift_deg,
         twin_heading_drift_deg: et.heading_drift_deg,
+        lab_course_deg: lab.course_deg,
+        twin_course_deg: et.course_deg,
         twin_motor_speed_rmse: wheel_speed_rmse(run, &twin).map(|r| r * super::robotino_log::GEAR_RATIO),
     };
     let cam: Vec<(f64, f64)> = run

@@ -22,6 +22,14 @@ pub struct TrackError {
     pub distance_m: f64,
     /// Heading change over the run (deg).
     pub heading_drift_deg: f64,
+    /// Direction of the start-to-end displacement in the starting robot frame (deg,
+    /// -180..180): the course actually made good, to hold against the commanded direction.
+    pub course_deg: f64,
+}
+
+/// Direction of `b - a` in the robot frame of `a` (deg).
+fn course(a: &omni_controllers::Pose2, b: &omni_controllers::Pose2) -> f64 {
+    wrap_angle((b.y - a.y).atan2(b.x - a.x) - a.psi).to_degrees()
 }
 
 /// The camera samples of `run` from `start` on: (index, pose).
@@ -56,13 +64,14 @@ pub fn lab_track(run: &LabRun) -> TrackError {
     let start = run.first_pose().map_or(0, |p| p.0);
     let cam = camera_samples(run, start);
     let distance_m = path_length(cam.iter().map(|(i, c)| (run.samples[*i].t, [c.x, c.y])));
-    let heading_drift_deg = match (cam.first(), cam.last()) {
-        (Some(a), Some(b)) => wrap_angle(b.1.psi - a.1.psi).to_degrees(),
-        _ => 0.0,
+    let (heading_drift_deg, course_deg) = match (cam.first(), cam.last()) {
+        (Some(a), Some(b)) => (wrap_angle(b.1.psi - a.1.psi).to_degrees(), course(&a.1, &b.1)),
+        _ => (0.0, 0.0),
     };
     TrackError {
         distance_m,
         heading_drift_deg,
+        course_deg,
         ..Default::default()
     }
 }
@@ -74,12 +83,15 @@ pub fn track_error(run: &LabRun, prediction: &Trajectory) -> TrackError {
     let mut sum = 0.0;
     let mut n = 0usize;
     let mut final_error_m = 0.0;
+    let (mut first, mut last) = (None, None);
     for (i, c) in &cam {
         if let Some(p) = at(*i) {
             let e = (p.x - c.x).hypot(p.y - c.y);
             sum += e * e;
             n += 1;
             final_error_m = e;
+            first = first.or(Some(*p));
+            last = Some(*p);
         }
     }
     let distance_m = path_length(
@@ -95,6 +107,10 @@ pub fn track_error(run: &LabRun, prediction: &Trajectory) -> TrackError {
         final_error_m,
         distance_m,
         heading_drift_deg,
+        course_deg: match (first, last) {
+            (Some(a), Some(b)) => course(&a, &b),
+            _ => 0.0,
+        },
     }
 }
 
@@ -147,6 +163,17 @@ pub fn steady_wheel_speed_mse(run: &LabRun, prediction: &Trajectory, settle: f64
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn course_is_the_travel_direction_in_the_starting_robot_frame() {
+        use omni_controllers::Pose2;
+        // Facing +y (psi 90 deg) and moving towards -x: 90 deg to the robot's left.
+        let a = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let b = Pose2::new(0.0, 2.0, 0.3);
+        assert!((course(&a, &b) - 90.0).abs() < 1e-9, "{}", course(&a, &b));
+        let c = Pose2::new(1.0, 1.0, 0.0);
+        assert!((course(&a, &c).abs() - 180.0).abs() < 1e-9);
+    }
 
     #[test]
     fn path_length_ignores_jitter_between_spaced_points() {
