@@ -128,6 +128,9 @@ pub enum Command {
         #[arg(required = true)]
         logs: Vec<PathBuf>,
     },
+    /// Run a scene over a grid of field values and seeds; one row per run in results.csv,
+    /// plus sweep.png. Resumable (finished runs are skipped) and shardable.
+    Sweep(crate::sweep::sweep_command::SweepArgs),
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -174,6 +177,11 @@ pub struct RunArgs {
     /// Seed, overriding the scene's `seed`.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Replace a field of the scene file before it is checked: a dotted path and a TOML
+    /// value, e.g. `--set network.loss=0.1` or `--set robots.2.start=[1.0,0.5]`
+    /// (repeatable; array elements count from 1).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
     /// Skip trajectories.png.
     #[arg(long)]
     pub no_plot: bool,
@@ -223,6 +231,7 @@ pub fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::List { dir } => list(&dir),
+        Command::Sweep(args) => crate::sweep::sweep_command::sweep_main(args),
         Command::Track {
             calib,
             config,
@@ -386,7 +395,19 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
 }
 
 fn run(args: RunArgs) -> ExitCode {
-    let mut scene = match Scene::load(&args.scene) {
+    let overrides = match args
+        .set
+        .iter()
+        .map(|a| crate::scene::SceneOverride::parse(a))
+        .collect::<Result<Vec<_>, _>>()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let mut scene = match Scene::load_with(&args.scene, &overrides) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

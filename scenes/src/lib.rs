@@ -11,6 +11,7 @@ pub mod output;
 pub mod render;
 pub mod runner;
 pub mod scene;
+pub mod sweep;
 
 pub use runner::{RunOptions, RunReport, run_scene};
 pub use scene::Scene;

@@ -21,6 +21,7 @@ fn every_subcommand_has_help() {
         &["vision-check"],
         &["compare"],
         &["calibrate"],
+        &["sweep"],
     ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");

@@ -27,14 +27,35 @@ pub enum SceneError {
         /// What is wrong and how to fix it.
         message: String,
     },
+    /// A `--set` that cannot be applied to the file.
+    #[error("{}: {source}", file.display())]
+    Override {
+        /// The file.
+        file: PathBuf,
+        /// Which `--set` and why.
+        source: super::scene_override::OverrideError,
+    },
+    /// The file with its `--set` changes applied is wrong (lines would point into the
+    /// changed text, so only the field is named).
+    #[error("{} with --set {sets}: {}{message}", file.display(), field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+    Overridden {
+        /// The file.
+        file: PathBuf,
+        /// The changes, as given.
+        sets: String,
+        /// Path of the field, if known.
+        field: Option<String>,
+        /// What is wrong and how to fix it.
+        message: String,
+    },
 }
 
 impl SceneError {
     /// The field path named by the error, if any.
     pub fn field(&self) -> Option<&str> {
         match self {
-            Self::Invalid { field, .. } => field.as_deref(),
-            Self::Read { .. } => None,
+            Self::Invalid { field, .. } | Self::Overridden { field, .. } => field.as_deref(),
+            Self::Read { .. } | Self::Override { .. } => None,
         }
     }
 
@@ -42,7 +63,7 @@ impl SceneError {
     pub fn line(&self) -> usize {
         match self {
             Self::Invalid { line, .. } => *line,
-            Self::Read { .. } => 0,
+            Self::Read { .. } | Self::Override { .. } | Self::Overridden { .. } => 0,
         }
     }
 }

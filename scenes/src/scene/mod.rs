@@ -2,12 +2,14 @@
 
 pub mod error;
 pub mod profile;
+pub mod scene_override;
 pub mod schema;
 pub mod span_index;
 mod validate;
 
 pub use error::SceneError;
 pub use profile::RobotHardware;
+pub use scene_override::SceneOverride;
 pub use schema::Colour;
 
 use omni_controllers::AgentConfig;
@@ -143,6 +145,30 @@ impl Scene {
             source,
         })?;
         Self::parse(&text, path)
+    }
+
+    /// Reads a scene file, applies `overrides` (`--set`) to its fields, and validates it.
+    pub fn load_with(path: &Path, overrides: &[SceneOverride]) -> Result<Self, SceneError> {
+        if overrides.is_empty() {
+            return Self::load(path);
+        }
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+            file: path.into(),
+            source,
+        })?;
+        let changed = scene_override::apply_all(&text, overrides).map_err(|source| SceneError::Override {
+            file: path.into(),
+            source,
+        })?;
+        Self::parse(&changed, path).map_err(|e| match e {
+            SceneError::Invalid { field, message, .. } => SceneError::Overridden {
+                file: path.into(),
+                sets: overrides.iter().map(ToString::to_string).collect::<Vec<_>>().join(" "),
+                field,
+                message,
+            },
+            other => other,
+        })
     }
 
     /// Validates scene text; `file` names it in errors and anchors relative profile paths.

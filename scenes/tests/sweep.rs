@@ -1,0 +1,205 @@
+//! `omnitwin sweep` end to end: the grid, resuming, shards, an interrupted sweep and bad
+//! arguments; and `omnitwin run --set`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+const SCENE: &str = "scenes/thesis/5.3-two-agent-collision.toml";
+
+fn omnitwin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
+    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    c
+}
+
+fn sweep(out: &Path, extra: &[&str]) -> Output {
+    omnitwin()
+        .args([
+            "sweep",
+            SCENE,
+            "--set",
+            "controller.collision.distance=0.3:0.5:3",
+            "--runs",
+            "2",
+        ])
+        .args(["--duration", "3", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// The results without the wall-clock column (real-time factor), which differs run to run.
+fn results(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let rtf = header.iter().position(|h| *h == "real_time_factor").unwrap();
+    text.lines()
+        .map(|l| {
+            let mut c: Vec<&str> = l.split(',').collect();
+            c.remove(rtf);
+            c.join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn sweep_writes_one_row_per_run_and_a_rerun_skips_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = sweep(dir.path(), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("3 combinations x 2 runs = 6 runs; 0 done already, 6 to run"),
+        "{text}"
+    );
+    let rows = results(dir.path());
+    assert_eq!(rows.len(), 7, "{rows:?}");
+    assert!(rows[0].starts_with("run,point,repeat,seed,controller.collision.distance,outcome,min_robot_distance_m"));
+    // The swept value is in its column, and a larger d_c keeps the robots further apart.
+    let col = |r: &str, k: usize| r.split(',').nth(k).unwrap().to_string();
+    assert_eq!(col(&rows[1], 4), "0.3");
+    assert_eq!(col(&rows[6], 4), "0.5");
+    let dist = |r: &str| col(r, 6).parse::<f64>().unwrap();
+    assert!(dist(&rows[5]) > dist(&rows[1]) + 0.1, "{rows:?}");
+    // Two repeats: two seeds, the same at every point.
+    assert_ne!(col(&rows[1], 3), col(&rows[2], 3));
+    assert_eq!(col(&rows[1], 3), col(&rows[3], 3));
+    assert!(dir.path().join("sweep.png").metadata().unwrap().len() > 0);
+    assert!(dir.path().join("runs/p0-r0/poses.csv").exists());
+
+    let again = sweep(dir.path(), &[]);
+    assert!(again.status.success());
+    let text = String::from_utf8_lossy(&again.stdout);
+    assert!(text.contains("6 done already, 0 to run"), "{text}");
+    assert_eq!(results(dir.path()), rows);
+}
+
+#[test]
+fn shards_together_give_the_whole_sweep() {
+    let (whole, parts) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(sweep(whole.path(), &["--jobs", "1"]).status.success());
+    for shard in ["1/2", "2/2"] {
+        let out = sweep(parts.path(), &["--shard", shard]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("(shard {shard}: 3)")));
+    }
+    assert_eq!(results(parts.path()), results(whole.path()));
+}
+
+#[test]
+fn an_interrupted_sweep_keeps_its_finished_runs_and_a_rerun_completes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let long_sweep = |jobs: &str| {
+        let mut c = omnitwin();
+        c.args(["sweep", SCENE, "--set", "controller.collision.distance=0.3:0.5:40"])
+            .args(["--jobs", jobs, "--duration", "20", "--fidelity", "dynamic", "--out"])
+            .arg(dir.path());
+        c
+    };
+    let mut child = long_sweep("1")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = dir.path().join("runs/p00-r0/row.json");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while !first.exists() && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = std::fs::read(&first).expect("the first run finished before the kill");
+    let done_before = (0..40)
+        .filter(|k| dir.path().join(format!("runs/p{k:02}-r0/row.json")).exists())
+        .count();
+    assert!((1..40).contains(&done_before), "killed after {done_before} runs");
+
+    let out = long_sweep("2").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!("{done_before} done already, {} to run", 40 - done_before)),
+        "{text}"
+    );
+    assert_eq!(std::fs::read(&first).unwrap(), kept, "a finished run is not redone");
+    assert_eq!(results(dir.path()).len(), 41);
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, says) in [
+        (
+            &["--set", "controller.collision.distance=0.3,-1"][..],
+            "field `controller.collision.distance`: must be greater than 0",
+        ),
+        (
+            &["--set", "controller.colision.distance=0.3"],
+            "unknown field `colision`",
+        ),
+        (&["--set", "network.loss=0:1:0"], "count must be 1 to"),
+        (&["--shard", "3/2"], "expected i/N with 1 <= i <= N"),
+        (&["--runs", "0"], "--runs and --jobs must be at least 1"),
+    ] {
+        let out = omnitwin()
+            .args(["sweep", SCENE, "--duration", "1", "--out"])
+            .arg(dir.path().join("bad"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!dir.path().join("bad").exists(), "{args:?} ran something");
+    }
+    // A folder that holds another sweep is not mixed into.
+    assert!(sweep(dir.path(), &[]).status.success());
+    let other = omnitwin()
+        .args([
+            "sweep",
+            SCENE,
+            "--set",
+            "controller.collision.distance=0.3,0.4",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(other.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&other.stderr).contains("holds another sweep"));
+}
+
+#[test]
+fn run_set_changes_a_field_and_names_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args([
+            "run",
+            SCENE,
+            "--duration",
+            "2",
+            "--no-plot",
+            "-q",
+            "--set",
+            "seed=42",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
+    assert!(summary.contains("\"seed\": 42"), "{summary}");
+    let bad = omnitwin()
+        .args(["run", SCENE, "--set", "robots.3.start=[0.0,0.0]", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("--set robots.3.start: `robots.3` element 3 does not exist: this array has 2"),
+        "{err}"
+    );
+}
