@@ -182,6 +182,10 @@ pub struct RunArgs {
     /// (repeatable; array elements count from 1).
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
+    /// Inject a fault, as a `[[faults]]` entry written inline (repeatable), e.g.
+    /// `--fault '{kind = "camera-blackout", start = 5.0, end = 6.0}'`.
+    #[arg(long = "fault", value_name = "TABLE")]
+    pub fault: Vec<String>,
     /// Skip trajectories.png.
     #[arg(long)]
     pub no_plot: bool,
@@ -399,6 +403,7 @@ fn run(args: RunArgs) -> ExitCode {
         .set
         .iter()
         .map(|a| crate::scene::SceneOverride::parse(a))
+        .chain(args.fault.iter().map(|f| crate::scene::SceneOverride::fault(f)))
         .collect::<Result<Vec<_>, _>>()
     {
         Ok(o) => o,

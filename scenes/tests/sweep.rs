@@ -173,33 +173,45 @@ fn bad_sweeps_are_refused_before_anything_runs() {
 #[test]
 fn run_set_changes_a_field_and_names_a_bad_one() {
     let dir = tempfile::tempdir().unwrap();
-    let out = omnitwin()
-        .args([
-            "run",
-            SCENE,
-            "--duration",
-            "2",
-            "--no-plot",
-            "-q",
-            "--set",
-            "seed=42",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
+    let run = |extra: &[&str]| {
+        omnitwin()
+            .args(["run", SCENE, "--duration", "2", "--no-plot", "-q", "--out"])
+            .arg(dir.path())
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["--set", "seed=42"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let summary = std::fs::read_to_string(dir.path().join("summary.json")).unwrap();
     assert!(summary.contains("\"seed\": 42"), "{summary}");
-    let bad = omnitwin()
-        .args(["run", SCENE, "--set", "robots.3.start=[0.0,0.0]", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(
-        err.contains("--set robots.3.start: `robots.3` element 3 does not exist: this array has 2"),
-        "{err}"
+    // --fault adds a `[[faults]]` entry, logged when it starts and ends.
+    let faulted = run(&[
+        "--fidelity",
+        "dynamic",
+        "--fault",
+        r#"{kind = "servo-dead", robot = 2, start = 0.5}"#,
+    ]);
+    assert!(faulted.status.success(), "{}", String::from_utf8_lossy(&faulted.stderr));
+    let log = std::fs::read_to_string(dir.path().join("faults.csv")).unwrap();
+    assert_eq!(
+        log,
+        "t,event,fault,index,detail\n0.5,start,servo-dead,1,robot 2\n2,end,servo-dead,1,robot 2\n"
     );
+    for (args, says) in [
+        (
+            ["--set", "robots.3.start=[0.0,0.0]"],
+            "--set robots.3.start: `robots.3` element 3 does not exist: this array has 2",
+        ),
+        (["--fault", "camera-blackout"], "is not a fault: write an inline table"),
+        (
+            ["--fault", r#"{kind = "servo-dead", robot = 5}"#],
+            "field `faults[1].robot`: robot 5 does not exist",
+        ),
+    ] {
+        let bad = run(&args);
+        assert_eq!(bad.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
 }

@@ -64,6 +64,18 @@ impl CameraStream {
 
     /// Exposes `scene` at time `t` (s). A dropped frame is never rendered.
     pub fn expose(&mut self, t: f64, scene: &FrameScene) -> Exposure {
+        self.expose_lit(t, scene, 1.0)
+    }
+
+    /// Loses the next frame before it is taken (a camera or link outage): its number is
+    /// used up, nothing is rendered or delivered.
+    pub fn lose_next(&mut self) {
+        self.next_index += 1;
+    }
+
+    /// Exposes `scene` under `light` times the scene's lighting (a drift of the room's
+    /// light: applied before the sensor's degradations, clamped at white).
+    pub fn expose_lit(&mut self, t: f64, scene: &FrameScene, light: f64) -> Exposure {
         let index = self.next_index;
         self.next_index += 1;
         let p = self.degrader.params().clone();
@@ -71,6 +83,11 @@ impl CameraStream {
             return Exposure::Dropped;
         }
         let mut frame = render_exposure(&self.calib, scene, p.exposure, p.exposure_samples);
+        if light != 1.0 {
+            for v in &mut frame.rgb {
+                *v = (f64::from(*v) * light).round().clamp(0.0, 255.0) as u8;
+            }
+        }
         self.degrader.degrade(&mut frame, self.seed, index);
         self.in_flight.push_back(CapturedFrame {
             index,

@@ -237,6 +237,12 @@ impl TwinWorld {
         }
     }
 
+    /// Sets the wheel-floor friction coefficient under `robot` (a floor patch it drives
+    /// onto); the profile's other floor parameters stay.
+    pub fn set_floor_mu(&mut self, robot: usize, mu: f64) {
+        self.robots[robot].floor.mu = mu;
+    }
+
     /// Physics step (s).
     pub fn dt(&self) -> f64 {
         self.dt

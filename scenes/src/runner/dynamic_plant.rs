@@ -3,6 +3,7 @@
 
 use super::clock::{SimClock, SimSet};
 use super::csv_writer::CsvWriter;
+use super::fault_injector::FaultInjector;
 use super::robot::{BaseCommand, RobotIndex, TrueState};
 use bevy::prelude::*;
 use omni_twin::TwinWorld;
@@ -25,6 +26,8 @@ pub struct DynamicWorld {
     pub substeps: u64,
     /// The actuators take wheel speeds instead of servo commands.
     pub speed_commanded: bool,
+    /// The profile's floor friction, where no low-friction patch acts.
+    pub floor_mu: f64,
     /// Every contact event of the run.
     pub contacts: Vec<ContactEvent>,
 }
@@ -92,15 +95,21 @@ fn write_contact(w: &mut CsvWriter, e: &ContactEvent) -> io::Result<()> {
 fn step_world(
     mut dynamic: ResMut<DynamicWorld>,
     mut logs: Option<ResMut<DynamicLogs>>,
+    mut faults: Option<ResMut<FaultInjector>>,
     mut robots: Query<(&RobotIndex, &BaseCommand, &mut TrueState)>,
 ) {
     let d = &mut *dynamic;
-    for (index, command, _) in &robots {
-        let c = if d.speed_commanded {
+    for (index, command, truth) in &robots {
+        let mut c = if d.speed_commanded {
             command.wheel_speeds
         } else {
             command.servo_commands
         };
+        if let Some(f) = faults.as_mut() {
+            c = f.drive(index.0, c, false);
+            let mu = f.floor_mu(truth.0.x, truth.0.y).unwrap_or(d.floor_mu);
+            d.world.set_floor_mu(index.0, mu);
+        }
         d.world.set_commands(index.0, c);
     }
     for _ in 0..d.substeps {

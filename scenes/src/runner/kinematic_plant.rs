@@ -1,7 +1,8 @@
 //! The `kinematic` fidelity: each base follows its velocity command, `x' = u`, saturated.
 
 use super::clock::{SimClock, SimSet};
-use super::robot::{BaseCommand, TrueState};
+use super::fault_injector::FaultInjector;
+use super::robot::{BaseCommand, RobotIndex, TrueState};
 use bevy::prelude::*;
 use omni_twin::KinematicBase;
 
@@ -9,11 +10,18 @@ use omni_twin::KinematicBase;
 #[derive(Component, Debug)]
 pub struct KinematicPlant(pub KinematicBase);
 
-fn integrate(clock: Res<SimClock>, mut robots: Query<(&mut KinematicPlant, &BaseCommand, &mut TrueState)>) {
-    for (mut plant, command, mut truth) in &mut robots {
-        plant
-            .0
-            .command(command.velocity[0], command.velocity[1], command.yaw_rate);
+fn integrate(
+    clock: Res<SimClock>,
+    mut faults: Option<ResMut<FaultInjector>>,
+    mut robots: Query<(&RobotIndex, &mut KinematicPlant, &BaseCommand, &mut TrueState)>,
+) {
+    for (index, mut plant, command, mut truth) in &mut robots {
+        let mut v = [command.velocity[0], command.velocity[1], command.yaw_rate];
+        if let Some(f) = faults.as_mut() {
+            // No wheels here: a stuck wheel holds the whole body velocity.
+            v = f.drive(index.0, v, true);
+        }
+        plant.0.command(v[0], v[1], v[2]);
         plant.0.step(clock.step);
         truth.0 = plant.0.state();
     }
@@ -42,6 +50,7 @@ mod tests {
         let robot = app
             .world_mut()
             .spawn((
+                RobotIndex(0),
                 KinematicPlant(KinematicBase::new(0.0, 0.0, 0.0, 1.0)),
                 BaseCommand {
                     velocity: [3.0, 4.0],

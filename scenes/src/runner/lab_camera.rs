@@ -2,6 +2,7 @@
 //! phase, degrades the frame, drops or delays it, and hands arrived frames to the lab PC.
 
 use super::clock::{SimClock, SimSet};
+use super::fault_injector::FaultInjector;
 use super::lab_network::LabPcSet;
 use super::robot::{RobotIndex, TrueState};
 use crate::camera::view::frame_scene;
@@ -54,19 +55,25 @@ pub struct ArrivedFrames(pub Vec<CapturedFrame>);
 
 fn expose(
     clock: Res<SimClock>,
+    mut faults: Option<ResMut<FaultInjector>>,
     mut camera: ResMut<LabCamera>,
     mut arrived: ResMut<ArrivedFrames>,
     robots: Query<(&RobotIndex, &TrueState)>,
 ) {
     let started = std::time::Instant::now();
-    if camera.due(&clock) {
+    if camera.due(&clock) && faults.as_mut().is_some_and(|f| f.frame_lost()) {
+        camera.stream.lose_next();
+        camera.exposed += 1;
+        camera.dropped += 1;
+    } else if camera.due(&clock) {
+        let light = faults.as_ref().map_or(1.0, |f| f.light(clock.time()));
         let mut states: Vec<(usize, PlanarState)> = robots.iter().map(|(i, s)| (i.0, s.0)).collect();
         states.sort_by_key(|s| s.0);
         let states: Vec<PlanarState> = states.into_iter().map(|s| s.1).collect();
         let view = frame_scene(&camera.scene, &states);
         camera.exposed += 1;
         let t = clock.time();
-        if camera.stream.expose(t, &view) == Exposure::Dropped {
+        if camera.stream.expose_lit(t, &view, light) == Exposure::Dropped {
             camera.dropped += 1;
         }
     }

@@ -77,6 +77,13 @@ impl LabNetwork {
 
     /// Sends `packet` at `clock`'s time: lost, or due after the delay and jitter.
     pub fn send(&mut self, clock: &SimClock, packet: Packet) {
+        self.send_faulted(clock, packet, 0.0, false);
+    }
+
+    /// [`LabNetwork::send`] under faults: `extra_delay` (s) more, or lost anyway when
+    /// `fault_lost` (the network's own draws are made either way, so that a fault does not
+    /// shift them).
+    pub fn send_faulted(&mut self, clock: &SimClock, packet: Packet, extra_delay: f64, fault_lost: bool) {
         self.stats.sent += 1;
         self.next_seq += 1;
         let lost = self.params.loss > 0.0 && self.rng.uniform(0.0, 1.0) < self.params.loss;
@@ -85,11 +92,13 @@ impl LabNetwork {
         } else {
             0.0
         };
-        if lost {
+        if lost || fault_lost {
             self.stats.lost += 1;
             return;
         }
-        let ticks = ((self.params.delay + jitter) / clock.step - 1e-9).ceil().max(0.0) as u64;
+        let ticks = ((self.params.delay + jitter + extra_delay) / clock.step - 1e-9)
+            .ceil()
+            .max(0.0) as u64;
         self.in_flight
             .push((clock.tick + ticks, self.next_seq, clock.tick, packet));
     }
@@ -169,11 +178,17 @@ fn deliver(
     }
 }
 
-fn broadcast(clock: Res<SimClock>, mut outbox: ResMut<AgentOutbox>, mut network: ResMut<LabNetwork>) {
+fn broadcast(
+    clock: Res<SimClock>,
+    mut outbox: ResMut<AgentOutbox>,
+    mut network: ResMut<LabNetwork>,
+    mut faults: Option<ResMut<super::fault_injector::FaultInjector>>,
+) {
     let robots = network.newest.len();
     for m in outbox.0.drain(..) {
         for to in (0..robots).filter(|&to| to != m.robot) {
-            network.send(&clock, Packet::Message { to, message: m });
+            let (delay, lost) = faults.as_mut().map_or((0.0, false), |f| f.packet(Some(m.robot), to));
+            network.send_faulted(&clock, Packet::Message { to, message: m }, delay, lost);
         }
     }
 }

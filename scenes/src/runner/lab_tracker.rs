@@ -4,6 +4,7 @@
 
 use super::clock::{SimClock, SimSet};
 use super::csv_writer::CsvWriter;
+use super::fault_injector::FaultInjector;
 use super::lab_camera::ArrivedFrames;
 use super::lab_network::{LabNetwork, LabPcSet, Packet};
 use crate::camera::vision_check::percentiles;
@@ -172,6 +173,7 @@ fn track(
     arrived: Res<ArrivedFrames>,
     mut tracker: ResMut<LabTracker>,
     mut network: ResMut<LabNetwork>,
+    mut faults: Option<ResMut<FaultInjector>>,
 ) {
     let tracker = &mut *tracker;
     for shot in &arrived.0 {
@@ -192,18 +194,27 @@ fn track(
                 seen[i] = Some(Pose2::new(r.x, r.y, r.psi));
             }
         }
+        if let Some(faults) = faults.as_mut() {
+            let truth: Vec<Option<[f64; 2]>> = (0..seen.len())
+                .map(|i| f.robots.iter().find(|m| m.index == i).map(|m| [m.world[0], m.world[1]]))
+                .collect();
+            faults.corrupt_detections(&mut seen, &truth);
+        }
         for (i, pose) in seen.iter().enumerate() {
             tracker.expected += 1;
             let truth = f.robots.iter().find(|m| m.index == i);
             if let Some(p) = pose {
                 tracker.found += 1;
-                network.send(
+                let (delay, lost) = faults.as_mut().map_or((0.0, false), |f| f.packet(None, i));
+                network.send_faulted(
                     &clock,
                     Packet::Pose {
                         to: i,
                         pose: *p,
                         exposed_at: shot.exposed_at,
                     },
+                    delay,
+                    lost,
                 );
             }
             let error = pose.zip(truth).map(|(p, t)| {

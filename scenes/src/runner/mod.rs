@@ -4,6 +4,7 @@ pub mod agents;
 pub mod clock;
 pub mod csv_writer;
 pub mod dynamic_plant;
+pub mod fault_injector;
 pub mod ideal_sensing;
 pub mod kinematic_plant;
 pub mod lab_camera;
@@ -214,6 +215,7 @@ pub(crate) fn populate(
         },
         AgentsPlugin,
         MetricsPlugin,
+        fault_injector::FaultPlugin { scene: scene.clone() },
     ));
     match fidelity {
         Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
@@ -302,6 +304,7 @@ pub(crate) fn populate(
             world,
             substeps: scene.physics_substeps,
             speed_commanded: scene.profile.speed_commanded,
+            floor_mu: scene.profile.physical.floor.mu,
             contacts: Vec::new(),
         });
     }
@@ -435,6 +438,9 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     if let Some(mut t) = app.world_mut().get_resource_mut::<lab_tracker::LabTracker>() {
         t.open_log(dir).map_err(io(dir))?;
     }
+    if let Some(mut f) = app.world_mut().get_resource_mut::<fault_injector::FaultInjector>() {
+        f.open_log(dir).map_err(io(dir))?;
+    }
     #[cfg(feature = "window")]
     if opts.window {
         return crate::render::window::run_in_window(app, scene, opts);
@@ -504,6 +510,11 @@ pub(crate) fn finish_run(
     if let Some(mut t) = world.get_resource_mut::<lab_tracker::LabTracker>() {
         t.finish().map_err(io(dir))?;
         files.push(dir.join("tracker.csv"));
+    }
+    let end = world.resource::<SimClock>().time();
+    if let Some(mut f) = world.get_resource_mut::<fault_injector::FaultInjector>() {
+        f.finish(end.min(scene.duration)).map_err(io(dir))?;
+        files.push(dir.join("faults.csv"));
     }
 
     let summary = summarise(scene, opts.fidelity, world, wall);

@@ -23,6 +23,13 @@ impl SplitMix64 {
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
     }
+
+    /// Standard normal (Box-Muller; two draws per call, so the stream stays in step).
+    pub fn normal(&mut self) -> f64 {
+        let u = 1.0 - self.uniform(0.0, 1.0);
+        let v = self.uniform(0.0, 1.0);
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
 }
 
 #[cfg(test)]

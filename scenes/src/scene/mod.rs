@@ -1,6 +1,7 @@
 //! Scene files: the schema, loading with located errors, and the validated [`Scene`].
 
 pub mod error;
+pub mod fault;
 pub mod profile;
 pub mod scene_override;
 pub mod schema;
@@ -109,6 +110,8 @@ pub struct Scene {
     pub camera: SceneCamera,
     /// The `full` fidelity's network.
     pub network: SceneNetwork,
+    /// Faults injected during the run.
+    pub faults: Vec<fault::Fault>,
 }
 
 /// The overhead camera and lab PC of the `full` fidelity.

@@ -7,13 +7,15 @@
 
 use std::fmt;
 
-/// One replaced field.
+/// One replaced field, or (`field+=value`) one element appended to an array.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneOverride {
-    /// The dotted path as written.
+    /// The dotted path as written (without the `+`).
     pub field: String,
     /// The new value.
     pub value: toml::Value,
+    /// Append `value` to the array at `field` (created if missing) instead of replacing.
+    pub append: bool,
 }
 
 /// Why a `--set` cannot be applied.
@@ -44,11 +46,34 @@ impl SceneOverride {
                 message: "expected `field=value`, e.g. `--set network.loss=0.1`".into(),
             });
         };
-        let field = field.trim().to_string();
+        let field = field.trim();
+        let (field, append) = match field.strip_suffix('+') {
+            Some(f) => (f.trim().to_string(), true),
+            None => (field.to_string(), false),
+        };
         check_path(&field)?;
         Ok(Self {
             field,
             value: parse_value(value),
+            append,
+        })
+    }
+
+    /// `faults+=<fault>`: one more `[[faults]]` entry, from an inline TOML table.
+    pub fn fault(table: &str) -> Result<Self, OverrideError> {
+        let value = parse_value(table);
+        if !value.is_table() {
+            return Err(OverrideError {
+                field: "faults".into(),
+                message: format!(
+                    "`{table}` is not a fault: write an inline table such as '{{kind = \"camera-blackout\", start = 5.0, end = 6.0}}'"
+                ),
+            });
+        }
+        Ok(Self {
+            field: "faults".into(),
+            value,
+            append: true,
         })
     }
 
@@ -73,6 +98,15 @@ impl SceneOverride {
                     .map_err(|_| bad(format!("`{}` is an array: end with a number from 1", parents.join("."))))?;
                 let slot = index(a.len(), n).map_err(bad)?;
                 a[slot] = self.value.clone();
+            }
+            toml::Value::Table(t) if self.append => {
+                let slot = t
+                    .entry((*last).to_string())
+                    .or_insert_with(|| toml::Value::Array(Vec::new()));
+                match slot {
+                    toml::Value::Array(a) => a.push(self.value.clone()),
+                    other => return Err(bad(format!("is a {}: only an array takes `+=`", other.type_str()))),
+                }
             }
             toml::Value::Table(t) => {
                 t.insert((*last).to_string(), self.value.clone());
@@ -110,7 +144,8 @@ pub fn apply_all(text: &str, overrides: &[SceneOverride]) -> Result<String, Over
 
 impl fmt::Display for SceneOverride {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}={}", self.field, inline(&self.value))
+        let op = if self.append { "+=" } else { "=" };
+        write!(f, "{}{op}{}", self.field, inline(&self.value))
     }
 }
 

@@ -340,6 +340,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             leader_feedback: spec.leader_feedback,
         })
     });
+    let faults = super::fault::validate(&raw.faults, robots.len(), |f, m| ctx.err(f, m))?;
     let agents = (0..robots.len())
         .map(|i| AgentConfig {
             robot: i,
@@ -396,6 +397,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         },
         camera: camera(ctx, &raw.camera, scene_dir)?,
         network: network(ctx, &raw.network)?,
+        faults,
     })
 }
 

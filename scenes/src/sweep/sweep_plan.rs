@@ -99,9 +99,15 @@ impl SweepPlan {
             let mut overrides = vec![None; self.axes.len()];
             for (k, a) in self.axes.iter().enumerate().rev() {
                 let n = a.values.len();
+                // `field+=values` appends each value (one more fault, say) instead.
+                let (field, append) = match a.field.strip_suffix('+') {
+                    Some(f) => (f.to_string(), true),
+                    None => (a.field.clone(), false),
+                };
                 overrides[k] = Some(SceneOverride {
-                    field: a.field.clone(),
+                    field,
                     value: a.values[rest % n].clone(),
+                    append,
                 });
                 rest /= n;
             }
