@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint ci bench
+.PHONY: setup demo test lint fuzz ci bench
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -40,7 +40,12 @@ lint: setup
 	cargo clippy --workspace --all-targets $(FEATURES) -- -D warnings
 	cargo check -p omni-scenes --all-targets
 
-ci: lint test demo
+# 10^6 mutated inputs per loader (scene, camera calibration, calibrated parameters,
+# tracker settings, both log readers), on the test build: about 35 s on 2 cores.
+fuzz: setup
+	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test loader_fuzz -- --nocapture
+
+ci: lint test fuzz demo
 
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run

@@ -36,6 +36,82 @@ pub struct TrackerConfig {
     pub fast_grid_px: u32,
 }
 
+impl TrackerConfig {
+    /// Parses and checks tracker settings JSON; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Self, String> {
+        let c: Self = serde_json::from_str(text).map_err(|e| format!("{file}: {e}"))?;
+        c.validate()
+            .map_err(|(field, why)| format!("{file}: field `{field}`: {why}"))?;
+        Ok(c)
+    }
+
+    /// Checks every field's range: `(field, what is wrong and the fix)`.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |f: &str, why: String| Err((f.to_string(), why));
+        for (i, r) in self.colours.iter().enumerate() {
+            let at = |f: &str| format!("colours[{}].{f}", i + 1);
+            for (f, v, lo, hi) in [
+                ("hue", r.hue, 0.0, 180.0),
+                ("hue_tolerance", r.hue_tolerance, 0.0, 90.0),
+                ("min_saturation", r.min_saturation, 0.0, 255.0),
+                ("min_value", r.min_value, 0.0, 255.0),
+            ] {
+                if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                    return bad(&at(f), format!("must be in [{lo}, {hi}], found {v}"));
+                }
+            }
+        }
+        let named = |c: &str| self.colours.iter().any(|r| r.name == c);
+        if !named(&self.heading_colour) {
+            return bad(
+                "heading_colour",
+                format!("`{}` has no entry in `colours`", self.heading_colour),
+            );
+        }
+        for (f, v, lo, hi) in [
+            ("robot_height", self.robot_height, 0.0, 10.0),
+            ("object_height", self.object_height, 0.0, 10.0),
+            ("min_area_px", self.min_area_px, 0.0, 1e8),
+            ("max_area_px", self.max_area_px, 0.0, 1e8),
+            ("max_heading_distance", self.max_heading_distance, 0.0, 10.0),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return bad(f, format!("must be in [{lo}, {hi}], found {v}"));
+            }
+        }
+        for (colour, h) in &self.object_heights {
+            if !(h.is_finite() && (0.0..=10.0).contains(h)) {
+                return bad(
+                    &format!("object_heights.{colour}"),
+                    format!("must be in [0, 10] m, found {h}"),
+                );
+            }
+        }
+        if self.min_area_px > self.max_area_px {
+            return bad("min_area_px", "must not exceed max_area_px".into());
+        }
+        if !(0..=20).contains(&self.erode_iterations) {
+            return bad(
+                "erode_iterations",
+                format!("must be in 0..=20, found {}", self.erode_iterations),
+            );
+        }
+        if !(0..=100).contains(&self.merge_gap_px) {
+            return bad(
+                "merge_gap_px",
+                format!("must be in 0..=100, found {}", self.merge_gap_px),
+            );
+        }
+        if !(1..=64).contains(&self.fast_grid_px) {
+            return bad(
+                "fast_grid_px",
+                format!("must be in 1..=64, found {}", self.fast_grid_px),
+            );
+        }
+        Ok(())
+    }
+}
+
 impl Default for TrackerConfig {
     fn default() -> Self {
         Self {

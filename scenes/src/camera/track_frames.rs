@@ -22,10 +22,10 @@ pub(crate) fn tracker_inputs(
         None => serde_json::from_str(include_str!("../../../twin/cameras/lab.json")).expect("built-in calibration"),
     };
     let config: TrackerConfig = match config {
-        Some(p) => std::fs::read_to_string(p)
-            .map_err(|e| e.to_string())
-            .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
-            .map_err(|e| format!("{}: {e}", p.display()))?,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            TrackerConfig::parse(&text, &p.display().to_string())?
+        }
         None => TrackerConfig::default(),
     };
     Ok((calib, config))

@@ -183,7 +183,24 @@ impl CalibratedParams {
             message,
         };
         let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
-        serde_json::from_str(&text).map_err(|e| bad(format!("{e}: write it with `omnitwin calibrate`")))
+        Self::parse(&text, path)
+    }
+
+    /// Parses a parameter file's text; `path` names it in errors. Every value must be a
+    /// finite number of a field the fit sets (checked against a profile by `apply`).
+    pub fn parse(text: &str, path: &Path) -> Result<Self, CalibrationError> {
+        let bad = |message: String| CalibrationError::File {
+            file: path.display().to_string(),
+            message,
+        };
+        let p: Self =
+            serde_json::from_str(text).map_err(|e| bad(format!("{e}: write it with `omnitwin calibrate`")))?;
+        for (name, v) in &p.values {
+            if !v.is_finite() {
+                return Err(bad(format!("`{name}` is {v}: every value must be a finite number")));
+            }
+        }
+        Ok(p)
     }
 }
 

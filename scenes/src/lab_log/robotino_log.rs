@@ -132,6 +132,29 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
     }
     let col = |name: &str| index[COLUMNS.iter().position(|c| c.0 == name).expect("known column")];
     let group = |names: &[&str]| -> Option<Vec<usize>> { names.iter().map(|n| col(n)).collect() };
+    // The optional columns come in groups of three; half a group is a broken file.
+    for g in [
+        ["xsetspeed", "ysetspeed", "setvel"],
+        ["m1pos", "m2pos", "m3pos"],
+        ["m1vel", "m2vel", "m3vel"],
+        ["xpos", "ypos", "ang"],
+    ] {
+        let present: Vec<&str> = g.iter().copied().filter(|n| col(n).is_some()).collect();
+        if let Some(missing) = g.iter().find(|n| col(n).is_none())
+            && !present.is_empty()
+        {
+            return Err(LogError::at(
+                path,
+                3,
+                Some(missing),
+                format!(
+                    "missing while {} are there: these columns come together ({})",
+                    present.join(", "),
+                    g.join(", ")
+                ),
+            ));
+        }
+    }
     let set = group(&["m1setvel", "m2setvel", "m3setvel"]).expect("required");
     let body = group(&["xsetspeed", "ysetspeed", "setvel"]);
     let pos = group(&["m1pos", "m2pos", "m3pos"]);
