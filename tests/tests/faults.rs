@@ -257,6 +257,31 @@ fn faults_show_in_the_logs_where_they_act() {
 }
 
 #[test]
+fn a_removed_robot_stops_ticking_and_leaves_the_camera_and_the_floor() {
+    let run = square(&[r#"{kind = "robot-removed", robot = 2, start = 10}"#], Fidelity::Full);
+    let agents = std::fs::read_to_string(run.file("agents.csv")).unwrap();
+    let last_tick = agents
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| f[1] == "2")
+        .map(|f| f[0].parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!(last_tick < 10.0, "robot 2 ticked at {last_tick} s");
+    assert_eq!(
+        run.positions_at(10.0)[1],
+        run.positions_at(run.last_time())[1],
+        "it stays where it was lifted"
+    );
+    let found = run.summary["tracker"]["detection_rate"].as_f64().unwrap();
+    assert!(
+        (0.8..0.86).contains(&found),
+        "a third of the frames without robot 2: {found}"
+    );
+    assert_eq!(contacts(&run), (0, 0));
+}
+
+#[test]
 fn same_seed_same_logs_under_faults() {
     let faults = [
         r#"{kind = "frame-drops", probability = 0.2, burst = 2}"#,

@@ -76,6 +76,8 @@ struct RobotBody {
     traction: [WheelTraction; 3],
     /// Last step's wheel impulses, to warm-start the traction solve.
     warm: [f64; traction::ROWS],
+    /// Taken off the floor: no traction, no collisions.
+    lifted: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -184,6 +186,7 @@ impl TwinWorld {
             inv_inertia: 1.0 / c.inertia,
             traction: [WheelTraction::default(); 3],
             warm: [0.0; traction::ROWS],
+            lifted: false,
         });
         index
     }
@@ -237,6 +240,19 @@ impl TwinWorld {
         }
     }
 
+    /// Takes `robot` off the floor: its body leaves the simulation (it stops, and nothing
+    /// touches it any more); its state stays where it was lifted.
+    pub fn lift_robot(&mut self, robot: usize) {
+        let r = &mut self.robots[robot];
+        if !r.lifted {
+            r.lifted = true;
+            let rb = &mut self.physics.bodies[r.body];
+            rb.set_linvel(Vector::ZERO, false);
+            rb.set_angvel(0.0, false);
+            rb.set_enabled(false);
+        }
+    }
+
     /// Sets the wheel-floor friction coefficient under `robot` (a floor patch it drives
     /// onto); the profile's other floor parameters stay.
     pub fn set_floor_mu(&mut self, robot: usize, mu: f64) {
@@ -256,7 +272,7 @@ impl TwinWorld {
     /// One physics step: actuators, traction, rapier, contact bookkeeping.
     pub fn step(&mut self) {
         let dt = self.dt;
-        for r in &mut self.robots {
+        for r in self.robots.iter_mut().filter(|r| !r.lifted) {
             let rb = &self.physics.bodies[r.body];
             let (v, wz, psi, centre) = (rb.linvel(), rb.angvel(), rb.rotation().angle(), rb.translation());
             let rim: [f64; 3] =

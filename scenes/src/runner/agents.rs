@@ -33,12 +33,15 @@ fn tick_agents(
     knowledge: Res<WorldKnowledge>,
     mut network: ResMut<Network>,
     mut records: ResMut<AgentRecords>,
-    mut robots: Query<(
-        &mut Controller,
-        &mut CameraInbox,
-        &mut BaseCommand,
-        Option<&NeighbourInbox>,
-    )>,
+    mut robots: Query<
+        (
+            &mut Controller,
+            &mut CameraInbox,
+            &mut BaseCommand,
+            Option<&NeighbourInbox>,
+        ),
+        Without<super::robot::Removed>,
+    >,
     outbox: Option<ResMut<AgentOutbox>>,
     mut sent: Local<Vec<AgentMessage>>,
 ) {

@@ -4,6 +4,7 @@
 
 use super::clock::{SimClock, SimSet};
 use super::csv_writer::CsvWriter;
+use super::robot::{Removed, RobotIndex};
 use super::seed::SplitMix64;
 use crate::scene::Scene;
 use crate::scene::fault::{Fault, FaultKind};
@@ -245,8 +246,33 @@ impl FaultInjector {
     }
 }
 
-fn start_and_end_faults(clock: Res<SimClock>, mut faults: ResMut<FaultInjector>) {
+fn start_and_end_faults(
+    clock: Res<SimClock>,
+    mut faults: ResMut<FaultInjector>,
+    mut commands: Commands,
+    robots: Query<(Entity, &RobotIndex), Without<Removed>>,
+    dynamic: Option<ResMut<super::dynamic_plant::DynamicWorld>>,
+) {
     faults.update(clock.time());
+    let lifted: Vec<usize> = faults
+        .acting()
+        .filter_map(|k| match faults.faults[k].kind {
+            FaultKind::RobotRemoved { robot } => Some(robot),
+            _ => None,
+        })
+        .collect();
+    if lifted.is_empty() {
+        return;
+    }
+    let mut dynamic = dynamic;
+    for (entity, index) in &robots {
+        if lifted.contains(&index.0) {
+            commands.entity(entity).insert(Removed);
+            if let Some(d) = dynamic.as_mut() {
+                d.world.lift_robot(index.0);
+            }
+        }
+    }
 }
 
 /// Installs the scene's [`FaultInjector`] (when it has faults) and starts and ends them at

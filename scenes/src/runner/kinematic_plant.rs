@@ -2,7 +2,7 @@
 
 use super::clock::{SimClock, SimSet};
 use super::fault_injector::FaultInjector;
-use super::robot::{BaseCommand, RobotIndex, TrueState};
+use super::robot::{BaseCommand, Removed, RobotIndex, TrueState};
 use bevy::prelude::*;
 use omni_twin::KinematicBase;
 
@@ -13,7 +13,7 @@ pub struct KinematicPlant(pub KinematicBase);
 fn integrate(
     clock: Res<SimClock>,
     mut faults: Option<ResMut<FaultInjector>>,
-    mut robots: Query<(&RobotIndex, &mut KinematicPlant, &BaseCommand, &mut TrueState)>,
+    mut robots: Query<(&RobotIndex, &mut KinematicPlant, &BaseCommand, &mut TrueState), Without<Removed>>,
 ) {
     for (index, mut plant, command, mut truth) in &mut robots {
         let mut v = [command.velocity[0], command.velocity[1], command.yaw_rate];

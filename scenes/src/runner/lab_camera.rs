@@ -58,7 +58,7 @@ fn expose(
     mut faults: Option<ResMut<FaultInjector>>,
     mut camera: ResMut<LabCamera>,
     mut arrived: ResMut<ArrivedFrames>,
-    robots: Query<(&RobotIndex, &TrueState)>,
+    robots: Query<(&RobotIndex, &TrueState, Has<super::robot::Removed>)>,
 ) {
     let started = std::time::Instant::now();
     if camera.due(&clock) && faults.as_mut().is_some_and(|f| f.frame_lost()) {
@@ -67,10 +67,12 @@ fn expose(
         camera.dropped += 1;
     } else if camera.due(&clock) {
         let light = faults.as_ref().map_or(1.0, |f| f.light(clock.time()));
-        let mut states: Vec<(usize, PlanarState)> = robots.iter().map(|(i, s)| (i.0, s.0)).collect();
+        let mut states: Vec<(usize, PlanarState, bool)> = robots.iter().map(|(i, s, r)| (i.0, s.0, r)).collect();
         states.sort_by_key(|s| s.0);
+        let gone: Vec<usize> = states.iter().filter(|s| s.2).map(|s| s.0).collect();
         let states: Vec<PlanarState> = states.into_iter().map(|s| s.1).collect();
-        let view = frame_scene(&camera.scene, &states);
+        let mut view = frame_scene(&camera.scene, &states);
+        view.robots.retain(|m| !gone.contains(&m.robot));
         camera.exposed += 1;
         let t = clock.time();
         if camera.stream.expose_lit(t, &view, light) == Exposure::Dropped {

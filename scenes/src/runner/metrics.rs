@@ -44,7 +44,7 @@ const CELL: f64 = 1.0;
 fn measure(
     clock: Res<SimClock>,
     mut metrics: ResMut<SafetyMetrics>,
-    robots: Query<(&RobotIndex, &TrueState)>,
+    robots: Query<(&RobotIndex, &TrueState), Without<super::robot::Removed>>,
     mut scratch: Local<Vec<(i64, i64, usize, Vec2)>>,
 ) {
     let t = clock.time();

@@ -8,6 +8,12 @@ use omni_twin::PlanarState;
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub struct RobotIndex(pub usize);
 
+/// A robot taken off the floor by a `robot-removed` fault: its controller stops, its body
+/// leaves the physics and the camera's view, and the safety metrics no longer count it;
+/// its log rows stay at the pose where it was lifted.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Removed;
+
 /// Ground truth, for logs and ideal sensing only: the controllers never read it.
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct TrueState(pub PlanarState);

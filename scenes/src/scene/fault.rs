@@ -73,6 +73,12 @@ pub enum FaultKind {
         /// The robot (from 0).
         robot: usize,
     },
+    /// A robot taken off the floor for good: its controller stops (no more broadcasts), its
+    /// body leaves the physics and the camera's view.
+    RobotRemoved {
+        /// The robot (from 0).
+        robot: usize,
+    },
     /// A floor patch with less friction.
     LowFriction {
         /// `[x_min, y_min, x_max, y_max]` (m).
@@ -94,7 +100,7 @@ pub struct Fault {
 }
 
 /// The `kind` names, for the error that lists them.
-pub const KINDS: [&str; 13] = [
+pub const KINDS: [&str; 14] = [
     "frame-drops",
     "camera-blackout",
     "lighting-drift",
@@ -108,6 +114,7 @@ pub const KINDS: [&str; 13] = [
     "servo-stuck",
     "servo-dead",
     "low-friction",
+    "robot-removed",
 ];
 
 impl Fault {
@@ -132,6 +139,7 @@ impl Fault {
             FaultKind::ServoStuck { .. } => 10,
             FaultKind::ServoDead { .. } => 11,
             FaultKind::LowFriction { .. } => 12,
+            FaultKind::RobotRemoved { .. } => 13,
         }]
     }
 
@@ -153,7 +161,7 @@ impl Fault {
                 Some(w) => format!("robot {} wheel {}", robot + 1, w + 1),
                 None => format!("robot {} all wheels", robot + 1),
             },
-            FaultKind::ServoDead { robot } => format!("robot {}", robot + 1),
+            FaultKind::ServoDead { robot } | FaultKind::RobotRemoved { robot } => format!("robot {}", robot + 1),
             FaultKind::LowFriction { area, mu } => format!("area {area:?} mu {mu}"),
         }
     }
@@ -194,7 +202,7 @@ pub(super) fn validate<E>(
             "position-noise" => &["sigma", "heading_sigma"],
             "network-delay" => &["delay", "jitter"],
             "servo-stuck" => &["robot", "wheel"],
-            "servo-dead" => &["robot"],
+            "servo-dead" | "robot-removed" => &["robot"],
             "low-friction" => &["area", "mu"],
             other => {
                 return Err(err(
@@ -308,6 +316,12 @@ pub(super) fn validate<E>(
                 },
             },
             "servo-dead" => FaultKind::ServoDead { robot: one_robot()? },
+            "robot-removed" => {
+                if s.end.is_some() {
+                    return Err(err(&at("end"), "a removed robot does not come back: drop `end`".into()));
+                }
+                FaultKind::RobotRemoved { robot: one_robot()? }
+            }
             "low-friction" => {
                 let a = s
                     .area
@@ -412,6 +426,10 @@ mod tests {
             (
                 "kind = \"network-loss\"\nprobabilty = 0.1",
                 "unknown field `probabilty`",
+            ),
+            (
+                "kind = \"robot-removed\"\nrobot = 1\nend = 3.0",
+                "a removed robot does not come back: drop `end`",
             ),
         ] {
             let e = parse(&format!("[[faults]]\n{faults}\n")).unwrap_err();
