@@ -163,6 +163,26 @@ impl Agent {
         &self.config
     }
 
+    /// The robots whose broadcasts this robot needs wherever they are: its formation
+    /// neighbours in every shape and the leader. `None` for a formation's leader, which
+    /// checks the whole formation and so needs everyone.
+    pub fn listens_to(&self) -> Option<Vec<usize>> {
+        if !self.known.is_empty() {
+            return None;
+        }
+        let mut ids: Vec<usize> = self.local_links.iter().flatten().map(|l| l.neighbour).collect();
+        ids.push(self.config.leader);
+        ids.sort_unstable();
+        ids.dedup();
+        Some(ids)
+    }
+
+    /// How far this robot looks for others to avoid (m): `d_c` times the sensing factor;
+    /// 0 without collision avoidance.
+    pub fn sensing_range(&self) -> f64 {
+        self.config.collision.map_or(0.0, |c| c.distance * c.sensing_factor)
+    }
+
     /// The last message this robot broadcast (its announcement before the first tick).
     pub fn last_message(&self) -> AgentMessage {
         self.last_message

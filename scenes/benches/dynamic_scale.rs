@@ -8,33 +8,23 @@ use omni_scenes::runner::{Fidelity, build_app, run_to_end};
 use std::path::Path;
 use std::time::Instant;
 
-/// A ring formation of `n` robots on a square grid, 1 m apart, asked to spread to 1.1 m.
-fn ring_scene(n: usize, seconds: f64) -> Scene {
-    let cols = (n as f64).sqrt().ceil() as usize;
-    let at = |i: usize, s: f64| [(i % cols) as f64 * s, (i / cols) as f64 * s];
-    let mut t = format!(
-        "name = \"ring-{n}\"\nduration = {seconds}\n[world]\nstep = 0.01\nspeed_limit = 0.085\nphysics_rate = 1000.0\n\
-         [controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = {{ k_pos = 5.0, k_heading = 5.0 }}\n\
-         collision = {{ distance = 0.3, gain = 1.0 }}\n[formation]\ntopology = \"ring\"\n\
-         [[formation.shapes]]\nname = \"spread\"\npositions = ["
-    );
-    for i in 0..n {
-        let p = at(i, 1.1);
-        t.push_str(&format!("[{}, {}],", p[0], p[1]));
-    }
-    t.push_str("]\n");
-    for i in 0..n {
-        let p = at(i, 1.0);
-        t.push_str(&format!(
-            "[[robots]]\nstart = [{}, {}]\ncolour = \"blue\"\n",
-            p[0], p[1]
-        ));
-    }
-    Scene::parse(&t, Path::new("ring.toml")).unwrap_or_else(|e| panic!("{e}"))
-}
+use omni_scenes::scene::scene_family::ring_grid as ring_scene;
 
 fn wall_per_sim_second(scene: &Scene) -> f64 {
-    let mut app = build_app(scene, Fidelity::Dynamic, None).unwrap();
+    // `OMNI_BENCH_KINEMATIC=1`: the same scenes at kinematic fidelity.
+    let fidelity = if std::env::var_os("OMNI_BENCH_KINEMATIC").is_some() {
+        Fidelity::Kinematic
+    } else {
+        Fidelity::Dynamic
+    };
+    let mut app = build_app(scene, fidelity, None).unwrap();
+    // `OMNI_ALL_BROADCASTS=1`: every robot is handed every broadcast (the old way), for
+    // comparison with the neighbourhood query.
+    if std::env::var_os("OMNI_ALL_BROADCASTS").is_some() {
+        app.world_mut()
+            .resource_mut::<omni_scenes::runner::agents::Network>()
+            .sparse_above = usize::MAX;
+    }
     let start = Instant::now();
     run_to_end(&mut app, |_| {});
     start.elapsed().as_secs_f64() / scene.duration

@@ -11,6 +11,7 @@ pub mod lab_camera;
 pub mod lab_network;
 pub mod lab_tracker;
 pub mod metrics;
+pub mod neighbour_grid;
 pub mod recorder;
 pub mod robot;
 pub mod seed;
@@ -319,7 +320,10 @@ pub(crate) fn populate(
         }
     }
     // Robots announce themselves before the first tick.
-    app.insert_resource(Network { latest: messages });
+    app.insert_resource(Network {
+        latest: messages,
+        ..Default::default()
+    });
     app.finish();
     app.cleanup();
     Ok(app)

@@ -3,6 +3,7 @@
 pub mod error;
 pub mod fault;
 pub mod profile;
+pub mod scene_family;
 pub mod scene_override;
 pub mod schema;
 pub mod span_index;
