@@ -145,7 +145,9 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
             .progress_chars("=> "),
     );
     let next = AtomicUsize::new(0);
-    let csv_lock = Mutex::new(());
+    // results.csv is rebuilt from every row.json; at most every CSV_EVERY, so that a large
+    // sweep does not reread all its rows after each run (the rows are what counts).
+    let csv_written = Mutex::new(Instant::now());
     let started = Instant::now();
     let worker = || {
         while let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
@@ -168,8 +170,12 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
             if let Err(e) = write_atomically(&row_path(&args.out, run), json.as_bytes()) {
                 bar.println(format!("error: {}: {e}", row_path(&args.out, run).display()));
             }
-            let _held = csv_lock.lock().unwrap_or_else(|p| p.into_inner());
-            write_results(&args.out, &fields, &all);
+            let mut last = csv_written.lock().unwrap_or_else(|p| p.into_inner());
+            if last.elapsed() >= CSV_EVERY {
+                write_results(&args.out, &fields, &all);
+                *last = Instant::now();
+            }
+            drop(last);
             bar.inc(1);
         }
     };
@@ -210,6 +216,9 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         ExitCode::SUCCESS
     }
 }
+
+/// How often a running sweep refreshes `results.csv`; it is always written at the end.
+const CSV_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
 fn row_path(out: &Path, run: &PlannedRun) -> PathBuf {
     out.join("runs").join(&run.id).join("row.json")
