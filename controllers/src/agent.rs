@@ -101,6 +101,9 @@ pub struct Agent {
     robots: usize,
     /// Scratch (leader only): every robot's position at this tick.
     known: Vec<Option<Vec2>>,
+    /// Formation neighbours in every shape and the leader; `None` for a formation's
+    /// leader (see [`Agent::listens_to`]).
+    listens_to: Option<Vec<usize>>,
     /// Scratch: every robot's position when all are known (leader's formation check).
     everyone: Vec<Vec2>,
     /// Scratch: obstacle tasks with their obstacle index and distance.
@@ -139,14 +142,23 @@ impl Agent {
             velocity: [0.0; 2],
             mission: mission.as_ref().map(|_| followed),
         };
+        let leads_formation = config.robot == config.leader && config.formation.is_some();
+        let listens_to = (!leads_formation).then(|| {
+            let mut ids: Vec<usize> = local_links.iter().flatten().map(|l: &LocalLink| l.neighbour).collect();
+            ids.push(config.leader);
+            ids.sort_unstable();
+            ids.dedup();
+            ids
+        });
         Ok(Self {
             allocation,
             observer,
             local_links,
+            listens_to,
             mission,
             followed,
             last_message,
-            known: if config.robot == config.leader && config.formation.is_some() {
+            known: if leads_formation {
                 vec![None; robots]
             } else {
                 Vec::new()
@@ -166,15 +178,8 @@ impl Agent {
     /// The robots whose broadcasts this robot needs wherever they are: its formation
     /// neighbours in every shape and the leader. `None` for a formation's leader, which
     /// checks the whole formation and so needs everyone.
-    pub fn listens_to(&self) -> Option<Vec<usize>> {
-        if !self.known.is_empty() {
-            return None;
-        }
-        let mut ids: Vec<usize> = self.local_links.iter().flatten().map(|l| l.neighbour).collect();
-        ids.push(self.config.leader);
-        ids.sort_unstable();
-        ids.dedup();
-        Some(ids)
+    pub fn listens_to(&self) -> Option<&[usize]> {
+        self.listens_to.as_deref()
     }
 
     /// How far this robot looks for others to avoid (m): `d_c` times the sensing factor;

@@ -141,7 +141,7 @@ impl SparseScratch {
             self.grid
                 .near(Vec2::from(agent.last_message().position), &mut self.near);
         }
-        self.near.extend(ids.into_iter().filter(|&i| i < latest.len()));
+        self.near.extend(ids.iter().copied().filter(|&i| i < latest.len()));
         self.near.sort_unstable();
         self.near.dedup();
         self.picked.clear();

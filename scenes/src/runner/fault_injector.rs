@@ -114,7 +114,10 @@ impl FaultInjector {
     /// is its `probability` and whose bursts last `burst` frames on average.
     pub fn frame_lost(&mut self) -> bool {
         let mut lost = false;
-        for k in self.acting().collect::<Vec<_>>() {
+        for k in 0..self.faults.len() {
+            if !self.active[k] {
+                continue;
+            }
             match self.faults[k].kind {
                 FaultKind::CameraBlackout => lost = true,
                 FaultKind::FrameDrops { probability: p, burst } => {
@@ -152,7 +155,10 @@ impl FaultInjector {
     /// What the tracker reports, faults applied: `seen[i]` the pose found for robot i,
     /// `truth[i]` where robot i really is (for ghosts near it).
     pub fn corrupt_detections(&mut self, seen: &mut [Option<Pose2>], truth: &[Option<[f64; 2]>]) {
-        for k in self.acting().collect::<Vec<_>>() {
+        for k in 0..self.faults.len() {
+            if !self.active[k] {
+                continue;
+            }
             let rng = &mut self.rngs[k];
             match self.faults[k].kind {
                 FaultKind::MissedDetections { probability } => {
@@ -192,7 +198,10 @@ impl FaultInjector {
     /// extra delay (s) and whether the faults lose it.
     pub fn packet(&mut self, from: Option<usize>, to: usize) -> (f64, bool) {
         let (mut delay, mut lost) = (0.0, false);
-        for k in self.acting().collect::<Vec<_>>() {
+        for k in 0..self.faults.len() {
+            if !self.active[k] {
+                continue;
+            }
             match &self.faults[k].kind {
                 FaultKind::NetworkDelay { delay: d, jitter } => {
                     delay += d + if *jitter > 0.0 {
@@ -217,7 +226,10 @@ impl FaultInjector {
     /// with `whole` (a kinematic base: `asked` is a body velocity) a stuck wheel holds all.
     pub fn drive(&mut self, robot: usize, asked: [f64; 3], whole: bool) -> [f64; 3] {
         let mut out = asked;
-        for k in self.acting().collect::<Vec<_>>() {
+        for k in 0..self.faults.len() {
+            if !self.active[k] {
+                continue;
+            }
             match self.faults[k].kind {
                 FaultKind::ServoDead { robot: r } if r == robot => out = [0.0; 3],
                 FaultKind::ServoStuck { robot: r, wheel } if r == robot => {
