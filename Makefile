@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint fuzz ci bench
+.PHONY: setup demo test lint fuzz soak stress ci bench
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -45,7 +45,21 @@ lint: setup
 fuzz: setup
 	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test loader_fuzz -- --nocapture
 
-ci: lint test fuzz demo
+# 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
+# with a new seed, two runs at a time in one process of the release build; each run's logs
+# are checked and the memory noted (runs/soak/soak.csv, soak.json). About 9 min on 2 cores
+# after the release build.
+soak: setup
+	cargo build --release -p omni-scenes
+	$(CARGO_TARGET_DIR)/release/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
+	  --hours 24 --restart-every 180 --jobs 2 --out runs/soak
+
+# The scaling table of the README (runs/stress/stress.md), on the release build.
+stress: setup
+	cargo build --release -p omni-scenes
+	$(CARGO_TARGET_DIR)/release/omnitwin stress --out runs/stress
+
+ci: lint test fuzz demo soak
 
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run

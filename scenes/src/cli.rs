@@ -131,6 +131,13 @@ pub enum Command {
     /// Run a scene over a grid of field values and seeds; one row per run in results.csv,
     /// plus sweep.png. Resumable (finished runs are skipped) and shardable.
     Sweep(crate::sweep::sweep_command::SweepArgs),
+    /// Grow a scene family in each fidelity until it falls below real time: wall time per
+    /// simulated second on all cores and on one, peak memory, controller tick latency,
+    /// physics step time, frames tracked; a table in stress.md, stress.csv, stress.json.
+    Stress(crate::stress::stress_command::StressArgs),
+    /// Run a scene again and again (new seeds) for many simulated hours in one process;
+    /// check each run's logs and note memory after each (soak.csv, soak.json).
+    Soak(crate::soak::soak_command::SoakArgs),
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -236,6 +243,8 @@ pub fn main() -> ExitCode {
         }
         Command::List { dir } => list(&dir),
         Command::Sweep(args) => crate::sweep::sweep_command::sweep_main(args),
+        Command::Stress(args) => crate::stress::stress_command::stress_main(args),
+        Command::Soak(args) => crate::soak::soak_command::soak_main(args),
         Command::Track {
             calib,
             config,

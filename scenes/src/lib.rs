@@ -11,6 +11,8 @@ pub mod output;
 pub mod render;
 pub mod runner;
 pub mod scene;
+pub mod soak;
+pub mod stress;
 pub mod sweep;
 
 pub use runner::{RunOptions, RunReport, run_scene};

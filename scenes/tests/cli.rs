@@ -22,6 +22,8 @@ fn every_subcommand_has_help() {
         &["compare"],
         &["calibrate"],
         &["sweep"],
+        &["stress"],
+        &["soak"],
     ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
@@ -348,4 +350,116 @@ fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
         assert_eq!(out.status.code(), Some(2), "{flag}: {err}");
         assert!(err.contains("bad.json") && err.contains(why), "{flag}: {err}");
     }
+}
+
+/// `omnitwin stress` over small sizes: one row per size, fidelity and thread count, each
+/// with what was measured; the camera family stops where the one-colour markers run out.
+#[test]
+fn stress_measures_every_point_and_says_where_it_stopped() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args(["stress", "--fidelity", "kinematic,dynamic,full", "--sizes", "5,100"])
+        .args(["--seconds", "0.5", "--threads", "2", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("stress.json")).unwrap()).unwrap();
+    // kinematic and dynamic at 5 and 100 robots, full at 5; each on 2 threads and on 1.
+    assert_eq!(rows.len(), 10, "{rows:#?}");
+    for r in &rows {
+        let (fidelity, robots) = (r["fidelity"].as_str().unwrap(), r["robots"].as_u64().unwrap());
+        assert!(r["wall_per_sim_s"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["peak_memory_mib"].as_f64().unwrap() > 1.0, "{r}");
+        // Every controller ticks at 10 Hz: at 0, 0.1, ..., 0.4 s.
+        assert!(r["ticks"].as_u64().unwrap() >= robots * 5, "{r}");
+        let p99 = r["tick_p99_us"].as_f64().unwrap();
+        assert!(
+            p99 >= r["tick_median_us"].as_f64().unwrap() && p99 <= r["tick_max_us"].as_f64().unwrap(),
+            "{r}"
+        );
+        assert_eq!(r["physics_step_ms"].is_null(), fidelity == "kinematic", "{r}");
+        assert_eq!(r["frames_tracked_per_s"].is_null(), fidelity != "full", "{r}");
+        if fidelity == "full" {
+            // A 4 Hz camera over 0.5 s: frames at 0, 0.25 s at least.
+            assert!(r["frames_tracked_per_s"].as_f64().unwrap() > 0.0, "{r}");
+        }
+    }
+    let table = std::fs::read_to_string(dir.path().join("stress.md")).unwrap();
+    assert!(table.contains("| kinematic | 100 |"), "{table}");
+    assert!(
+        table.contains("full: 5 robots at real time") || table.contains("full: no size ran at real time"),
+        "{table}"
+    );
+    assert!(table.contains("the one-colour markers tell 5 apart"), "{table}");
+    let csv = std::fs::read_to_string(dir.path().join("stress.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11, "{csv}");
+}
+
+#[test]
+fn stress_refuses_bad_arguments_before_measuring() {
+    for (args, says) in [
+        (&["--sizes", "2"][..], "at least 3 robots"),
+        (&["--seconds", "0"], "--seconds 0"),
+        (&["--threads", "0"], "--threads 0"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = omnitwin()
+            .arg("stress")
+            .args(args)
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+        assert!(!dir.path().join("stress.csv").exists(), "{args:?}");
+    }
+}
+
+/// `omnitwin soak`, briefly: every run restarts the lab scene, its logs are checked and the
+/// memory noted; the verdict says whether memory stayed flat.
+#[test]
+fn soak_restarts_the_scene_checks_each_run_and_notes_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = omnitwin()
+        .args([
+            "soak",
+            "scenes/thesis/4.7-four-robot-square-lab.toml",
+            "--hours",
+            "0.01",
+        ])
+        .args(["--restart-every", "12", "--jobs", "2", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let csv = std::fs::read_to_string(dir.path().join("soak.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    let mut runs: Vec<u64> = Vec::new();
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        assert_eq!(f[10], "ok", "{r}");
+        // 12 s at the 0.01 s log period, four robots; a 4 Hz camera.
+        assert_eq!(f[6], "4804", "{r}");
+        assert!(f[8].parse::<u64>().unwrap() >= 4 * 40, "{r}");
+        assert!(f[5].parse::<f64>().unwrap() > 1.0, "{r}");
+        runs.push(f[0].parse().unwrap());
+    }
+    runs.sort_unstable();
+    assert_eq!(runs, [0, 1, 2]);
+    // Each run had its own seed.
+    let seeds: std::collections::BTreeSet<&str> = rows.iter().map(|r| r.split(',').nth(2).unwrap()).collect();
+    assert_eq!(seeds.len(), 3);
+    let verdict: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("soak.json")).unwrap()).unwrap();
+    assert_eq!(verdict["runs"], 3);
+    assert_eq!(verdict["failed"], 0);
+    assert!(verdict["start_rss_mib"].as_f64().unwrap() > 1.0, "{verdict}");
+    assert_eq!(verdict["memory_flat"], true, "{verdict}");
 }

@@ -1,6 +1,6 @@
-//! A large group's robots are handed only their neighbourhood's broadcasts (and those they
-//! listen to): the commands, and so the run, are exactly those of handing everyone
-//! everything.
+//! Large groups: the robots are handed only their neighbourhood's broadcasts (and those
+//! they listen to), and controllers and wheels run on several threads; the run is exactly
+//! that of handing everyone everything on one thread.
 
 use omni_scenes::runner::agents::Network;
 use omni_scenes::runner::{Fidelity, build_app, run_to_end, true_states};
@@ -27,5 +27,21 @@ fn neighbourhood_broadcasts_give_the_same_run_as_all_broadcasts() {
             (sparse[99].0 - start.x).hypot(sparse[99].1 - start.y) > 0.05,
             "{fidelity:?}"
         );
+    }
+}
+
+fn final_states_on(threads: usize, n: usize, fidelity: Fidelity) -> Vec<(f64, f64, f64)> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| final_states(n, fidelity, true))
+}
+
+#[test]
+fn two_threads_give_the_same_run_as_one() {
+    // 300 robots: above the thresholds for parallel controller ticks and wheel steps.
+    const { assert!(300 > omni_scenes::runner::agents::PARALLEL_TICKS && 300 > omni_twin::world::PARALLEL_ROBOTS) };
+    for fidelity in [Fidelity::Kinematic, Fidelity::Dynamic] {
+        let one = final_states_on(1, 300, fidelity);
+        assert_eq!(one, final_states_on(2, 300, fidelity), "{fidelity:?}");
+        assert_eq!(one, final_states_on(3, 300, fidelity), "{fidelity:?}");
     }
 }

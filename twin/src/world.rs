@@ -9,6 +9,7 @@ use crate::servo_actuator::ServoActuator;
 use crate::servo_table::ServoTable;
 use crate::traction::{self, BodyMotion, WheelGeometry, WheelTraction};
 use rapier2d::prelude::*;
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 
 /// Contact points closer than this (m) count as touching even before any force.
@@ -79,6 +80,33 @@ struct RobotBody {
     /// Taken off the floor: no traction, no collisions.
     lifted: bool,
 }
+
+impl RobotBody {
+    /// Steps the actuators against last step's load and solves this step's traction on
+    /// `rb` (the robot's body), leaving the wheel impulses in `self.traction`.
+    fn drive(&mut self, rb: &RigidBody, dt: f64) {
+        let (v, wz, psi) = (rb.linvel(), rb.angvel(), rb.rotation().angle());
+        let rim: [f64; 3] =
+            std::array::from_fn(|i| self.actuators[i].step(dt, self.traction[i].load_torque) * self.wheel_radius);
+        let motion = BodyMotion {
+            velocity: [v.x as f64, v.y as f64],
+            yaw_rate: wz as f64,
+            psi: psi as f64,
+            inv_mass: self.inv_mass,
+            inv_inertia: self.inv_inertia,
+        };
+        let set = traction::WheelSet {
+            wheels: &self.wheels,
+            loads: self.loads,
+            radius: self.wheel_radius,
+            floor: &self.floor,
+        };
+        self.traction = traction::solve(&motion, &set, rim, dt, &mut self.warm);
+    }
+}
+
+/// Above this many robots the wheels are stepped on several threads.
+pub const PARALLEL_ROBOTS: usize = 256;
 
 #[derive(Debug, Clone, Copy)]
 struct Touch {
@@ -270,28 +298,26 @@ impl TwinWorld {
     }
 
     /// One physics step: actuators, traction, rapier, contact bookkeeping.
+    ///
+    /// Each robot's actuators and traction depend only on its own body, so above
+    /// [`PARALLEL_ROBOTS`] robots they run on rayon's threads; the impulses are applied in
+    /// robot order afterwards, so the result does not depend on the thread count.
     pub fn step(&mut self) {
         let dt = self.dt;
-        for r in self.robots.iter_mut().filter(|r| !r.lifted) {
-            let rb = &self.physics.bodies[r.body];
-            let (v, wz, psi, centre) = (rb.linvel(), rb.angvel(), rb.rotation().angle(), rb.translation());
-            let rim: [f64; 3] =
-                std::array::from_fn(|i| r.actuators[i].step(dt, r.traction[i].load_torque) * r.wheel_radius);
-            let motion = BodyMotion {
-                velocity: [v.x as f64, v.y as f64],
-                yaw_rate: wz as f64,
-                psi: psi as f64,
-                inv_mass: r.inv_mass,
-                inv_inertia: r.inv_inertia,
-            };
-            let set = traction::WheelSet {
-                wheels: &r.wheels,
-                loads: r.loads,
-                radius: r.wheel_radius,
-                floor: &r.floor,
-            };
-            r.traction = traction::solve(&motion, &set, rim, dt, &mut r.warm);
+        let bodies = &self.physics.bodies;
+        let drive = |r: &mut RobotBody| {
+            if !r.lifted {
+                r.drive(&bodies[r.body], dt);
+            }
+        };
+        if self.robots.len() > PARALLEL_ROBOTS {
+            self.robots.par_iter_mut().with_min_len(64).for_each(drive);
+        } else {
+            self.robots.iter_mut().for_each(drive);
+        }
+        for r in self.robots.iter().filter(|r| !r.lifted) {
             let rb = &mut self.physics.bodies[r.body];
+            let centre = rb.translation();
             for t in &r.traction {
                 let point = centre + Vector::new(t.offset[0] as Real, t.offset[1] as Real);
                 rb.apply_impulse_at_point(Vector::new(t.impulse[0] as Real, t.impulse[1] as Real), point, true);

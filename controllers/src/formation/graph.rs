@@ -55,15 +55,28 @@ impl std::fmt::Display for GraphError {
 impl std::error::Error for GraphError {}
 
 /// A connected undirected graph of `robots` nodes with oriented links.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FormationGraph {
     robots: usize,
     links: Vec<Link>,
+    /// The links of each robot in link order, built on first use, so that each of a
+    /// large group's robots finds its own links in O(degree).
+    #[serde(skip)]
+    incident: std::sync::OnceLock<Vec<Vec<usize>>>,
+}
+
+impl PartialEq for FormationGraph {
+    fn eq(&self, other: &Self) -> bool {
+        self.robots == other.robots && self.links == other.links
+    }
 }
 
 impl FormationGraph {
     /// Builds and checks a graph: every link valid, no duplicates, connected.
     pub fn new(robots: usize, links: Vec<Link>) -> Result<Self, GraphError> {
+        // First link of each pair, so that large formations are checked in O(links).
+        let mut first_of: std::collections::HashMap<(usize, usize), usize> =
+            std::collections::HashMap::with_capacity(links.len());
         for (k, l) in links.iter().enumerate() {
             for robot in [l.tail, l.head] {
                 if robot >= robots {
@@ -77,14 +90,16 @@ impl FormationGraph {
                 return Err(GraphError::BadGain { link: k });
             }
             let pair = (l.tail.min(l.head), l.tail.max(l.head));
-            if let Some(first) = links[..k]
-                .iter()
-                .position(|m| (m.tail.min(m.head), m.tail.max(m.head)) == pair)
-            {
+            if let Some(&first) = first_of.get(&pair) {
                 return Err(GraphError::Duplicate { first, second: k });
             }
+            first_of.insert(pair, k);
         }
-        let graph = Self { robots, links };
+        let graph = Self {
+            robots,
+            links,
+            incident: std::sync::OnceLock::new(),
+        };
         let unreachable = graph.unreachable_from_first();
         if !unreachable.is_empty() {
             return Err(GraphError::Disconnected { unreachable });
@@ -119,6 +134,23 @@ impl FormationGraph {
         Self::new(robots, links)
     }
 
+    /// Indices of the links that touch `robot` (0-based), in link order; empty for a
+    /// robot outside the graph.
+    pub fn incident_links(&self, robot: usize) -> &[usize] {
+        let incident = self.incident.get_or_init(|| {
+            let mut incident = vec![Vec::new(); self.robots];
+            for (k, l) in self.links.iter().enumerate() {
+                for r in [l.tail, l.head] {
+                    if let Some(list) = incident.get_mut(r) {
+                        list.push(k);
+                    }
+                }
+            }
+            incident
+        });
+        incident.get(robot).map_or(&[], Vec::as_slice)
+    }
+
     /// Number of robots `N`.
     pub fn robots(&self) -> usize {
         self.robots
@@ -138,14 +170,9 @@ impl FormationGraph {
         let mut queue = vec![0];
         seen[0] = true;
         while let Some(n) = queue.pop() {
-            for l in &self.links {
-                let other = if l.tail == n {
-                    l.head
-                } else if l.head == n {
-                    l.tail
-                } else {
-                    continue;
-                };
+            for &k in self.incident_links(n) {
+                let l = self.links[k];
+                let other = if l.tail == n { l.head } else { l.tail };
                 if !seen[other] {
                     seen[other] = true;
                     queue.push(other);

@@ -22,9 +22,9 @@ impl LocalLink {
     /// The links of robot `i` in a shape, in link order.
     pub fn of(graph: &FormationGraph, shape: &FormationShape, i: usize) -> Vec<LocalLink> {
         graph
-            .links()
+            .incident_links(i)
             .iter()
-            .zip(shape.offsets())
+            .map(|&k| (&graph.links()[k], &shape.offsets()[k]))
             .filter_map(|(l, zd)| {
                 let (neighbour, sign) = if l.head == i {
                     (l.tail, 1.0)

@@ -4,6 +4,7 @@ use super::clock::{SimClock, SimSet};
 use super::lab_network::{AgentOutbox, NeighbourInbox};
 use super::neighbour_grid::{NeighbourGrid, SPARSE_ABOVE};
 use super::robot::{BaseCommand, CameraInbox, Controller};
+use super::tick_latency::TickLatency;
 use bevy::prelude::*;
 use omni_controllers::{AgentInput, AgentMessage, AgentRecord, Vec2};
 
@@ -41,6 +42,28 @@ pub struct WorldKnowledge {
 #[derive(Resource, Debug, Default)]
 pub struct AgentRecords(pub Vec<(AgentRecord, Option<f64>)>);
 
+/// Above this many robots due in one step, controllers tick on rayon's threads. Each tick
+/// reads only its own robot and this step's shared messages, and the results are gathered
+/// in query order, so the run does not depend on the thread count (tested).
+pub const PARALLEL_TICKS: usize = 64;
+
+type DueRobot<'w> = (
+    Mut<'w, Controller>,
+    Mut<'w, CameraInbox>,
+    Mut<'w, BaseCommand>,
+    Option<&'w NeighbourInbox>,
+);
+
+/// What one tick hands back to be gathered in order.
+struct TickResult {
+    record: AgentRecord,
+    exposed_at: Option<f64>,
+    message: AgentMessage,
+    /// Wall time of `Agent::tick` (ns), when a probe is listening.
+    nanos: Option<u64>,
+}
+
+#[allow(clippy::too_many_arguments)]
 fn tick_agents(
     clock: Res<SimClock>,
     knowledge: Res<WorldKnowledge>,
@@ -56,25 +79,37 @@ fn tick_agents(
         Without<super::robot::Removed>,
     >,
     outbox: Option<ResMut<AgentOutbox>>,
-    mut scratch: Local<(Vec<AgentMessage>, SparseScratch)>,
+    probe: Option<ResMut<TickLatency>>,
+    schedule: Option<Res<super::robot::ControlSchedule>>,
+    recorder: Option<Res<super::recorder::Recorder>>,
+    mut scratch: Local<(Vec<AgentMessage>, NeighbourHandout, Vec<TickResult>)>,
 ) {
-    let (sent, sparse) = &mut *scratch;
+    let (sent, handout, results) = &mut *scratch;
     let t = clock.time();
+    // The recorder drains this step's records after Control; without one they are not
+    // kept at all (they would pile up for the whole run).
+    records.0.clear();
+    let keep_records = recorder.is_some();
+    let timed = probe.is_some();
+    if schedule.is_some_and(|s| !s.any_due(clock.tick)) {
+        return;
+    }
+    let mut due: Vec<DueRobot> = robots.iter_mut().filter(|r| r.0.due(clock.tick)).collect();
+    let sparse = network.latest.len() > network.sparse_above;
+    if sparse {
+        handout.prepare(due.iter().map(|r| &r.0.agent), &network.latest, t);
+    }
+    let (latest, handout) = (&network.latest, &*handout);
     // Everyone ticking now hears the same messages; this step's broadcasts go out after
     // all have ticked, so the order of ticks does not matter.
-    sent.clear();
-    for (mut controller, mut inbox, mut command, heard) in &mut robots {
-        if !controller.due(clock.tick) {
-            continue;
-        }
+    let tick_one = |buffers: &mut (Vec<usize>, Vec<AgentMessage>), r: &mut DueRobot| {
+        let (controller, inbox, command, heard) = r;
         let received = inbox.0.take();
         let neighbours: &[AgentMessage] = match heard {
             // At `full` fidelity each robot hears its own share of the lossy network.
             Some(h) => &h.0,
-            None if network.latest.len() > network.sparse_above => {
-                sparse.pick(&controller.agent, &network.latest, clock.tick, t)
-            }
-            None => &network.latest,
+            None if sparse => handout.pick(&controller.agent, latest, buffers),
+            None => latest,
         };
         let input = AgentInput {
             time: t,
@@ -83,16 +118,44 @@ fn tick_agents(
             obstacles: &knowledge.obstacles,
             target: knowledge.target,
         };
+        let started = timed.then(std::time::Instant::now);
         let out = controller.agent.tick(&input);
-        *command = BaseCommand {
+        let nanos = started.map(|s| s.elapsed().as_nanos() as u64);
+        **command = BaseCommand {
             velocity: [out.velocity.x, out.velocity.y],
             yaw_rate: out.yaw_rate,
             wheel_speeds: out.wheel_speeds,
             servo_commands: out.servo_commands,
         };
         controller.last = Some(out.record);
-        records.0.push((out.record, received.map(|r| r.exposed_at)));
-        sent.push(out.message);
+        TickResult {
+            record: out.record,
+            exposed_at: received.map(|r| r.exposed_at),
+            message: out.message,
+            nanos,
+        }
+    };
+    if due.len() > PARALLEL_TICKS {
+        use rayon::prelude::*;
+        due.par_iter_mut()
+            .with_min_len(16)
+            .map_init(Default::default, tick_one)
+            .collect_into_vec(results);
+    } else {
+        let mut buffers = Default::default();
+        results.clear();
+        results.extend(due.iter_mut().map(|r| tick_one(&mut buffers, r)));
+    }
+    let mut probe = probe;
+    sent.clear();
+    for r in results.drain(..) {
+        if keep_records {
+            records.0.push((r.record, r.exposed_at));
+        }
+        sent.push(r.message);
+        if let (Some(p), Some(n)) = (probe.as_mut(), r.nanos) {
+            p.record(n);
+        }
     }
     if let Some(mut outbox) = outbox {
         outbox.0.append(sent);
@@ -105,48 +168,54 @@ fn tick_agents(
     }
 }
 
-/// The grid of the current step and the broadcasts picked for one robot.
+/// This step's grid over the broadcasts, shared by every robot that ticks in it.
 #[derive(Default)]
-struct SparseScratch {
+struct NeighbourHandout {
     grid: NeighbourGrid,
-    /// The tick the grid was built at.
-    built: Option<u64>,
-    /// Grid cell (m): the largest sensing range met, plus a tick's travel.
+    /// Grid cell (m): the largest sensing range met so far, plus a tick's travel.
     cell: f64,
-    near: Vec<usize>,
-    picked: Vec<AgentMessage>,
 }
 
-impl SparseScratch {
-    /// The broadcasts `agent` needs out of `latest` (one per robot, in robot order).
+impl NeighbourHandout {
+    /// Rebuilds the grid over `latest` at time `t` (s) for the robots `ticking` now.
+    fn prepare<'a>(
+        &mut self,
+        ticking: impl Iterator<Item = &'a omni_controllers::Agent>,
+        latest: &[AgentMessage],
+        t: f64,
+    ) {
+        let mut any = false;
+        for agent in ticking {
+            any = true;
+            self.cell = self.cell.max(agent.sensing_range() + 0.25);
+        }
+        if any {
+            self.grid.rebuild(latest, t, self.cell);
+        }
+    }
+
+    /// The broadcasts `agent` needs out of `latest` (one per robot, in robot order), built
+    /// in `buffers` (indices, messages).
     fn pick<'a>(
-        &'a mut self,
+        &self,
         agent: &omni_controllers::Agent,
         latest: &'a [AgentMessage],
-        tick: u64,
-        t: f64,
+        buffers: &'a mut (Vec<usize>, Vec<AgentMessage>),
     ) -> &'a [AgentMessage] {
         let Some(ids) = agent.listens_to() else {
             return latest;
         };
-        // Cells at least the sensing range (plus a tick's travel) of every robot so far.
-        let need = agent.sensing_range() + 0.25;
-        if self.built != Some(tick) || need > self.cell {
-            self.cell = self.cell.max(need);
-            self.grid.rebuild(latest, t, self.cell);
-            self.built = Some(tick);
-        }
-        self.near.clear();
+        let (near, picked) = buffers;
+        near.clear();
         if agent.sensing_range() > 0.0 {
-            self.grid
-                .near(Vec2::from(agent.last_message().position), &mut self.near);
+            self.grid.near(Vec2::from(agent.last_message().position), near);
         }
-        self.near.extend(ids.iter().copied().filter(|&i| i < latest.len()));
-        self.near.sort_unstable();
-        self.near.dedup();
-        self.picked.clear();
-        self.picked.extend(self.near.iter().map(|&i| latest[i]));
-        &self.picked
+        near.extend(ids.iter().copied().filter(|&i| i < latest.len()));
+        near.sort_unstable();
+        near.dedup();
+        picked.clear();
+        picked.extend(near.iter().map(|&i| latest[i]));
+        picked
     }
 }
 

@@ -32,6 +32,16 @@ pub struct DynamicWorld {
     pub contacts: Vec<ContactEvent>,
 }
 
+/// Wall time spent in physics steps, for `omnitwin stress`: insert it to have the world's
+/// steps timed.
+#[derive(Resource, Debug, Clone, Copy, Default)]
+pub struct PhysicsStepTime {
+    /// Physics steps timed.
+    pub steps: u64,
+    /// Their total wall time (s).
+    pub wall_s: f64,
+}
+
 /// Open dynamic logs.
 #[derive(Resource)]
 pub struct DynamicLogs {
@@ -97,6 +107,7 @@ fn step_world(
     mut logs: Option<ResMut<DynamicLogs>>,
     mut faults: Option<ResMut<FaultInjector>>,
     mut robots: Query<(&RobotIndex, &BaseCommand, &mut TrueState)>,
+    timing: Option<ResMut<PhysicsStepTime>>,
 ) {
     let d = &mut *dynamic;
     for (index, command, truth) in &robots {
@@ -112,8 +123,13 @@ fn step_world(
         }
         d.world.set_commands(index.0, c);
     }
+    let started = timing.is_some().then(std::time::Instant::now);
     for _ in 0..d.substeps {
         d.world.step();
+    }
+    if let (Some(mut timing), Some(started)) = (timing, started) {
+        timing.steps += d.substeps;
+        timing.wall_s += started.elapsed().as_secs_f64();
     }
     for (index, _, mut truth) in &mut robots {
         truth.0 = d.world.state(index.0);

@@ -222,6 +222,17 @@ impl FaultInjector {
         (delay, lost)
     }
 
+    /// Whether a stuck or dead drive acts now (otherwise [`Self::drive`] changes nothing).
+    pub fn drives_faulted(&self) -> bool {
+        (0..self.faults.len()).any(|k| {
+            self.active[k]
+                && matches!(
+                    self.faults[k].kind,
+                    FaultKind::ServoDead { .. } | FaultKind::ServoStuck { .. }
+                )
+        })
+    }
+
     /// The wheel commands robot `robot`'s drives carry out, given what its controller asks;
     /// with `whole` (a kinematic base: `asked` is a body velocity) a stuck wheel holds all.
     pub fn drive(&mut self, robot: usize, asked: [f64; 3], whole: bool) -> [f64; 3] {

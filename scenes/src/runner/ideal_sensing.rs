@@ -1,11 +1,18 @@
 //! Ideal sensing: each robot receives its true pose at the moment it ticks.
 
 use super::clock::{SimClock, SimSet};
-use super::robot::{CameraInbox, Controller, ReceivedPose, TrueState};
+use super::robot::{CameraInbox, ControlSchedule, Controller, ReceivedPose, TrueState};
 use bevy::prelude::*;
 use omni_controllers::Pose2;
 
-fn sense(clock: Res<SimClock>, mut robots: Query<(&TrueState, &Controller, &mut CameraInbox)>) {
+fn sense(
+    clock: Res<SimClock>,
+    schedule: Option<Res<ControlSchedule>>,
+    mut robots: Query<(&TrueState, &Controller, &mut CameraInbox)>,
+) {
+    if schedule.is_some_and(|s| !s.any_due(clock.tick)) {
+        return;
+    }
     for (truth, controller, mut inbox) in &mut robots {
         if controller.due(clock.tick) {
             inbox.0 = Some(ReceivedPose {

@@ -6,6 +6,9 @@ use super::robot::{BaseCommand, Removed, RobotIndex, TrueState};
 use bevy::prelude::*;
 use omni_twin::KinematicBase;
 
+/// Above this many robots the plants integrate on several threads.
+pub const PARALLEL_PLANTS: usize = 1024;
+
 /// The plant of one robot in `kinematic` mode.
 #[derive(Component, Debug)]
 pub struct KinematicPlant(pub KinematicBase);
@@ -15,15 +18,34 @@ fn integrate(
     mut faults: Option<ResMut<FaultInjector>>,
     mut robots: Query<(&RobotIndex, &mut KinematicPlant, &BaseCommand, &mut TrueState), Without<Removed>>,
 ) {
+    let step = |plant: &mut KinematicPlant, v: [f64; 3], truth: &mut TrueState| {
+        plant.0.command(v[0], v[1], v[2]);
+        plant.0.step(clock.step);
+        truth.0 = plant.0.state();
+    };
+    let faulted = faults.as_ref().is_some_and(|f| f.drives_faulted());
+    if !faulted && robots.iter().len() > PARALLEL_PLANTS {
+        // Each plant is its own: a large group integrates on rayon's threads.
+        use rayon::prelude::*;
+        let mut all: Vec<_> = robots.iter_mut().collect();
+        all.par_iter_mut()
+            .with_min_len(256)
+            .for_each(|(_, plant, command, truth)| {
+                step(
+                    plant,
+                    [command.velocity[0], command.velocity[1], command.yaw_rate],
+                    truth,
+                )
+            });
+        return;
+    }
     for (index, mut plant, command, mut truth) in &mut robots {
         let mut v = [command.velocity[0], command.velocity[1], command.yaw_rate];
         if let Some(f) = faults.as_mut() {
             // No wheels here: a stuck wheel holds the whole body velocity.
             v = f.drive(index.0, v, true);
         }
-        plant.0.command(v[0], v[1], v[2]);
-        plant.0.step(clock.step);
-        truth.0 = plant.0.state();
+        step(&mut plant, v, &mut truth);
     }
 }
 

@@ -45,16 +45,31 @@ fn measure(
     clock: Res<SimClock>,
     mut metrics: ResMut<SafetyMetrics>,
     robots: Query<(&RobotIndex, &TrueState), Without<super::robot::Removed>>,
-    mut scratch: Local<Vec<(i64, i64, usize, Vec2)>>,
+    mut scratch: Local<(Vec<Placed>, Vec<Option<Vec2>>)>,
 ) {
     let t = clock.time();
     let m = &mut *metrics;
-    let pts = &mut *scratch;
-    pts.clear();
-    pts.extend(robots.iter().map(|(i, s)| {
-        let p = Vec2::new(s.0.x, s.0.y);
-        ((p.x / CELL).floor() as i64, (p.y / CELL).floor() as i64, i.0, p)
-    }));
+    let (pts, by_robot) = &mut *scratch;
+    let place = |i: usize, p: Vec2| ((p.x / CELL).floor() as i64, (p.y / CELL).floor() as i64, i, p);
+    let present = robots.iter().count();
+    by_robot.iter_mut().for_each(|p| *p = None);
+    for (i, s) in &robots {
+        if by_robot.len() <= i.0 {
+            by_robot.resize(i.0 + 1, None);
+        }
+        by_robot[i.0] = Some(Vec2::new(s.0.x, s.0.y));
+    }
+    // A large group keeps last step's cell order, which the grid's sort then finds almost
+    // sorted; a small one is compared pair by pair in query order, as always.
+    let same_robots = pts.len() == present && pts.iter().all(|p| by_robot[p.2].is_some());
+    if present > BRUTE_FORCE_ROBOTS && same_robots {
+        for p in pts.iter_mut() {
+            *p = place(p.2, by_robot[p.2].expect("present"));
+        }
+    } else {
+        pts.clear();
+        pts.extend(robots.iter().map(|(i, s)| place(i.0, Vec2::new(s.0.x, s.0.y))));
+    }
     for &(_, _, ia, pa) in pts.iter() {
         for (k, o) in m.obstacles.iter().enumerate() {
             closer(
@@ -68,12 +83,20 @@ fn measure(
             );
         }
     }
-    let mut pair = |a: &(i64, i64, usize, Vec2), b: &(i64, i64, usize, Vec2)| {
-        let d = (a.3 - b.3).norm();
+    closest_pair(pts, t, &mut m.robots);
+}
+
+/// A robot's grid cell, index and position.
+type Placed = (i64, i64, usize, Vec2);
+
+/// Updates `slot` with the closest pair of `pts` at time `t` (s), if closer; above
+/// [`BRUTE_FORCE_ROBOTS`] only pairs within a cell of each other are compared.
+fn closest_pair(pts: &mut [Placed], t: f64, slot: &mut Option<Approach>) {
+    let mut pair = |a: &Placed, b: &Placed| {
         closer(
-            &mut m.robots,
+            slot,
             Approach {
-                distance: d,
+                distance: (a.3 - b.3).norm(),
                 time: t,
                 a: a.2.min(b.2),
                 b: a.2.max(b.2),
@@ -88,23 +111,28 @@ fn measure(
         }
         return;
     }
-    // Sort by cell; each robot meets the robots of its own and the neighbouring cells.
+    // Sort by cell. Each pair is met once: a robot meets those after it in its own column
+    // (its cell and the one above) and those of the next column's three cells, whose start
+    // only moves forward as the robots are walked in order, so no search is needed.
     pts.sort_unstable_by_key(|p| (p.0, p.1, p.2));
+    let cell = |p: &Placed| (p.0, p.1);
+    let mut next_column = 0;
     for i in 0..pts.len() {
-        let (cx, cy) = (pts[i].0, pts[i].1);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (cx + dx, cy + dy);
-                let start = pts.partition_point(|p| (p.0, p.1) < key);
-                for j in start..pts.len() {
-                    if (pts[j].0, pts[j].1) != key {
-                        break;
-                    }
-                    if pts[j].2 > pts[i].2 {
-                        pair(&pts[i], &pts[j]);
-                    }
-                }
+        let (cx, cy) = cell(&pts[i]);
+        for j in i + 1..pts.len() {
+            if cell(&pts[j]) > (cx, cy + 1) {
+                break;
             }
+            pair(&pts[i], &pts[j]);
+        }
+        while next_column < pts.len() && cell(&pts[next_column]) < (cx + 1, cy - 1) {
+            next_column += 1;
+        }
+        for j in next_column..pts.len() {
+            if cell(&pts[j]) > (cx + 1, cy + 1) {
+                break;
+            }
+            pair(&pts[i], &pts[j]);
         }
     }
 }
@@ -115,5 +143,51 @@ pub struct MetricsPlugin;
 impl Plugin for MetricsPlugin {
     fn build(&self, app: &mut App) {
         app.add_systems(FixedUpdate, measure.in_set(SimSet::Record));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn placed(points: &[Vec2]) -> Vec<Placed> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ((p.x / CELL).floor() as i64, (p.y / CELL).floor() as i64, i, *p))
+            .collect()
+    }
+
+    #[test]
+    fn the_grid_finds_the_same_closest_distance_as_every_pair() {
+        let mut rng = super::super::seed::SplitMix64::new(7);
+        for trial in 0..40 {
+            // 100-400 robots over 3-30 m squares: close pairs in and across cells.
+            let n = 100 + trial * 7;
+            let side = 3.0 + trial as f64 * 0.7;
+            let points: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(rng.uniform(-side, side), rng.uniform(-side, side)))
+                .collect();
+            let mut brute = None;
+            for i in 0..n {
+                for j in i + 1..n {
+                    closer(
+                        &mut brute,
+                        Approach {
+                            distance: (points[i] - points[j]).norm(),
+                            time: 0.0,
+                            a: i,
+                            b: j,
+                        },
+                    );
+                }
+            }
+            let mut grid = None;
+            closest_pair(&mut placed(&points), 0.0, &mut grid);
+            let (brute, grid) = (brute.unwrap(), grid.unwrap());
+            assert!(brute.distance < CELL, "trial {trial}: make the robots denser");
+            assert_eq!(grid.distance, brute.distance, "trial {trial}");
+            assert_eq!((grid.a, grid.b), (brute.a, brute.b), "trial {trial}");
+        }
     }
 }

@@ -15,6 +15,7 @@ pub mod neighbour_grid;
 pub mod recorder;
 pub mod robot;
 pub mod seed;
+pub mod tick_latency;
 
 use crate::output::summary::*;
 use crate::output::trajectory_plot::{self, PlotError};
@@ -319,6 +320,12 @@ pub(crate) fn populate(
             ));
         }
     }
+    let mut schedule = robot::ControlSchedule::default();
+    let mut q = app.world_mut().query::<&Controller>();
+    for c in q.iter(app.world()) {
+        schedule.add(c.every, c.phase);
+    }
+    app.insert_resource(schedule);
     // Robots announce themselves before the first tick.
     app.insert_resource(Network {
         latest: messages,

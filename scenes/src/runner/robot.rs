@@ -60,6 +60,29 @@ pub struct Controller {
 impl Controller {
     /// Whether the controller ticks at world tick `tick`.
     pub fn due(&self, tick: u64) -> bool {
-        tick >= self.phase && (tick - self.phase).is_multiple_of(self.every)
+        ticks_at(self.every, self.phase, tick)
+    }
+}
+
+fn ticks_at(every: u64, phase: u64, tick: u64) -> bool {
+    tick >= phase && (tick - phase).is_multiple_of(every)
+}
+
+/// Every distinct (period, phase) of the robots' controllers, so that the steps in which
+/// no controller ticks (nine in ten in the thesis scenes) skip visiting every robot.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct ControlSchedule(Vec<(u64, u64)>);
+
+impl ControlSchedule {
+    /// Notes a controller ticking every `every` steps from step `phase`.
+    pub fn add(&mut self, every: u64, phase: u64) {
+        if !self.0.contains(&(every, phase)) {
+            self.0.push((every, phase));
+        }
+    }
+
+    /// Whether some controller may tick at `tick` (always, when none was noted).
+    pub fn any_due(&self, tick: u64) -> bool {
+        self.0.is_empty() || self.0.iter().any(|&(every, phase)| ticks_at(every, phase, tick))
     }
 }

@@ -238,20 +238,22 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             }
         }
     }
+    let starts: Vec<Vec2> = robots.iter().map(|r| r.pose.position()).collect();
+    // The first robot (in file order) that starts inside an earlier one.
+    let overlap = pairs_closer_than(&starts, 2.0 * footprint)
+        .into_iter()
+        .min_by_key(|c| (c.1, c.0));
     for (j, r) in robots.iter().enumerate() {
-        for (i, q) in robots[..j].iter().enumerate() {
-            let d = (r.pose.position() - q.pose.position()).norm();
-            if d < 2.0 * footprint {
-                return Err(ctx.err(
-                    &format!("robots[{}].start", j + 1),
-                    format!(
-                        "robot {} starts inside robot {} (centres {d:.3} m apart, the chassis need {:.3} m); move it",
-                        j + 1,
-                        i + 1,
-                        2.0 * footprint
-                    ),
-                ));
-            }
+        if let Some((i, _, d)) = overlap.filter(|o| o.1 == j) {
+            return Err(ctx.err(
+                &format!("robots[{}].start", j + 1),
+                format!(
+                    "robot {} starts inside robot {} (centres {d:.3} m apart, the chassis need {:.3} m); move it",
+                    j + 1,
+                    i + 1,
+                    2.0 * footprint
+                ),
+            ));
         }
         for (k, o) in obstacles.iter().enumerate() {
             let d = (r.pose.position() - o.position).norm();
@@ -307,11 +309,8 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             // The formations must stay reachable with the larger distance too.
             if let Some((f, _)) = &formation {
                 for (name, shape) in &f.shapes {
-                    let p = shape.positions();
-                    let closest = (0..p.len())
-                        .flat_map(|a| (a + 1..p.len()).map(move |b| (a, b)))
-                        .map(|(a, b)| (p[a] - p[b]).norm())
-                        .fold(f64::INFINITY, f64::min);
+                    let close = pairs_closer_than(shape.positions(), d);
+                    let closest = close.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
                     if closest < d {
                         return Err(ctx.err(
                             "dynamic.collision_distance",
@@ -459,6 +458,26 @@ struct FormationMode {
     leader_feedback: bool,
 }
 
+/// Every pair `(a, b, distance)`, `a < b`, of points closer than `distance`; sorted by x
+/// first, so that large groups are checked in O(n log n) when few pairs are close.
+fn pairs_closer_than(p: &[Vec2], distance: f64) -> Vec<(usize, usize, f64)> {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_unstable_by(|&a, &b| p[a].x.total_cmp(&p[b].x));
+    let mut close = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if p[j].x - p[i].x >= distance {
+                break;
+            }
+            let d = (p[i] - p[j]).norm();
+            if d < distance {
+                close.push((i.min(j), i.max(j), d));
+            }
+        }
+    }
+    close
+}
+
 fn formation(
     ctx: &Ctx,
     f: &FormationSpec,
@@ -534,22 +553,17 @@ fn formation(
         .map_err(|(field, e)| ctx.err(&field, e.to_string()))?;
         // Thesis 5.2.1 assumes the formation respects d_c; otherwise it can never be reached.
         if let Some(cp) = collision {
-            let p = shape.positions();
-            for a in 0..p.len() {
-                for b in a + 1..p.len() {
-                    let d = (p[a] - p[b]).norm();
-                    if d < cp.distance {
-                        return Err(ctx.err(
-                            &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),
-                            format!(
-                                "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
-                                a + 1,
-                                b + 1,
-                                cp.distance
-                            ),
-                        ));
-                    }
-                }
+            let close = pairs_closer_than(shape.positions(), cp.distance);
+            if let Some(&(a, b, d)) = close.iter().min_by_key(|c| (c.0, c.1)) {
+                return Err(ctx.err(
+                    &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),
+                    format!(
+                        "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
+                        a + 1,
+                        b + 1,
+                        cp.distance
+                    ),
+                ));
             }
         }
         shapes.push((s.name.clone(), shape));

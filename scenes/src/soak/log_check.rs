@@ -1,0 +1,142 @@
+//! Whether a finished run's logs are complete: every file there, every row written, each
+//! file ending in a whole line.
+
+use std::path::Path;
+
+/// Rows found in a run's logs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LogCheck {
+    /// Data rows of `poses.csv`.
+    pub poses: usize,
+    /// Data rows of `agents.csv`.
+    pub agents: usize,
+    /// Data rows of `tracker.csv` (0 without a camera).
+    pub tracker: usize,
+}
+
+fn data_rows(dir: &Path, name: &str) -> Result<Vec<String>, String> {
+    let path = dir.join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if !text.ends_with('\n') {
+        return Err(format!("{}: the last line is cut short", path.display()));
+    }
+    Ok(text.lines().skip(1).map(str::to_string).collect())
+}
+
+/// Checks the logs `omnitwin run` wrote into `dir` for a run of `robots` robots logged
+/// every `log_period` s, with controllers ticking every `tick_period` s.
+pub fn check_logs(dir: &Path, robots: usize, log_period: f64, tick_period: f64) -> Result<LogCheck, String> {
+    let summary_path = dir.join("summary.json");
+    let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
+        .map_err(|e| e.to_string())
+        .and_then(|t| serde_json::from_str(&t).map_err(|e| e.to_string()))
+        .map_err(|e| format!("{}: {e}", summary_path.display()))?;
+    let duration = summary["duration_s"]
+        .as_f64()
+        .ok_or_else(|| format!("{}: no duration_s", summary_path.display()))?;
+    // Truth at every log period from 0 to the end, every robot.
+    let poses = data_rows(dir, "poses.csv")?;
+    let samples = (duration / log_period + 1e-9).floor() as usize + 1;
+    if poses.len() != samples * robots {
+        return Err(format!(
+            "poses.csv: {} rows, {samples} samples of {robots} robots expected",
+            poses.len()
+        ));
+    }
+    let last_t: f64 = poses
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .ok_or("poses.csv: the last row has no time")?;
+    if (last_t - (samples - 1) as f64 * log_period).abs() > 1e-6 {
+        return Err(format!(
+            "poses.csv ends at t = {last_t} s, not at the run's end ({duration} s)"
+        ));
+    }
+    // Every robot ticked all along: its tick count and its last tick at the end.
+    let agents = data_rows(dir, "agents.csv")?;
+    let mut per_robot = vec![(0usize, f64::NEG_INFINITY); robots];
+    for row in &agents {
+        let mut f = row.split(',');
+        let t: f64 = f
+            .next()
+            .and_then(|t| t.parse().ok())
+            .ok_or("agents.csv: a row has no time")?;
+        let r: usize = f
+            .next()
+            .and_then(|r| r.parse().ok())
+            .ok_or("agents.csv: a row has no robot")?;
+        let slot = per_robot
+            .get_mut(r.wrapping_sub(1))
+            .ok_or_else(|| format!("agents.csv: robot {r} of {robots}"))?;
+        *slot = (slot.0 + 1, slot.1.max(t));
+    }
+    let ticks = (duration / tick_period).floor() as usize;
+    for (i, &(n, last)) in per_robot.iter().enumerate() {
+        if n < ticks || last < duration - 2.0 * tick_period {
+            return Err(format!(
+                "agents.csv: robot {} ticked {n} times up to {last} s; {ticks} ticks to {duration} s expected",
+                i + 1
+            ));
+        }
+    }
+    // One row per robot per frame the lab PC tracked.
+    let tracker = match summary["tracker"]["frames_tracked"].as_u64() {
+        Some(frames) => {
+            let rows = data_rows(dir, "tracker.csv")?;
+            if rows.len() as u64 != frames * robots as u64 {
+                return Err(format!(
+                    "tracker.csv: {} rows for {frames} frames of {robots} robots",
+                    rows.len()
+                ));
+            }
+            rows.len()
+        }
+        None => 0,
+    };
+    Ok(LogCheck {
+        poses: poses.len(),
+        agents: agents.len(),
+        tracker,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::{Fidelity, RunOptions, run_scene};
+
+    #[test]
+    fn complete_logs_pass_and_a_cut_or_missing_row_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let scene = crate::scene::scene_family::ring_grid(3, 1.0);
+        let opts = RunOptions {
+            fidelity: Fidelity::Kinematic,
+            out_dir: dir.path().to_path_buf(),
+            progress: false,
+            plot: false,
+            video: None,
+            window: false,
+        };
+        run_scene(&scene, &opts).unwrap();
+        let (log, tick) = (
+            scene.log_every as f64 * scene.step,
+            scene.agent_every as f64 * scene.step,
+        );
+        let ok = check_logs(dir.path(), 3, log, tick).unwrap();
+        assert_eq!(ok.poses, 3 * ((1.0 / log).round() as usize + 1));
+        assert_eq!(ok.agents, 3 * 10);
+
+        let poses = dir.path().join("poses.csv");
+        let text = std::fs::read_to_string(&poses).unwrap();
+        std::fs::write(&poses, &text[..text.len() - 3]).unwrap();
+        let e = check_logs(dir.path(), 3, log, tick).unwrap_err();
+        assert!(e.contains("poses.csv: the last line is cut short"), "{e}");
+
+        let mut lines: Vec<&str> = text.lines().collect();
+        lines.remove(5);
+        std::fs::write(&poses, lines.join("\n") + "\n").unwrap();
+        let e = check_logs(dir.path(), 3, log, tick).unwrap_err();
+        assert!(e.contains("poses.csv:") && e.contains("rows"), "{e}");
+    }
+}

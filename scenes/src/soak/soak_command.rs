@@ -1,0 +1,266 @@
+//! `omnitwin soak <scene> --hours H --restart-every S`: the scene run again and again (a
+//! new seed each time) on `--jobs` threads of one process until H simulated hours are
+//! done. After each run its logs are checked complete and the process's resident memory
+//! is noted in `soak.csv`; the verdict (memory flat, every run complete) in `soak.json`.
+
+use super::check_logs;
+use crate::runner::{Fidelity, RunOptions, run_scene, write_atomically};
+use crate::scene::Scene;
+use crate::sweep::sweep_plan::derived_seed;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Arguments of `omnitwin soak`.
+#[derive(Debug, clap::Args)]
+pub struct SoakArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Simulated hours in all.
+    #[arg(long, default_value_t = 24.0)]
+    pub hours: f64,
+    /// Simulated seconds of each run before the mission restarts from the scene's start.
+    #[arg(long, default_value_t = 180.0)]
+    pub restart_every: f64,
+    /// Runs at a time (threads of this one process).
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Fidelity [default: the scene's].
+    #[arg(long, value_enum)]
+    pub fidelity: Option<crate::cli::Fidelity>,
+    /// Output folder: `soak.csv`, `soak.json`, and `job-<j>/` with each job's latest run.
+    #[arg(long, default_value = "runs/soak")]
+    pub out: PathBuf,
+}
+
+/// Header of `soak.csv`: one row per run, in the order they finished.
+pub const SOAK_HEADER: &str =
+    "run,job,seed,simulated_h,wall_s,rss_mib,poses_rows,agents_rows,tracker_rows,robot_contacts,outcome";
+
+/// The verdict of a soak, as written to `soak.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SoakVerdict {
+    /// Runs done.
+    pub runs: usize,
+    /// Simulated hours done.
+    pub simulated_h: f64,
+    /// Wall seconds.
+    pub wall_s: f64,
+    /// Runs that failed or left incomplete logs.
+    pub failed: usize,
+    /// The first failure.
+    pub first_failure: Option<String>,
+    /// The highest resident memory sampled over the first tenth of the runs (MiB).
+    pub start_rss_mib: f64,
+    /// The highest over the last tenth (MiB).
+    pub end_rss_mib: f64,
+    /// The process's peak resident memory (MiB).
+    pub peak_rss_mib: f64,
+    /// Memory stayed flat: the end within 10 % plus 16 MiB of the start.
+    pub memory_flat: bool,
+}
+
+/// The process's resident memory now (MiB), from `/proc/self/status` (Linux).
+pub fn resident_mib(field: &str) -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with(field))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<f64>().ok()))
+        })
+        .map_or(0.0, |kib| kib / 1024.0)
+}
+
+fn fail(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {msg}");
+    ExitCode::from(2)
+}
+
+struct Progress {
+    csv: std::fs::File,
+    done: usize,
+    simulated_s: f64,
+    failed: usize,
+    first_failure: Option<String>,
+    /// Resident memory after each run, in the order they finished (MiB).
+    rss: Vec<f64>,
+}
+
+/// Runs the soak; exit 0 when every run completed with its logs and memory stayed flat,
+/// 1 otherwise, 2 for bad arguments.
+pub fn soak_main(args: SoakArgs) -> ExitCode {
+    let base = match Scene::load(&args.scene) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    if !(args.hours.is_finite() && args.hours > 0.0) {
+        return fail(format!(
+            "--hours {}: give a positive number of simulated hours",
+            args.hours
+        ));
+    }
+    if !(args.restart_every.is_finite() && args.restart_every >= base.step) {
+        return fail(format!(
+            "--restart-every {}: give at least one world step ({} s)",
+            args.restart_every, base.step
+        ));
+    }
+    if args.jobs == 0 {
+        return fail("--jobs 0: give at least 1");
+    }
+    let mut fidelity = args.fidelity.map_or(base.fidelity, Into::into);
+    if fidelity == Fidelity::Full
+        && let Some(why) = crate::camera::view::out_of_view(&base)
+    {
+        return fail(format!(
+            "{}: {why}; soak it at --fidelity dynamic",
+            args.scene.display()
+        ));
+    }
+    if fidelity == Fidelity::Full && base.robots.is_empty() {
+        fidelity = Fidelity::Dynamic;
+    }
+    let runs = (args.hours * 3600.0 / args.restart_every).ceil() as usize;
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        return fail(format!("{}: {e}", args.out.display()));
+    }
+    let csv_path = args.out.join("soak.csv");
+    let csv = match std::fs::File::create(&csv_path).and_then(|mut f| writeln!(f, "{SOAK_HEADER}").map(|_| f)) {
+        Ok(f) => f,
+        Err(e) => return fail(format!("{}: {e}", csv_path.display())),
+    };
+    eprintln!(
+        "soak: {runs} runs of {} s of {} at {} fidelity on {} thread(s)",
+        args.restart_every,
+        base.name,
+        fidelity.name(),
+        args.jobs
+    );
+    let started = Instant::now();
+    let progress = Mutex::new(Progress {
+        csv,
+        done: 0,
+        simulated_s: 0.0,
+        failed: 0,
+        first_failure: None,
+        rss: Vec::new(),
+    });
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for job in 0..args.jobs.min(runs) {
+            let (base, next, progress, out) = (&base, &next, &progress, &args.out);
+            let restart_every = args.restart_every;
+            s.spawn(move || {
+                loop {
+                    let run = next.fetch_add(1, Ordering::SeqCst);
+                    if run >= runs {
+                        break;
+                    }
+                    let one = soak_run(base, fidelity, run, restart_every, &out.join(format!("job-{job}")));
+                    let rss = resident_mib("VmRSS:");
+                    let mut p = progress.lock().expect("no job panics holding it");
+                    p.done += 1;
+                    p.simulated_s += restart_every;
+                    p.rss.push(rss);
+                    let (outcome, rows) = match one {
+                        Ok(r) => ("ok".to_string(), r),
+                        Err(e) => {
+                            p.failed += 1;
+                            eprintln!("run {run}: {e}");
+                            p.first_failure.get_or_insert(format!("run {run}: {e}"));
+                            (e.replace(',', ";"), RunRows::default())
+                        }
+                    };
+                    let line = format!(
+                        "{run},{job},{},{:.4},{:.3},{rss:.1},{},{},{},{},{outcome}",
+                        derived_seed(base.seed, run),
+                        p.simulated_s / 3600.0,
+                        started.elapsed().as_secs_f64(),
+                        rows.poses,
+                        rows.agents,
+                        rows.tracker,
+                        rows.contacts
+                    );
+                    let _ = writeln!(p.csv, "{line}");
+                    if p.done % 20 == 0 || p.done == runs {
+                        eprintln!(
+                            "{}/{runs} runs, {:.2} h simulated in {:.0} s, resident {rss:.1} MiB",
+                            p.done,
+                            p.simulated_s / 3600.0,
+                            started.elapsed().as_secs_f64()
+                        );
+                    }
+                }
+            });
+        }
+    });
+    let p = progress.into_inner().expect("no job panicked holding it");
+    // Memory is sampled while the other jobs are mid-run, so compare the highest sample of
+    // the first tenth of the runs (after warm-up) with that of the last tenth.
+    let window = (p.rss.len() / 10).max(args.jobs).min(p.rss.len());
+    let highest = |s: &[f64]| s.iter().copied().fold(0.0, f64::max);
+    let (start_rss, end_rss) = (highest(&p.rss[..window]), highest(&p.rss[p.rss.len() - window..]));
+    let verdict = SoakVerdict {
+        runs: p.done,
+        simulated_h: p.simulated_s / 3600.0,
+        wall_s: started.elapsed().as_secs_f64(),
+        failed: p.failed,
+        first_failure: p.first_failure,
+        start_rss_mib: start_rss,
+        end_rss_mib: end_rss,
+        peak_rss_mib: resident_mib("VmHWM:"),
+        memory_flat: end_rss <= start_rss * 1.1 + 16.0,
+    };
+    let json = serde_json::to_string_pretty(&verdict).expect("the verdict serialises");
+    let path = args.out.join("soak.json");
+    if let Err(e) = write_atomically(&path, json.as_bytes()) {
+        return fail(format!("{}: {e}", path.display()));
+    }
+    println!("{json}");
+    if verdict.failed == 0 && verdict.memory_flat {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+#[derive(Default)]
+struct RunRows {
+    poses: usize,
+    agents: usize,
+    tracker: usize,
+    contacts: usize,
+}
+
+/// One run of the soak into `dir`, its logs checked.
+fn soak_run(base: &Scene, fidelity: Fidelity, run: usize, seconds: f64, dir: &Path) -> Result<RunRows, String> {
+    let mut scene = base.clone();
+    scene.duration = seconds;
+    scene.seed = derived_seed(base.seed, run);
+    let opts = RunOptions {
+        fidelity,
+        out_dir: dir.to_path_buf(),
+        progress: false,
+        plot: false,
+        video: None,
+        window: false,
+    };
+    let report = run_scene(&scene, &opts).map_err(|e| e.to_string())?;
+    let check = check_logs(
+        dir,
+        scene.robots.len(),
+        scene.log_every as f64 * scene.step,
+        scene.agent_every as f64 * scene.step,
+    )?;
+    Ok(RunRows {
+        poses: check.poses,
+        agents: check.agents,
+        tracker: check.tracker,
+        contacts: report.summary.contacts.map_or(0, |c| c.robot_robot + c.robot_obstacle),
+    })
+}
