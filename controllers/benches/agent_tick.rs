@@ -1,6 +1,7 @@
 //! One agent tick with 5 neighbours, 2 obstacles in range and the full NSB chain
 //! (obstacles, closest-robot collision, formation + mission velocity), as a follower and
-//! as the leader running the mission.
+//! as the leader running the mission; and a follower with 20 neighbours (all linked),
+//! whose tick latency percentiles are printed from 10^5 ticks timed one by one.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use omni_controllers::agent_config::FormationConfig;
@@ -14,9 +15,9 @@ use omni_controllers::servo_curve::ServoCurve;
 use omni_controllers::{Agent, AgentConfig, AgentInput, AgentMessage, Pose2, Vec2};
 use std::hint::black_box;
 
-fn config(robot: usize) -> AgentConfig {
-    let graph = FormationGraph::complete(6).unwrap();
-    let xf: Vec<Vec2> = (0..6)
+fn config(robot: usize, robots: usize) -> AgentConfig {
+    let graph = FormationGraph::complete(robots).unwrap();
+    let xf: Vec<Vec2> = (0..robots)
         .map(|i| Vec2::new((i % 3) as f64 * 0.6, (i / 3) as f64 * 0.6))
         .collect();
     AgentConfig {
@@ -75,8 +76,8 @@ fn config(robot: usize) -> AgentConfig {
     }
 }
 
-fn bench(c: &mut Criterion) {
-    let neighbours: Vec<AgentMessage> = (0..6)
+fn neighbours(robots: usize) -> Vec<AgentMessage> {
+    (0..robots)
         .map(|i| AgentMessage {
             robot: i,
             stamp: 0.0,
@@ -88,12 +89,20 @@ fn bench(c: &mut Criterion) {
                 velocity: [0.08, 0.0],
             }),
         })
-        .collect();
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
     // Two obstacles within sensing range of robot 1 at (0.62, 0.01), one on its course.
     let obstacles = [Vec2::new(0.95, 0.05), Vec2::new(0.7, -0.35)];
-    for (name, robot) in [("agent_tick_follower", 1), ("agent_tick_leader", 0)] {
+    for (name, robot, robots) in [
+        ("agent_tick_follower", 1, 6),
+        ("agent_tick_leader", 0, 6),
+        ("agent_tick_follower_20_neighbours", 1, 21),
+    ] {
+        let neighbours = neighbours(robots);
         let p = neighbours[robot].position;
-        let mut agent = Agent::new(config(robot), Pose2::new(p[0], p[1], 0.05), 0.0).unwrap();
+        let mut agent = Agent::new(config(robot, robots), Pose2::new(p[0], p[1], 0.05), 0.0).unwrap();
         let mut t = 0.0;
         let mut obstacle_active = false;
         c.bench_function(name, |b| {
@@ -114,6 +123,32 @@ fn bench(c: &mut Criterion) {
             obstacle_active || robot == 0,
             "the benchmark exercises the obstacle task"
         );
+        if robots > 6 {
+            // Percentiles of single ticks, clock reads included (about 20 ns each).
+            let mut ns: Vec<u128> = (0..100_000)
+                .map(|_| {
+                    t += 0.1;
+                    let input = AgentInput {
+                        time: t,
+                        camera: Some(Pose2::new(p[0], p[1], 0.05)),
+                        neighbours: &neighbours,
+                        obstacles: &obstacles,
+                        target: None,
+                    };
+                    let started = std::time::Instant::now();
+                    black_box(agent.tick(black_box(&input)));
+                    started.elapsed().as_nanos()
+                })
+                .collect();
+            ns.sort_unstable();
+            let at = |q: f64| ns[((ns.len() - 1) as f64 * q) as usize] as f64 / 1e3;
+            println!(
+                "{name}: tick latency over 10^5 ticks: median {:.2} us, p99 {:.2} us, max {:.1} us",
+                at(0.5),
+                at(0.99),
+                at(1.0)
+            );
+        }
     }
 }
 

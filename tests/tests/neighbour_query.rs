@@ -30,18 +30,32 @@ fn neighbourhood_broadcasts_give_the_same_run_as_all_broadcasts() {
     }
 }
 
-fn final_states_on(threads: usize, n: usize, fidelity: Fidelity) -> Vec<(f64, f64, f64)> {
+fn final_states_on(threads: usize, n: usize, seconds: f64, fidelity: Fidelity) -> Vec<(f64, f64, f64)> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| final_states(n, fidelity, true))
+    pool.install(|| {
+        let mut app = build_app(&ring_grid(n, seconds), fidelity, None).unwrap();
+        run_to_end(&mut app, |_| {});
+        true_states(app.world_mut()).iter().map(|s| (s.x, s.y, s.psi)).collect()
+    })
 }
 
 #[test]
 fn two_threads_give_the_same_run_as_one() {
-    // 300 robots: above the thresholds for parallel controller ticks and wheel steps.
-    const { assert!(300 > omni_scenes::runner::agents::PARALLEL_TICKS && 300 > omni_twin::world::PARALLEL_ROBOTS) };
-    for fidelity in [Fidelity::Kinematic, Fidelity::Dynamic] {
-        let one = final_states_on(1, 300, fidelity);
-        assert_eq!(one, final_states_on(2, 300, fidelity), "{fidelity:?}");
-        assert_eq!(one, final_states_on(3, 300, fidelity), "{fidelity:?}");
+    use omni_scenes::runner::{agents::PARALLEL_TICKS, kinematic_plant::PARALLEL_PLANTS};
+    use omni_twin::world::PARALLEL_ROBOTS;
+    // Sizes above the thresholds for parallel controller ticks, plants and wheel steps.
+    for (fidelity, n, seconds) in [
+        (Fidelity::Kinematic, PARALLEL_PLANTS + 100, 3.0),
+        (Fidelity::Dynamic, PARALLEL_ROBOTS + 100, 0.3),
+    ] {
+        assert!(n > PARALLEL_TICKS);
+        let one = final_states_on(1, n, seconds, fidelity);
+        assert_eq!(one, final_states_on(2, n, seconds, fidelity), "{fidelity:?}");
+        assert_eq!(one, final_states_on(3, n, seconds, fidelity), "{fidelity:?}");
+        let start = ring_grid(n, seconds).robots[n - 1].pose;
+        assert!(
+            (one[n - 1].0 - start.x).hypot(one[n - 1].1 - start.y) > 1e-3,
+            "{fidelity:?}"
+        );
     }
 }

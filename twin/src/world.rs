@@ -106,7 +106,7 @@ impl RobotBody {
 }
 
 /// Above this many robots the wheels are stepped on several threads.
-pub const PARALLEL_ROBOTS: usize = 256;
+pub const PARALLEL_ROBOTS: usize = 4096;
 
 #[derive(Debug, Clone, Copy)]
 struct Touch {

@@ -45,7 +45,7 @@ pub struct AgentRecords(pub Vec<(AgentRecord, Option<f64>)>);
 /// Above this many robots due in one step, controllers tick on rayon's threads. Each tick
 /// reads only its own robot and this step's shared messages, and the results are gathered
 /// in query order, so the run does not depend on the thread count (tested).
-pub const PARALLEL_TICKS: usize = 64;
+pub const PARALLEL_TICKS: usize = 4096;
 
 type DueRobot<'w> = (
     Mut<'w, Controller>,

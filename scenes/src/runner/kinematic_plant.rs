@@ -7,7 +7,7 @@ use bevy::prelude::*;
 use omni_twin::KinematicBase;
 
 /// Above this many robots the plants integrate on several threads.
-pub const PARALLEL_PLANTS: usize = 1024;
+pub const PARALLEL_PLANTS: usize = 4096;
 
 /// The plant of one robot in `kinematic` mode.
 #[derive(Component, Debug)]

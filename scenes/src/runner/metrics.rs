@@ -114,10 +114,53 @@ fn closest_pair(pts: &mut [Placed], t: f64, slot: &mut Option<Approach>) {
     // Sort by cell. Each pair is met once: a robot meets those after it in its own column
     // (its cell and the one above) and those of the next column's three cells, whose start
     // only moves forward as the robots are walked in order, so no search is needed.
-    pts.sort_unstable_by_key(|p| (p.0, p.1, p.2));
+    // The key is unique, so a stable sort gives the same order; it finds last step's
+    // order (robots barely change cells) in long runs and merges them in about O(n).
+    pts.sort_by_key(|p| (p.0, p.1, p.2));
+    let pts = &*pts;
+    let chunks = pts.len().div_ceil(SCAN_CHUNK);
+    // Chunks of robots are scanned on rayon's threads; their closest pairs are then taken
+    // in scan order, first one winning a tie, as one scan would.
+    let found: Vec<Option<Approach>> = if chunks > 1 {
+        use rayon::prelude::*;
+        (0..chunks)
+            .into_par_iter()
+            .map(|c| scan(pts, c * SCAN_CHUNK..((c + 1) * SCAN_CHUNK).min(pts.len()), t))
+            .collect()
+    } else {
+        vec![scan(pts, 0..pts.len(), t)]
+    };
+    for a in found.into_iter().flatten() {
+        closer(slot, a);
+    }
+}
+
+/// Robots per chunk of the parallel closest-pair scan.
+const SCAN_CHUNK: usize = 8192;
+
+/// The closest pair met by the robots `range` of the cell-sorted `pts`, first in scan order.
+fn scan(pts: &[Placed], range: std::ops::Range<usize>, t: f64) -> Option<Approach> {
     let cell = |p: &Placed| (p.0, p.1);
-    let mut next_column = 0;
-    for i in 0..pts.len() {
+    let mut best = None;
+    let mut pair = |a: &Placed, b: &Placed| {
+        closer(
+            &mut best,
+            Approach {
+                distance: (a.3 - b.3).norm(),
+                time: t,
+                a: a.2.min(b.2),
+                b: a.2.max(b.2),
+            },
+        );
+    };
+    let mut next_column = match range.clone().next() {
+        Some(i) => {
+            let (cx, cy) = cell(&pts[i]);
+            pts.partition_point(|p| cell(p) < (cx + 1, cy - 1))
+        }
+        None => return None,
+    };
+    for i in range {
         let (cx, cy) = cell(&pts[i]);
         for j in i + 1..pts.len() {
             if cell(&pts[j]) > (cx, cy + 1) {
@@ -135,6 +178,7 @@ fn closest_pair(pts: &mut [Placed], t: f64, slot: &mut Option<Approach>) {
             pair(&pts[i], &pts[j]);
         }
     }
+    best
 }
 
 /// Tracks closest approaches.
