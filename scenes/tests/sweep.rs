@@ -206,7 +206,8 @@ fn run_set_changes_a_field_and_names_a_bad_one() {
         (["--fault", "camera-blackout"], "is not a fault: write an inline table"),
         (
             ["--fault", r#"{kind = "servo-dead", robot = 5}"#],
-            "field `faults[1].robot`: robot 5 does not exist",
+            // Quoted as given (it was once reported as `with --set faults+=...`).
+            "with --fault '{ kind = \"servo-dead\", robot = 5 }': field `faults[1].robot`: robot 5 does not exist",
         ),
     ] {
         let bad = run(&args);

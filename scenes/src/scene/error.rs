@@ -37,7 +37,7 @@ pub enum SceneError {
     },
     /// The file with its `--set` changes applied is wrong (lines would point into the
     /// changed text, so only the field is named).
-    #[error("{} with --set {sets}: {}{message}", file.display(), field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
+    #[error("{} with {sets}: {}{message}", file.display(), field.as_ref().map(|f| format!("field `{f}`: ")).unwrap_or_default())]
     Overridden {
         /// The file.
         file: PathBuf,

@@ -16,6 +16,8 @@ pub struct SceneOverride {
     pub value: toml::Value,
     /// Append `value` to the array at `field` (created if missing) instead of replacing.
     pub append: bool,
+    /// Given as `--fault TABLE` rather than `--set`, so messages quote it that way.
+    pub given_as_fault: bool,
 }
 
 /// Why a `--set` cannot be applied.
@@ -56,6 +58,7 @@ impl SceneOverride {
             field,
             value: parse_value(value),
             append,
+            given_as_fault: false,
         })
     }
 
@@ -74,6 +77,7 @@ impl SceneOverride {
             field: "faults".into(),
             value,
             append: true,
+            given_as_fault: true,
         })
     }
 
@@ -144,8 +148,11 @@ pub fn apply_all(text: &str, overrides: &[SceneOverride]) -> Result<String, Over
 
 impl fmt::Display for SceneOverride {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.given_as_fault {
+            return write!(f, "--fault '{}'", self.value);
+        }
         let op = if self.append { "+=" } else { "=" };
-        write!(f, "{}{op}{}", self.field, inline(&self.value))
+        write!(f, "--set {}{op}{}", self.field, inline(&self.value))
     }
 }
 

@@ -108,6 +108,7 @@ impl SweepPlan {
                     field,
                     value: a.values[rest % n].clone(),
                     append,
+                    given_as_fault: false,
                 });
                 rest /= n;
             }
@@ -150,9 +151,9 @@ mod tests {
         let runs = p.all_runs();
         assert_eq!(runs.len(), 12);
         assert_eq!(runs[0].id, "p0-r0");
-        assert_eq!(runs[3].overrides[0].to_string(), "a=1");
-        assert_eq!(runs[3].overrides[1].to_string(), "b.c=20");
-        assert_eq!(runs[11].overrides[0].to_string(), "a=3");
+        assert_eq!(runs[3].overrides[0].to_string(), "--set a=1");
+        assert_eq!(runs[3].overrides[1].to_string(), "--set b.c=20");
+        assert_eq!(runs[11].overrides[0].to_string(), "--set a=3");
         let shards: Vec<Shard> = (1..=5).map(|i| Shard::parse(&format!("{i}/5")).unwrap()).collect();
         for r in &runs {
             assert_eq!(shards.iter().filter(|s| s.owns(r.index)).count(), 1);
