@@ -353,7 +353,7 @@ fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
 }
 
 /// `omnitwin stress` over small sizes: one row per size, fidelity and thread count, each
-/// with what was measured; the camera family stops where the one-colour markers run out.
+/// with what was measured; the camera family stops where its 1920x1080 view is full.
 #[test]
 fn stress_measures_every_point_and_says_where_it_stopped() {
     let dir = tempfile::tempdir().unwrap();
@@ -393,7 +393,7 @@ fn stress_measures_every_point_and_says_where_it_stopped() {
         table.contains("full: 5 robots at real time") || table.contains("full: no size ran at real time"),
         "{table}"
     );
-    assert!(table.contains("the one-colour markers tell 5 apart"), "{table}");
+    assert!(table.contains("the 1920x1080 view holds 66"), "{table}");
     let csv = std::fs::read_to_string(dir.path().join("stress.csv")).unwrap();
     assert_eq!(csv.lines().count(), 11, "{csv}");
 }

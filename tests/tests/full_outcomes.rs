@@ -102,3 +102,26 @@ fn every_lab_scene_is_tested() {
         }
     }
 }
+
+/// Marker patterns at full fidelity: 50 robots sharing two centre colours under the
+/// 1920x1080 camera, seen only through it. Every robot is found in every frame, each by its
+/// own code (a misread code would hand a robot another's pose and break the formation),
+/// and the ring spreads with no contact.
+#[test]
+fn fifty_patterned_robots_are_told_apart_by_the_camera() {
+    let scene = omni_scenes::scene::scene_family::camera_grid(50, 8.0).unwrap();
+    assert_eq!(scene.markers, omni_scenes::scene::MarkerLayout::Pattern);
+    let run = run_with(&scene, Fidelity::Full, false);
+    let s = &run.summary;
+    let tracker = &s["tracker"];
+    assert!(tracker["frames_tracked"].as_u64().unwrap() >= 30, "{tracker}");
+    assert_eq!(tracker["detection_rate"].as_f64().unwrap(), 1.0, "{tracker}");
+    assert!(tracker["position_error_m"][1].as_f64().unwrap() < 0.005, "{tracker}");
+    assert_eq!(s["contacts"]["robot_robot"], 0, "{}", s["contacts"]);
+    // From 0.5 m to 0.55 m apart: the ring is within 3 cm of it after 8 s.
+    assert!(
+        s["final_formation"]["error_m"].as_f64().unwrap() < 0.03,
+        "{}",
+        s["final_formation"]
+    );
+}

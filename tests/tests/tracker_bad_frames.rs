@@ -51,6 +51,7 @@ fn robot(x: f64, y: f64, colour: Colour) -> RobotMarkers {
         heading_diameter: 0.04,
         heading_colour: Colour::Yellow.camera_rgb(),
         velocity: [0.0; 3],
+        dots: [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS],
     }
 }
 

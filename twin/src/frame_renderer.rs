@@ -36,6 +36,23 @@ pub struct RobotMarkers {
     pub heading_colour: [u8; 3],
     /// World velocity `[vx, vy, omega]` (m/s, m/s, rad/s), for motion blur.
     pub velocity: [f64; 3],
+    /// Pattern dots that number robots sharing a centre colour; all `None` in the
+    /// one-colour-per-robot layout.
+    pub dots: [Option<PatternDot>; MAX_PATTERN_DOTS],
+}
+
+/// The most pattern dots a robot carries.
+pub const MAX_PATTERN_DOTS: usize = 8;
+
+/// One dot of a marker pattern, on the top plate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PatternDot {
+    /// Centre in the robot frame (m, x ahead).
+    pub offset: [f64; 2],
+    /// Diameter (m).
+    pub diameter: f64,
+    /// Colour (RGB).
+    pub colour: [u8; 3],
 }
 
 /// A coloured disc: an obstacle or a target.
@@ -149,6 +166,13 @@ fn draw(pixmap: &mut Pixmap, calib: &CameraCalibration, scene: &FrameScene, dt: 
         let head = [x + c * m.heading_offset, y + s * m.heading_offset];
         if let Some(outline) = project(&mut circle(head, m.heading_diameter / 2.0, m.height)) {
             fill(pixmap, &outline, m.heading_colour);
+        }
+        for d in m.dots.iter().flatten() {
+            let [ox, oy] = d.offset;
+            let at = [x + c * ox - s * oy, y + s * ox + c * oy];
+            if let Some(outline) = project(&mut circle(at, d.diameter / 2.0, m.height)) {
+                fill(pixmap, &outline, d.colour);
+            }
         }
     }
 }
@@ -283,6 +307,7 @@ mod tests {
             heading_diameter: 0.04,
             heading_colour: [255, 230, 0],
             velocity: [0.0; 3],
+            dots: [None; MAX_PATTERN_DOTS],
         }
     }
 

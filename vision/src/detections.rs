@@ -17,6 +17,10 @@ pub struct RobotDetection {
     pub u: f64,
     /// Centre marker pixel (px).
     pub v: f64,
+    /// The code its pattern dots spell, with marker patterns; `None` without, or when a
+    /// dot was not seen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pattern: Option<u32>,
 }
 
 /// A blob that is not a robot: an obstacle, a target, or an unmatched marker.
@@ -34,7 +38,8 @@ pub struct ObjectDetection {
     pub v: f64,
     /// Area (px).
     pub area_px: f64,
-    /// Why it is not a robot: `object`, `no heading marker`, `heading marker without a centre`.
+    /// Why it is not a robot: `object`, `no heading marker`, `heading marker without a
+    /// centre`, `pattern dot without a robot`.
     pub kind: String,
 }
 

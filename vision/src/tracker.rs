@@ -228,6 +228,62 @@ impl Tracker {
         Ok(())
     }
 
+    /// Reads each robot's code from the dots at its pattern's slots; dots no robot claims
+    /// are reported as objects.
+    fn decode_patterns(
+        &self,
+        layout: &crate::PatternLayout,
+        blobs: &[(String, Vec<Blob>)],
+        out: &mut Detections,
+    ) -> opencv::Result<()> {
+        let mut dots: Vec<(usize, Blob, [f64; 2])> = Vec::new();
+        for (digit, colour) in layout.dot_colours.iter().enumerate() {
+            for (_, list) in blobs.iter().filter(|(n, _)| n == colour) {
+                let px: Vec<[f64; 2]> = list.iter().map(|b| [b.u, b.v]).collect();
+                let world = self.calib.pixels_to_plane(&px, self.config.robot_height)?;
+                dots.extend(list.iter().zip(world).filter_map(|(b, w)| w.map(|w| (digit, *b, w))));
+            }
+        }
+        let mut used = vec![false; dots.len()];
+        for robot in &mut out.robots {
+            let mut digits = Vec::with_capacity(layout.dot_offsets.len());
+            let mut claimed = Vec::new();
+            for k in 0..layout.dot_offsets.len() {
+                let at = layout.slot_position(k, robot.x, robot.y, robot.psi);
+                let nearest = dots
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| !used[*i])
+                    .map(|(i, d)| (i, d.0, (d.2[0] - at[0]).hypot(d.2[1] - at[1])))
+                    .filter(|(_, _, dist)| *dist <= layout.tolerance)
+                    .min_by(|a, b| a.2.total_cmp(&b.2));
+                if let Some((i, digit, _)) = nearest {
+                    digits.push(digit);
+                    claimed.push(i);
+                }
+            }
+            // Dots near a robot are its own even when a slot is missing.
+            for &i in &claimed {
+                used[i] = true;
+            }
+            if digits.len() == layout.dot_offsets.len() {
+                robot.pattern = Some(layout.code(&digits));
+            }
+        }
+        for (digit, b, w) in dots.iter().zip(&used).filter(|(_, u)| !**u).map(|(d, _)| d) {
+            out.objects.push(ObjectDetection {
+                colour: layout.dot_colours[*digit].clone(),
+                x: w[0],
+                y: w[1],
+                u: b.u,
+                v: b.v,
+                area_px: b.area,
+                kind: "pattern dot without a robot".into(),
+            });
+        }
+        Ok(())
+    }
+
     /// Pairs heading markers with centre markers and maps everything to the world.
     pub(crate) fn associate(&self, blobs: &[(String, Vec<Blob>)]) -> opencv::Result<Detections> {
         let cfg = &self.config;
@@ -243,7 +299,8 @@ impl Tracker {
         let heading_world = world(&heading, cfg.robot_height)?;
         let mut heading_used = vec![false; heading.len()];
         let mut out = Detections::default();
-        for (name, list) in blobs.iter().filter(|(n, _)| *n != cfg.heading_colour) {
+        let is_dot = |n: &String| cfg.pattern.as_ref().is_some_and(|p| p.dot_colours.contains(n));
+        for (name, list) in blobs.iter().filter(|(n, _)| *n != cfg.heading_colour && !is_dot(n)) {
             let is_robot = cfg.robot_colours.contains(name);
             let height = if is_robot {
                 cfg.robot_height
@@ -269,6 +326,7 @@ impl Tracker {
                             psi: (h[1] - w[1]).atan2(h[0] - w[0]),
                             u: b.u,
                             v: b.v,
+                            pattern: None,
                         });
                     }
                     None => out.objects.push(ObjectDetection {
@@ -286,6 +344,9 @@ impl Tracker {
                     }),
                 }
             }
+        }
+        if let Some(layout) = &cfg.pattern {
+            self.decode_patterns(layout, blobs, &mut out)?;
         }
         for (i, b) in heading.iter().enumerate().filter(|(i, _)| !heading_used[*i]) {
             if let Some(w) = heading_world[i] {

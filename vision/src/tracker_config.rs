@@ -34,6 +34,9 @@ pub struct TrackerConfig {
     /// The fast tracker's seed grid pitch (px, >= 1): a blob is found if its colour mask
     /// covers a grid pixel, so every blob at least this wide and tall is.
     pub fast_grid_px: u32,
+    /// Marker patterns: dots that number the robots sharing a centre colour; absent, each
+    /// robot has a centre colour of its own (the thesis' layout).
+    pub pattern: Option<crate::PatternLayout>,
 }
 
 impl TrackerConfig {
@@ -108,6 +111,10 @@ impl TrackerConfig {
                 format!("must be in 1..=64, found {}", self.fast_grid_px),
             );
         }
+        if let Some(p) = &self.pattern {
+            let names: Vec<String> = self.colours.iter().map(|c| c.name.clone()).collect();
+            p.validate(&names, &self.heading_colour, &self.robot_colours)?;
+        }
         Ok(())
     }
 }
@@ -127,6 +134,7 @@ impl Default for TrackerConfig {
             max_heading_distance: 0.15,
             merge_gap_px: 2,
             fast_grid_px: 4,
+            pattern: None,
         }
     }
 }

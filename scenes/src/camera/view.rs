@@ -13,6 +13,8 @@ pub const TARGET_RADIUS: f64 = 0.05;
 /// The camera's view of `scene` with robots at `states` (robot order).
 pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
     let p = &scene.profile.physical;
+    let codes = (scene.markers == crate::scene::MarkerLayout::Pattern)
+        .then(|| crate::scene::marker_layout::robot_codes(&scene.robots.iter().map(|r| r.colour).collect::<Vec<_>>()));
     let robots = states
         .iter()
         .enumerate()
@@ -26,6 +28,10 @@ pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
             heading_diameter: p.markers.heading_diameter,
             heading_colour: crate::scene::Colour::Yellow.camera_rgb(),
             velocity: [s.vx, s.vy, s.r],
+            dots: match &codes {
+                Some(c) => crate::scene::marker_layout::pattern_dots(c[i]),
+                None => [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS],
+            },
         })
         .collect();
     let mut discs: Vec<DiscMarker> = scene

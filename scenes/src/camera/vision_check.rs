@@ -149,6 +149,7 @@ pub fn placement(rng: &mut SplitMix64) -> FrameScene {
                     speed * dir.sin(),
                     rng.uniform(-TOP_YAW_RATE, TOP_YAW_RATE),
                 ],
+                dots: [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS],
             }
         })
         .collect();

@@ -51,8 +51,8 @@ pub struct TrackerStats {
 #[derive(Resource)]
 pub struct LabTracker {
     pipeline: Pipeline,
-    /// Robot index of each robot colour.
-    robots: BTreeMap<String, usize>,
+    /// Robot index of each centre colour and pattern code (`None` without patterns).
+    robots: BTreeMap<(String, Option<u32>), usize>,
     log: Option<CsvWriter>,
     expected: u64,
     found: u64,
@@ -69,8 +69,16 @@ pub struct LabTracker {
 /// The tracker settings for `scene`: its robots' colours are robots, obstacles sit at the
 /// obstacle height and a target on the floor.
 pub fn tracker_config(scene: &Scene) -> TrackerConfig {
+    let mut robot_colours: Vec<String> = Vec::new();
+    for r in &scene.robots {
+        if !robot_colours.iter().any(|c| c == r.colour.name()) {
+            robot_colours.push(r.colour.name().to_string());
+        }
+    }
     let mut config = TrackerConfig {
-        robot_colours: scene.robots.iter().map(|r| r.colour.name().to_string()).collect(),
+        robot_colours,
+        pattern: (scene.markers == crate::scene::MarkerLayout::Pattern)
+            .then(crate::scene::marker_layout::pattern_layout),
         robot_height: scene.profile.physical.chassis.height,
         object_height: crate::camera::view::OBSTACLE_HEIGHT,
         ..Default::default()
@@ -85,6 +93,9 @@ impl LabTracker {
     /// The tracker for `scene`'s camera.
     pub fn new(scene: &Scene) -> Result<Self, String> {
         let mut robots = BTreeMap::new();
+        let patterned = scene.markers == crate::scene::MarkerLayout::Pattern;
+        let codes =
+            crate::scene::marker_layout::robot_codes(&scene.robots.iter().map(|r| r.colour).collect::<Vec<_>>());
         for (i, r) in scene.robots.iter().enumerate() {
             if r.colour == Colour::Yellow {
                 return Err(format!(
@@ -92,7 +103,8 @@ impl LabTracker {
                     i + 1
                 ));
             }
-            if robots.insert(r.colour.name().to_string(), i).is_some() {
+            let code = patterned.then_some(codes[i]);
+            if robots.insert((r.colour.name().to_string(), code), i).is_some() {
                 return Err(format!(
                     "robots share the colour {}: the camera tells robots apart by colour, give each its own",
                     r.colour.name()
@@ -190,7 +202,7 @@ fn track(
         tracker.latency_sum += clock.time() - shot.exposed_at;
         let mut seen: Vec<Option<Pose2>> = vec![None; tracker.robots.len()];
         for r in &d.robots {
-            if let Some(&i) = tracker.robots.get(&r.colour) {
+            if let Some(&i) = tracker.robots.get(&(r.colour.clone(), r.pattern)) {
                 seen[i] = Some(Pose2::new(r.x, r.y, r.psi));
             }
         }

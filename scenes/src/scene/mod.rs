@@ -2,6 +2,7 @@
 
 pub mod error;
 pub mod fault;
+pub mod marker_layout;
 pub mod profile;
 pub mod scene_family;
 pub mod scene_override;
@@ -10,6 +11,7 @@ pub mod span_index;
 mod validate;
 
 pub use error::SceneError;
+pub use marker_layout::MarkerLayout;
 pub use profile::RobotHardware;
 pub use scene_override::SceneOverride;
 pub use schema::Colour;
@@ -65,6 +67,8 @@ pub struct SceneFormation {
 pub struct Scene {
     /// The file it came from.
     pub file: PathBuf,
+    /// How the camera tells the robots apart (`[robot] markers`).
+    pub markers: MarkerLayout,
     /// Short name.
     pub name: String,
     /// What it reproduces.

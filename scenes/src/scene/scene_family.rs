@@ -31,30 +31,65 @@ pub fn ring_grid(n: usize, seconds: f64) -> Scene {
 /// Marker colours the camera tells apart (yellow marks headings).
 const MARKER_COLOURS: [&str; 5] = ["blue", "red", "green", "cyan", "magenta"];
 
-/// `n` robots (3..=5) in a row 0.45 m apart under the lab camera, a ring formation asked
-/// to spread to 0.5 m, for `seconds`: the `full` stress family. Each robot needs a marker
-/// colour of its own, so larger groups are refused.
+/// The 1920x1080 camera of the large `full` family: 2.5 m up, about 6 x 3.4 m of floor.
+pub const WIDE_CAMERA: &str = include_str!("../../../twin/cameras/wide-1080p.json");
+
+/// Columns of the large `full` family's grid (0.5 m apart; 11 x 6 fit the wide view).
+const WIDE_COLUMNS: usize = 11;
+
+/// The `full` stress family, for `seconds`: a ring formation asked to spread by a tenth.
+/// - 3 to 5 robots: a row 0.45 m apart under the lab camera, one marker colour each (the
+///   thesis' layout).
+/// - 6 to 66 robots: a grid 0.5 m apart under a 1920x1080 camera, blue and red robots
+///   numbered by marker patterns.
 pub fn camera_grid(n: usize, seconds: f64) -> Result<Scene, String> {
-    if !(3..=MARKER_COLOURS.len()).contains(&n) {
+    let wide = n > MARKER_COLOURS.len();
+    if !(3..=WIDE_COLUMNS * 6).contains(&n) {
         return Err(format!(
-            "{n} robots under the camera: a ring needs 3 and the one-colour markers tell {} apart",
-            MARKER_COLOURS.len()
+            "{n} robots under the camera: a ring needs 3 and the 1920x1080 view holds {}",
+            WIDE_COLUMNS * 6
         ));
     }
-    let x = |i: usize, s: f64| (i as f64 - (n - 1) as f64 / 2.0) * s;
+    let (cols, spacing) = if wide { (WIDE_COLUMNS.min(n), 0.5) } else { (n, 0.45) };
+    let rows = n.div_ceil(cols);
+    let at = |i: usize, scale: f64| {
+        let (c, r) = ((i % cols) as f64, (i / cols) as f64);
+        [
+            (c - (cols - 1) as f64 / 2.0) * spacing * scale,
+            (r - (rows - 1) as f64 / 2.0) * spacing * scale,
+        ]
+    };
+    let (arena, markers) = if wide {
+        ("[-2.9, -1.6, 2.9, 1.6]", "pattern")
+    } else {
+        ("[-1.2, -0.9, 1.2, 0.9]", "colour")
+    };
     let mut t = format!(
         "name = \"camera-{n}\"\nduration = {seconds}\n[camera]\nrate = 4.0\n[world]\nstep = 0.01\n\
-         arena = [-1.2, -0.9, 1.2, 0.9]\nspeed_limit = 0.085\nphysics_rate = 1000.0\n\
+         arena = {arena}\nspeed_limit = 0.085\nphysics_rate = 1000.0\n[robot]\nmarkers = \"{markers}\"\n\
          [controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = {{ k_pos = 5.0, k_heading = 5.0 }}\n\
          collision = {{ distance = 0.3, gain = 1.0 }}\n[formation]\ntopology = \"ring\"\n\
          [[formation.shapes]]\nname = \"spread\"\npositions = ["
     );
     for i in 0..n {
-        let _ = write!(t, "[{}, 0.0],", x(i, 0.5));
+        let p = at(i, 1.1);
+        let _ = write!(t, "[{}, {}],", p[0], p[1]);
     }
     t.push_str("]\n");
-    for (i, colour) in MARKER_COLOURS.iter().take(n).enumerate() {
-        let _ = write!(t, "[[robots]]\nstart = [{}, 0.0]\ncolour = \"{colour}\"\n", x(i, 0.45));
+    for i in 0..n {
+        let colour = if wide {
+            ["blue", "red"][i % 2]
+        } else {
+            MARKER_COLOURS[i]
+        };
+        let p = at(i, 1.0);
+        let _ = write!(t, "[[robots]]\nstart = [{}, {}]\ncolour = \"{colour}\"\n", p[0], p[1]);
     }
-    Scene::parse(&t, Path::new("camera-grid.toml")).map_err(|e| e.to_string())
+    let mut scene = Scene::parse(&t, Path::new("camera-grid.toml")).map_err(|e| e.to_string())?;
+    if wide {
+        scene.camera.calibration =
+            omni_twin::camera_calibration::CameraCalibration::parse(WIDE_CAMERA, "wide-1080p.json")
+                .map_err(|e| e.to_string())?;
+    }
+    Ok(scene)
 }

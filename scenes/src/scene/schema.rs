@@ -198,6 +198,9 @@ pub struct RobotSpec {
     pub profile: String,
     /// Overrides the profile's shaft speed limit (rad/s).
     pub max_shaft_speed: Option<f64>,
+    /// `colour` (one centre colour per robot, default) or `pattern` (marker patterns).
+    #[serde(default)]
+    pub markers: super::MarkerLayout,
 }
 
 impl Default for RobotSpec {
@@ -205,6 +208,7 @@ impl Default for RobotSpec {
         Self {
             profile: default_profile(),
             max_shaft_speed: None,
+            markers: super::MarkerLayout::default(),
         }
     }
 }

@@ -214,6 +214,32 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             colour: r.colour,
         })
         .collect();
+    if raw.robot.markers == super::MarkerLayout::Pattern {
+        let codes = super::marker_layout::robot_codes(&robots.iter().map(|r| r.colour).collect::<Vec<_>>());
+        let most = super::marker_layout::pattern_layout().codes();
+        for (i, r) in robots.iter().enumerate() {
+            let field = format!("robots[{}].colour", i + 1);
+            if r.colour == Colour::Yellow || super::marker_layout::PATTERN_DOT_COLOURS.contains(&r.colour) {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "{} marks headings or pattern dots: with `markers = \"pattern\"` give robots blue or red",
+                        r.colour.name()
+                    ),
+                ));
+            }
+            if codes[i] as u64 >= most {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "is the {}th {} robot: patterns number {most} robots per colour",
+                        codes[i] + 1,
+                        r.colour.name()
+                    ),
+                ));
+            }
+        }
+    }
     let mut obstacles = Vec::new();
     for (i, o) in raw.obstacles.iter().enumerate() {
         let radius = ctx.positive(&format!("obstacles[{}].radius", i + 1), o.radius)?;
@@ -366,6 +392,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     }
     Ok(Scene {
         file: ctx.file.to_path_buf(),
+        markers: raw.robot.markers,
         name: raw.name,
         description: raw.description,
         duration,

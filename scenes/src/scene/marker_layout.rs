@@ -1,0 +1,84 @@
+//! How the camera tells the robots apart: a centre colour each (the thesis' layout, the
+//! default) or marker patterns, where robots share centre colours and dots number them.
+
+use super::Colour;
+use serde::Deserialize;
+
+/// `[robot] markers`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MarkerLayout {
+    /// One centre colour per robot, as in the thesis' lab (at most five robots).
+    #[default]
+    Colour,
+    /// A centre colour and four dots, each green, magenta or cyan: 81 robots per centre
+    /// colour (blue, red), 162 in all.
+    Pattern,
+}
+
+/// The dot colours, as the digits 0, 1, 2 of a robot's code.
+pub const PATTERN_DOT_COLOURS: [Colour; 3] = [Colour::Green, Colour::Magenta, Colour::Cyan];
+
+/// Where the four dots sit: bearings from the heading (deg), clear of the heading disc.
+pub const PATTERN_BEARINGS_DEG: [f64; 4] = [60.0, 140.0, 220.0, 300.0];
+
+/// Dot centres from the robot's centre (m) and their diameter (m).
+pub const PATTERN_DOT_DISTANCE: f64 = 0.075;
+/// Dot diameter (m): about 8 px across under the lab camera.
+pub const PATTERN_DOT_DIAMETER: f64 = 0.03;
+
+/// The tracker's view of the pattern layout.
+pub fn pattern_layout() -> omni_vision::PatternLayout {
+    omni_vision::PatternLayout {
+        dot_colours: PATTERN_DOT_COLOURS.iter().map(|c| c.name().to_string()).collect(),
+        dot_offsets: PATTERN_BEARINGS_DEG
+            .iter()
+            .map(|b| {
+                let (s, c) = b.to_radians().sin_cos();
+                [PATTERN_DOT_DISTANCE * c, PATTERN_DOT_DISTANCE * s]
+            })
+            .collect(),
+        tolerance: PATTERN_DOT_DISTANCE * 0.4,
+    }
+}
+
+/// Each robot's code: the `k`-th robot (in file order) of a centre colour wears code `k`.
+pub fn robot_codes(colours: &[Colour]) -> Vec<u32> {
+    colours
+        .iter()
+        .enumerate()
+        .map(|(i, c)| colours[..i].iter().filter(|d| *d == c).count() as u32)
+        .collect()
+}
+
+/// The dots a robot wearing `code` carries, for the renderer.
+pub fn pattern_dots(
+    code: u32,
+) -> [Option<omni_twin::frame_renderer::PatternDot>; omni_twin::frame_renderer::MAX_PATTERN_DOTS] {
+    let layout = pattern_layout();
+    let mut dots = [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS];
+    for (k, digit) in layout.digits(code).into_iter().enumerate() {
+        dots[k] = Some(omni_twin::frame_renderer::PatternDot {
+            offset: layout.dot_offsets[k],
+            diameter: PATTERN_DOT_DIAMETER,
+            colour: PATTERN_DOT_COLOURS[digit].camera_rgb(),
+        });
+    }
+    dots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robots_of_a_colour_are_numbered_in_file_order() {
+        use Colour::*;
+        assert_eq!(robot_codes(&[Blue, Red, Blue, Blue, Red]), vec![0, 0, 1, 2, 1]);
+        let layout = pattern_layout();
+        assert_eq!(layout.codes(), 81);
+        let dots = pattern_dots(5);
+        let colours: Vec<[u8; 3]> = dots.iter().flatten().map(|d| d.colour).collect();
+        assert_eq!(colours, [Cyan, Magenta, Green, Green].map(|c| c.camera_rgb()));
+    }
+}
