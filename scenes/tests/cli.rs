@@ -461,5 +461,10 @@ fn soak_restarts_the_scene_checks_each_run_and_notes_memory() {
     assert_eq!(verdict["runs"], 3);
     assert_eq!(verdict["failed"], 0);
     assert!(verdict["start_rss_mib"].as_f64().unwrap() > 1.0, "{verdict}");
+    let peak = verdict["peak_rss_mib"].as_f64().unwrap();
+    assert!(
+        peak >= verdict["end_rss_mib"].as_f64().unwrap() && peak >= verdict["start_rss_mib"].as_f64().unwrap(),
+        "{verdict}"
+    );
     assert_eq!(verdict["memory_flat"], true, "{verdict}");
 }

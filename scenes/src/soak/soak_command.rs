@@ -213,7 +213,8 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
         first_failure: p.first_failure,
         start_rss_mib: start_rss,
         end_rss_mib: end_rss,
-        peak_rss_mib: resident_mib("VmHWM:"),
+        // The kernel updates its high-water mark lazily: a later sample can exceed it.
+        peak_rss_mib: resident_mib("VmHWM:").max(highest(&p.rss)),
         memory_flat: end_rss <= start_rss * 1.1 + 16.0,
     };
     let json = serde_json::to_string_pretty(&verdict).expect("the verdict serialises");
