@@ -51,9 +51,10 @@ fn measure(
     let m = &mut *metrics;
     let (pts, by_robot) = &mut *scratch;
     let place = |i: usize, p: Vec2| ((p.x / CELL).floor() as i64, (p.y / CELL).floor() as i64, i, p);
-    let present = robots.iter().count();
+    let mut present = 0;
     by_robot.iter_mut().for_each(|p| *p = None);
     for (i, s) in &robots {
+        present += 1;
         if by_robot.len() <= i.0 {
             by_robot.resize(i.0 + 1, None);
         }

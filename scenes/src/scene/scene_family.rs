@@ -10,11 +10,26 @@ use std::path::Path;
 pub fn ring_grid(n: usize, seconds: f64) -> Scene {
     let cols = (n as f64).sqrt().ceil() as usize;
     let at = |i: usize, s: f64| [(i % cols) as f64 * s, (i / cols) as f64 * s];
-    let mut t = format!(
-        "name = \"ring-{n}\"\nduration = {seconds}\n[world]\nstep = 0.01\nspeed_limit = 0.085\nphysics_rate = 1000.0\n\
-         [controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = {{ k_pos = 5.0, k_heading = 5.0 }}\n\
-         collision = {{ distance = 0.3, gain = 1.0 }}\n[formation]\ntopology = \"ring\"\n\
-         [[formation.shapes]]\nname = \"spread\"\npositions = ["
+    let top = format!(
+        "name = \"ring-{n}\"\nduration = {seconds}\n[world]\nstep = 0.01\nspeed_limit = 0.085\nphysics_rate = 1000.0\n"
+    );
+    let t = ring_text(top, n, at, |_| "blue");
+    Scene::parse(&t, Path::new("ring-grid.toml")).expect("the generated ring-grid scene is valid")
+}
+
+/// `top` (name, duration, world and camera) with the families' common part: controllers
+/// with collision avoidance, a ring asked to spread from `at(i, 1.0)` to `at(i, 1.1)`, and
+/// the robots at `at(i, 1.0)` in `colour(i)`.
+fn ring_text(
+    mut t: String,
+    n: usize,
+    at: impl Fn(usize, f64) -> [f64; 2],
+    colour: impl Fn(usize) -> &'static str,
+) -> String {
+    t.push_str(
+        "[controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = { k_pos = 5.0, k_heading = 5.0 }\n\
+         collision = { distance = 0.3, gain = 1.0 }\n[formation]\ntopology = \"ring\"\n\
+         [[formation.shapes]]\nname = \"spread\"\npositions = [",
     );
     for i in 0..n {
         let p = at(i, 1.1);
@@ -23,9 +38,15 @@ pub fn ring_grid(n: usize, seconds: f64) -> Scene {
     t.push_str("]\n");
     for i in 0..n {
         let p = at(i, 1.0);
-        let _ = write!(t, "[[robots]]\nstart = [{}, {}]\ncolour = \"blue\"\n", p[0], p[1]);
+        let _ = write!(
+            t,
+            "[[robots]]\nstart = [{}, {}]\ncolour = \"{}\"\n",
+            p[0],
+            p[1],
+            colour(i)
+        );
     }
-    Scene::parse(&t, Path::new("ring-grid.toml")).expect("the generated ring-grid scene is valid")
+    t
 }
 
 /// Marker colours the camera tells apart (yellow marks headings).
@@ -64,27 +85,17 @@ pub fn camera_grid(n: usize, seconds: f64) -> Result<Scene, String> {
     } else {
         ("[-1.2, -0.9, 1.2, 0.9]", "colour")
     };
-    let mut t = format!(
+    let top = format!(
         "name = \"camera-{n}\"\nduration = {seconds}\n[camera]\nrate = 4.0\n[world]\nstep = 0.01\n\
-         arena = {arena}\nspeed_limit = 0.085\nphysics_rate = 1000.0\n[robot]\nmarkers = \"{markers}\"\n\
-         [controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = {{ k_pos = 5.0, k_heading = 5.0 }}\n\
-         collision = {{ distance = 0.3, gain = 1.0 }}\n[formation]\ntopology = \"ring\"\n\
-         [[formation.shapes]]\nname = \"spread\"\npositions = ["
+         arena = {arena}\nspeed_limit = 0.085\nphysics_rate = 1000.0\n[robot]\nmarkers = \"{markers}\"\n"
     );
-    for i in 0..n {
-        let p = at(i, 1.1);
-        let _ = write!(t, "[{}, {}],", p[0], p[1]);
-    }
-    t.push_str("]\n");
-    for i in 0..n {
-        let colour = if wide {
+    let t = ring_text(top, n, at, |i| {
+        if wide {
             ["blue", "red"][i % 2]
         } else {
             MARKER_COLOURS[i]
-        };
-        let p = at(i, 1.0);
-        let _ = write!(t, "[[robots]]\nstart = [{}, {}]\ncolour = \"{colour}\"\n", p[0], p[1]);
-    }
+        }
+    });
     let mut scene = Scene::parse(&t, Path::new("camera-grid.toml")).map_err(|e| e.to_string())?;
     if wide {
         scene.camera.calibration =
