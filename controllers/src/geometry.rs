@@ -9,6 +9,14 @@ pub type Vec2 = Vector2<f64>;
 
 /// Wraps an angle to (-pi, pi] (rad). Non-finite input is returned unchanged.
 pub fn wrap_angle(angle: f64) -> f64 {
+    // Most angles are already in range, or one turn out: the remainder (slow) is rarely needed.
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
+    if angle > PI && angle <= PI + TAU {
+        // Exact (Sterbenz): `angle` lies within a factor of two of TAU.
+        return angle - TAU;
+    }
     let w = angle.rem_euclid(TAU);
     if w > PI { w - TAU } else { w }
 }
@@ -97,6 +105,14 @@ mod tests {
             let w = wrap_angle(a);
             prop_assert!(w > -PI && w <= PI);
             prop_assert!(((a - w) / TAU - ((a - w) / TAU).round()).abs() < 1e-9);
+        }
+
+        #[test]
+        fn wrap_shortcut_leaves_angles_in_range_untouched(a in -PI..=PI) {
+            prop_assume!(a > -PI);
+            prop_assert_eq!(wrap_angle(a), a);
+            // One turn out comes back to the same angle, up to the rounding of `a + TAU`.
+            prop_assert!((wrap_angle(a + TAU) - a).abs() < 1e-15);
         }
 
         #[test]

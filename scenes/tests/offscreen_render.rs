@@ -35,3 +35,27 @@ fn four_robots_are_drawn_where_they_are() {
     common::robots_drawn_where_they_are(&scene, dir.path(), 1.0, 640, 480);
     assert!(report.files.iter().any(|f| f.ends_with("video.gif")));
 }
+
+/// Marker patterns: the top view draws each robot's dots, not only its centre colour.
+#[test]
+fn pattern_dots_are_drawn_where_they_are() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut scene = Scene::load(&root.join("examples/eight-patterned-robots-ring.toml")).unwrap();
+    scene.duration = 0.5;
+    let dir = tempfile::tempdir().unwrap();
+    let video = VideoSettings {
+        size: [800, 640],
+        every: 0.25,
+    };
+    let options = RunOptions {
+        fidelity: Fidelity::Kinematic,
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+        plot: false,
+        video: Some(video),
+        window: false,
+    };
+    run_scene(&scene, &options).unwrap();
+    common::robots_drawn_where_they_are(&scene, dir.path(), 0.5, 800, 640);
+    common::pattern_dots_drawn_where_they_are(&scene, dir.path(), 0.5, 800, 640);
+}

@@ -76,7 +76,9 @@ fn unreadable_file_is_named() {
 
 #[test]
 fn every_shipped_scene_loads() {
-    for f in std::fs::read_dir(repo_root().join("scenes/thesis")).unwrap().flatten() {
-        Scene::load(&f.path()).unwrap_or_else(|e| panic!("{e}"));
+    for dir in ["scenes/thesis", "scenes/examples"] {
+        for f in std::fs::read_dir(repo_root().join(dir)).unwrap().flatten() {
+            Scene::load(&f.path()).unwrap_or_else(|e| panic!("{e}"));
+        }
     }
 }

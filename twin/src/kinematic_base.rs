@@ -56,6 +56,14 @@ impl KinematicBase {
 }
 
 fn wrap(a: f64) -> f64 {
+    // A step turns by far less than a turn: the remainder (slow) is rarely needed.
+    if a > -PI && a <= PI {
+        return a;
+    }
+    if a > PI && a <= PI + TAU {
+        // Exact (Sterbenz): `a` lies within a factor of two of TAU.
+        return a - TAU;
+    }
     let w = a.rem_euclid(TAU);
     if w > PI { w - TAU } else { w }
 }

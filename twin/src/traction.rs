@@ -114,8 +114,8 @@ pub struct WheelSet<'a> {
 }
 
 /// Solves the traction of the three wheels over `dt` (s) for rim speeds (m/s). `warm`
-/// holds the six impulses of the previous step (drive, then axle) to start from, and
-/// receives this step's: in steady motion one sweep then suffices.
+/// holds the impulses of the previous step to start from, and receives this step's: in
+/// steady motion one sweep then suffices.
 pub fn solve(
     body: &BodyMotion,
     set: &WheelSet,
@@ -123,92 +123,149 @@ pub fn solve(
     dt: f64,
     warm: &mut [f64; ROWS],
 ) -> [WheelTraction; 3] {
-    let WheelSet {
-        wheels,
-        loads,
-        radius,
-        floor,
-    } = *set;
-    // Drive (0..3), then the axle twice (3..9), world frame.
-    let mut rows = [([0.0; 2], [0.0; 2], 0.0f64); ROWS]; // (direction, offset, effective inverse mass)
-    let sc = body.psi.sin_cos();
-    for (i, w) in wheels.iter().enumerate() {
-        let r = rot(sc, w.position);
-        let axle = rot(sc, w.axle);
-        for (k, dir) in [(i, rot(sc, w.drive)), (i + 3, axle), (i + 6, axle)] {
-            let arm = cross(r, dir);
-            rows[k] = (dir, r, body.inv_mass + arm * arm * body.inv_inertia);
-        }
+    TractionRows::new(set, body.inv_mass, body.inv_inertia, dt).solve(body, rim_speeds, warm)
+}
+
+/// One wheel constraint in the body frame, with everything the sweeps need hoisted out.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Row {
+    /// Direction (unit, body frame).
+    dir: [f64; 2],
+    /// Contact point (m, body frame).
+    arm: [f64; 2],
+    /// Softness: impulse per unit speed error is `1 / gamma` (0 for a hard row).
+    gamma: f64,
+    /// 1 / (effective inverse mass + gamma).
+    inv_den: f64,
+    /// Impulse limit (N s).
+    limit: f64,
+    /// Chassis velocity change per unit impulse (m/s per N s, body frame).
+    dv: [f64; 2],
+    /// Yaw rate change per unit impulse.
+    dw: f64,
+}
+
+/// The nine wheel constraints of a robot in its own frame, where they do not change as it
+/// turns: built once per floor and step length, then [`TractionRows::solve`] each step
+/// only rotates the chassis velocity in and the impulses out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TractionRows {
+    rows: [Row; ROWS],
+    radius: f64,
+    dt: f64,
+}
+
+impl TractionRows {
+    /// The rows of `set` for a chassis of inverse mass `inv_mass` (1/kg) and inverse yaw
+    /// inertia `inv_inertia` (1/(kg m^2)), over steps of `dt` (s).
+    pub fn new(set: &WheelSet, inv_mass: f64, inv_inertia: f64, dt: f64) -> Self {
+        let WheelSet {
+            wheels,
+            loads,
+            radius,
+            floor,
+        } = *set;
+        // Slip stiffness and roller resistance (a rolling friction) both scale with each
+        // wheel's share of the load; an off-centre mass then turns the robot as it drives.
+        let mean_load = (loads.iter().sum::<f64>() / 3.0).max(1e-9);
+        let share = |k: usize| loads[k % 3].max(0.0) / mean_load;
+        let rows = std::array::from_fn(|k| {
+            // Drive (0..3), then the axle twice (3..9).
+            let w = &wheels[k % 3];
+            let dir = if k < 3 { w.drive } else { w.axle };
+            let load = loads[k % 3].max(0.0);
+            let (gamma, limit) = match k {
+                0..3 => (
+                    1.0 / ((floor.slip_stiffness * share(k)).max(1e-9) * dt),
+                    floor.mu * load * dt,
+                ),
+                3..6 => (
+                    1.0 / ((floor.roller_resistance * share(k)).max(1e-9) * dt),
+                    floor.mu * load * dt,
+                ),
+                // Dry rolling resistance: holds the axle still up to `c_rr N`.
+                _ => (0.0, floor.rolling_resistance * load * dt),
+            };
+            let turn = cross(w.position, dir);
+            Row {
+                dir,
+                arm: w.position,
+                gamma,
+                inv_den: 1.0 / (inv_mass + turn * turn * inv_inertia + gamma),
+                limit,
+                dv: [dir[0] * inv_mass, dir[1] * inv_mass],
+                dw: turn * inv_inertia,
+            }
+        });
+        Self { rows, radius, dt }
     }
-    let contact_speed = |v: [f64; 2], wz: f64, k: usize| {
-        let (dir, r, _) = rows[k];
-        dot(dir, [v[0] - wz * r[1], v[1] + wz * r[0]])
-    };
-    let (mut v, mut wz) = (body.velocity, body.yaw_rate);
-    let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
-    // Per constraint, hoisted out of the sweeps: target speed, softness gamma, 1/(A + gamma),
-    // impulse limit, and the velocity change per unit impulse.
-    // Slip stiffness and roller resistance (a rolling friction) both scale with each wheel's
-    // share of the load; an off-centre mass then turns the robot as it drives.
-    let mean_load = (loads.iter().sum::<f64>() / 3.0).max(1e-9);
-    let share = |k: usize| loads[k % 3].max(0.0) / mean_load;
-    let drive_gamma = |k: usize| 1.0 / ((floor.slip_stiffness * share(k)).max(1e-9) * dt);
-    let axle_gamma = |k: usize| 1.0 / ((floor.roller_resistance * share(k)).max(1e-9) * dt);
-    let consts: [(f64, f64, f64, f64, [f64; 2], f64); ROWS] = std::array::from_fn(|k| {
-        let (dir, r, inv_m) = rows[k];
-        let load = loads[k % 3].max(0.0);
-        let (target, gamma, limit) = match k {
-            0..3 => (rim_speeds[k], drive_gamma(k), floor.mu * load * dt),
-            3..6 => (0.0, axle_gamma(k), floor.mu * load * dt),
-            // Dry rolling resistance: holds the axle still up to `c_rr N`.
-            _ => (0.0, 0.0, floor.rolling_resistance * load * dt),
+
+    /// Step length the rows were built for (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Solves one step for `body` (its inverse mass and inertia are those of
+    /// [`TractionRows::new`]) at rim speeds (m/s), warm-started from `warm`, which receives
+    /// this step's impulses.
+    pub fn solve(&self, body: &BodyMotion, rim_speeds: [f64; 3], warm: &mut [f64; ROWS]) -> [WheelTraction; 3] {
+        let rows = &self.rows;
+        let sc = body.psi.sin_cos();
+        let contact_speed = |v: [f64; 2], wz: f64, k: usize| {
+            let Row { dir, arm, .. } = rows[k];
+            dot(dir, [v[0] - wz * arm[1], v[1] + wz * arm[0]])
         };
-        let dv = [dir[0] * body.inv_mass, dir[1] * body.inv_mass];
-        (
-            target,
-            gamma,
-            1.0 / (inv_m + gamma),
-            limit,
-            dv,
-            cross(r, dir) * body.inv_inertia,
-        )
-    });
-    let mut lambda = [0.0f64; ROWS];
-    for k in 0..ROWS {
-        let (_, _, _, limit, dv, dw) = consts[k];
-        lambda[k] = warm[k].clamp(-limit, limit);
-        v = [v[0] + dv[0] * lambda[k], v[1] + dv[1] * lambda[k]];
-        wz += dw * lambda[k];
-    }
-    for _ in 0..ITERATIONS {
-        let mut largest = 0.0f64;
+        // The chassis velocity in its own frame.
+        let (s, c) = sc;
+        let [vx, vy] = body.velocity;
+        let mut v = [c * vx + s * vy, c * vy - s * vx];
+        let mut wz = body.yaw_rate;
+        let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
+        let mut lambda = [0.0f64; ROWS];
         for k in 0..ROWS {
-            let (target, gamma, inv_den, limit, dv, dw) = consts[k];
-            let error = target - contact_speed(v, wz, k);
-            let new = (lambda[k] + (error - gamma * lambda[k]) * inv_den).clamp(-limit, limit);
-            let d = new - lambda[k];
-            lambda[k] = new;
-            v = [v[0] + dv[0] * d, v[1] + dv[1] * d];
-            wz += dw * d;
-            largest = largest.max(d.abs());
+            let Row { limit, dv, dw, .. } = rows[k];
+            lambda[k] = warm[k].clamp(-limit, limit);
+            v = [v[0] + dv[0] * lambda[k], v[1] + dv[1] * lambda[k]];
+            wz += dw * lambda[k];
         }
-        if largest < CONVERGED {
-            break;
+        for _ in 0..ITERATIONS {
+            let mut largest = 0.0f64;
+            for k in 0..ROWS {
+                let Row {
+                    gamma,
+                    inv_den,
+                    limit,
+                    dv,
+                    dw,
+                    ..
+                } = rows[k];
+                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
+                let error = target - contact_speed(v, wz, k);
+                let new = (lambda[k] + (error - gamma * lambda[k]) * inv_den).clamp(-limit, limit);
+                let d = new - lambda[k];
+                lambda[k] = new;
+                v = [v[0] + dv[0] * d, v[1] + dv[1] * d];
+                wz += dw * d;
+                largest = largest.max(d.abs());
+            }
+            if largest < CONVERGED {
+                break;
+            }
         }
+        *warm = lambda;
+        let dt = self.dt;
+        std::array::from_fn(|i| {
+            let (d, a) = (rows[i].dir, rows[i + 3].dir);
+            let (ld, la) = (lambda[i], lambda[i + 3] + lambda[i + 6]);
+            WheelTraction {
+                impulse: rot(sc, [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la]),
+                offset: rot(sc, rows[i].arm),
+                drive_force: ld / dt,
+                slip: slip0[i],
+                load_torque: ld / dt * self.radius,
+            }
+        })
     }
-    *warm = lambda;
-    std::array::from_fn(|i| {
-        let (d, r, _) = rows[i];
-        let (a, _, _) = rows[i + 3];
-        let (ld, la) = (lambda[i], lambda[i + 3] + lambda[i + 6]);
-        WheelTraction {
-            impulse: [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la],
-            offset: r,
-            drive_force: ld / dt,
-            slip: slip0[i],
-            load_torque: ld / dt * radius,
-        }
-    })
 }
 
 #[cfg(test)]

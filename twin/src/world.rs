@@ -7,7 +7,7 @@ use crate::planar_state::PlanarState;
 use crate::profile::{ActuatorParams, Floor, RobotProfile};
 use crate::servo_actuator::ServoActuator;
 use crate::servo_table::ServoTable;
-use crate::traction::{self, BodyMotion, WheelGeometry, WheelTraction};
+use crate::traction::{self, BodyMotion, TractionRows, WheelGeometry, WheelTraction};
 use rapier2d::prelude::*;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -79,6 +79,8 @@ struct RobotBody {
     warm: [f64; traction::ROWS],
     /// Taken off the floor: no traction, no collisions.
     lifted: bool,
+    /// The traction rows and the floor friction they were built for.
+    rows: Option<(f64, TractionRows)>,
 }
 
 impl RobotBody {
@@ -95,13 +97,23 @@ impl RobotBody {
             inv_mass: self.inv_mass,
             inv_inertia: self.inv_inertia,
         };
-        let set = traction::WheelSet {
-            wheels: &self.wheels,
-            loads: self.loads,
-            radius: self.wheel_radius,
-            floor: &self.floor,
-        };
-        self.traction = traction::solve(&motion, &set, rim, dt, &mut self.warm);
+        // The rows change only with the floor under the robot (a patch) or the step.
+        let stale = self
+            .rows
+            .as_ref()
+            .is_none_or(|(mu, rows)| *mu != self.floor.mu || rows.dt() != dt);
+        if stale {
+            let set = traction::WheelSet {
+                wheels: &self.wheels,
+                loads: self.loads,
+                radius: self.wheel_radius,
+                floor: &self.floor,
+            };
+            let rows = TractionRows::new(&set, self.inv_mass, self.inv_inertia, dt);
+            self.rows = Some((self.floor.mu, rows));
+        }
+        let (_, rows) = self.rows.as_ref().expect("built above");
+        self.traction = rows.solve(&motion, rim, &mut self.warm);
     }
 }
 
@@ -215,6 +227,7 @@ impl TwinWorld {
             traction: [WheelTraction::default(); 3],
             warm: [0.0; traction::ROWS],
             lifted: false,
+            rows: None,
         });
         index
     }

@@ -1,6 +1,6 @@
 //! The top-down view drawn with bevy's renderer: arena, obstacles with their `d_o` circles,
-//! the target, each robot as its triangle with its markers, trajectories, formation links,
-//! active avoidance tasks in red, and the mission state and time as text.
+//! the target, each robot as its triangle with its markers and pattern dots, trajectories,
+//! formation links, active avoidance tasks in red, and the mission state and time as text.
 
 use crate::runner::clock::SimClock;
 use crate::runner::robot::{Controller, RobotIndex, TrueState};
@@ -65,6 +65,8 @@ pub struct ViewTarget(pub Handle<Image>);
 pub struct ViewState {
     scene: Scene,
     trails: Vec<Vec<Vec2>>,
+    /// Each robot's pattern dots (body frame, m) in their colours; empty without patterns.
+    dots: Vec<Vec<([f64; 2], f64, Color)>>,
 }
 
 /// The mission line at the top of the view.
@@ -99,9 +101,27 @@ pub fn setup(commands: &mut Commands, target: Option<Handle<Image>>, _w: u32, h:
 impl ViewState {
     /// The view of `scene`.
     pub fn new(scene: &Scene) -> Self {
+        let patterned = scene.markers == crate::scene::MarkerLayout::Pattern;
+        let codes =
+            crate::scene::marker_layout::robot_codes(&scene.robots.iter().map(|r| r.colour).collect::<Vec<_>>());
+        let dots = codes
+            .iter()
+            .map(|&code| {
+                let dots = patterned.then(|| crate::scene::marker_layout::pattern_dots(code));
+                dots.into_iter()
+                    .flatten()
+                    .flatten()
+                    .map(|d| {
+                        let [r, g, b] = d.colour;
+                        (d.offset, d.diameter, Color::srgb_u8(r, g, b))
+                    })
+                    .collect()
+            })
+            .collect();
         Self {
             scene: scene.clone(),
             trails: vec![Vec::new(); scene.robots.len()],
+            dots,
         }
     }
 }
@@ -175,6 +195,10 @@ pub fn draw(
             map.len(scene.profile.physical.markers.heading_diameter / 2.0),
             colour(Colour::Yellow),
         );
+        // Marker patterns: the dots that number robots sharing a centre colour.
+        for &(offset, diameter, dot) in &view.dots[i.0] {
+            gizmos.circle_2d(body(&offset), map.len(diameter / 2.0), dot);
+        }
         if let Some(rec) = &c.last {
             if rec.obstacle_active.is_some() || rec.collision_with.is_some() || rec.group_obstacle_active {
                 gizmos.circle_2d(p, r + 6.0, Color::srgb_u8(220, 30, 30));

@@ -117,7 +117,10 @@ fn closest_pair(pts: &mut [Placed], t: f64, slot: &mut Option<Approach>) {
     // only moves forward as the robots are walked in order, so no search is needed.
     // The key is unique, so a stable sort gives the same order; it finds last step's
     // order (robots barely change cells) in long runs and merges them in about O(n).
-    pts.sort_by_key(|p| (p.0, p.1, p.2));
+    // Checking first skips the sort's copies in the many steps where no robot changed cells.
+    if !pts.is_sorted_by_key(|p| (p.0, p.1, p.2)) {
+        pts.sort_by_key(|p| (p.0, p.1, p.2));
+    }
     let pts = &*pts;
     let chunks = pts.len().div_ceil(SCAN_CHUNK);
     // Chunks of robots are scanned on rayon's threads; their closest pairs are then taken
@@ -142,17 +145,14 @@ const SCAN_CHUNK: usize = 8192;
 /// The closest pair met by the robots `range` of the cell-sorted `pts`, first in scan order.
 fn scan(pts: &[Placed], range: std::ops::Range<usize>, t: f64) -> Option<Approach> {
     let cell = |p: &Placed| (p.0, p.1);
-    let mut best = None;
+    // Squared distances, one square root at the end: most pairs are only compared.
+    let mut best: Option<(f64, usize, usize)> = None;
     let mut pair = |a: &Placed, b: &Placed| {
-        closer(
-            &mut best,
-            Approach {
-                distance: (a.3 - b.3).norm(),
-                time: t,
-                a: a.2.min(b.2),
-                b: a.2.max(b.2),
-            },
-        );
+        let d = a.3 - b.3;
+        let d2 = d.x * d.x + d.y * d.y;
+        if best.is_none_or(|(b2, _, _)| d2 < b2) {
+            best = Some((d2, a.2.min(b.2), a.2.max(b.2)));
+        }
     };
     let mut next_column = match range.clone().next() {
         Some(i) => {
@@ -179,7 +179,12 @@ fn scan(pts: &[Placed], range: std::ops::Range<usize>, t: f64) -> Option<Approac
             pair(&pts[i], &pts[j]);
         }
     }
-    best
+    best.map(|(d2, a, b)| Approach {
+        distance: d2.sqrt(),
+        time: t,
+        a,
+        b,
+    })
 }
 
 /// Tracks closest approaches.
