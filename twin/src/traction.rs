@@ -285,6 +285,42 @@ mod tests {
     }
 
     #[test]
+    fn turning_the_robot_turns_its_traction() {
+        // The rows live in the robot's frame: the same motion seen at another yaw gives
+        // the same wheel forces, and the impulses turned with it.
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let wheels = wheel_geometry(&p.wheels);
+        let set = WheelSet {
+            wheels: &wheels,
+            loads: [4.0, 5.0, 5.7],
+            radius: 0.0177,
+            floor: &p.floor,
+        };
+        let rows = TractionRows::new(&set, 1.0 / 1.5, 1.0 / 0.0113, 0.001);
+        let body = |psi: f64| {
+            let (s, c) = psi.sin_cos();
+            BodyMotion {
+                velocity: [c * 0.05 - s * 0.02, s * 0.05 + c * 0.02],
+                yaw_rate: 0.3,
+                psi,
+                inv_mass: 1.0 / 1.5,
+                inv_inertia: 1.0 / 0.0113,
+            }
+        };
+        let rim = [0.04, -0.07, 0.02];
+        let flat = rows.solve(&body(0.0), rim, &mut [0.0; ROWS]);
+        let psi = 2.1f64;
+        let turned = rows.solve(&body(psi), rim, &mut [0.0; ROWS]);
+        let (s, c) = psi.sin_cos();
+        for (a, b) in flat.iter().zip(&turned) {
+            assert!((a.drive_force - b.drive_force).abs() < 1e-9 && (a.slip - b.slip).abs() < 1e-12);
+            let i = [c * a.impulse[0] - s * a.impulse[1], s * a.impulse[0] + c * a.impulse[1]];
+            assert!((i[0] - b.impulse[0]).abs() < 1e-12 && (i[1] - b.impulse[1]).abs() < 1e-12);
+        }
+        assert!(flat.iter().any(|t| t.drive_force.abs() > 0.1), "{flat:?}");
+    }
+
+    #[test]
     fn traction_is_bounded_by_friction() {
         let p = RobotProfile::built_in("ntnu-omni").unwrap();
         let body = BodyMotion {
