@@ -45,8 +45,8 @@ fn two_threads_give_the_same_run_as_one() {
     use omni_twin::world::PARALLEL_ROBOTS;
     // Sizes above the thresholds for parallel controller ticks, plants and wheel steps.
     for (fidelity, n, seconds) in [
-        (Fidelity::Kinematic, PARALLEL_PLANTS + 100, 3.0),
-        (Fidelity::Dynamic, PARALLEL_ROBOTS + 100, 0.3),
+        (Fidelity::Kinematic, PARALLEL_PLANTS.max(PARALLEL_TICKS) + 100, 3.0),
+        (Fidelity::Dynamic, PARALLEL_ROBOTS.max(PARALLEL_TICKS) + 100, 0.3),
     ] {
         assert!(n > PARALLEL_TICKS);
         let one = final_states_on(1, n, seconds, fidelity);

@@ -10,6 +10,7 @@ pub mod degradation;
 pub mod degradation_preset;
 pub mod frame_degrader;
 pub mod frame_renderer;
+pub mod free_drive;
 pub mod kinematic_base;
 pub mod planar_state;
 pub mod profile;

@@ -1,8 +1,10 @@
 //! The `dynamic` world: one rapier rigid body per robot, static obstacles and walls, wheel
 //! actuators and traction applied at the contact points, contacts recorded as events.
+//! Robots clear of everything are stepped outside rapier's solver ([`free_drive`]).
 
 use crate::actuator::{ActuatorState, WheelActuator};
 use crate::dc_motor::DcMotorActuator;
+use crate::free_drive::{self, FreeMotion, StaticShape};
 use crate::planar_state::PlanarState;
 use crate::profile::{ActuatorParams, Floor, RobotProfile};
 use crate::servo_actuator::ServoActuator;
@@ -11,6 +13,10 @@ use crate::traction::{self, BodyMotion, TractionRows, WheelGeometry, WheelTracti
 use rapier2d::prelude::*;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
+
+/// Contact skin of a robot's collider (m): contacts act this far out, which keeps them
+/// from being lost between polygon edges; small against any distance a lab measures.
+const ROBOT_CONTACT_SKIN: Real = 0.001;
 
 /// Contact points closer than this (m) count as touching even before any force.
 const TOUCHING_GAP: Real = 5e-4;
@@ -81,19 +87,34 @@ struct RobotBody {
     lifted: bool,
     /// The traction rows and the floor friction they were built for.
     rows: Option<(f64, TractionRows)>,
+    /// Its chassis while it drives clear of everything (its rapier body is disabled then);
+    /// `None` while rapier steps it.
+    free: Option<FreeMotion>,
+    /// Bounding radius of its outline (m).
+    radius: f64,
 }
 
 impl RobotBody {
     /// Steps the actuators against last step's load and solves this step's traction on
     /// `rb` (the robot's body), leaving the wheel impulses in `self.traction`.
     fn drive(&mut self, rb: &RigidBody, dt: f64) {
-        let (v, wz, psi) = (rb.linvel(), rb.angvel(), rb.rotation().angle());
+        let (v, wz, psi) = match &self.free {
+            Some(f) => (f.velocity, f.yaw_rate, f.psi),
+            None => {
+                let v = rb.linvel();
+                (
+                    [v.x as f64, v.y as f64],
+                    rb.angvel() as f64,
+                    rb.rotation().angle() as f64,
+                )
+            }
+        };
         let rim: [f64; 3] =
             std::array::from_fn(|i| self.actuators[i].step(dt, self.traction[i].load_torque) * self.wheel_radius);
         let motion = BodyMotion {
-            velocity: [v.x as f64, v.y as f64],
-            yaw_rate: wz as f64,
-            psi: psi as f64,
+            velocity: v,
+            yaw_rate: wz,
+            psi,
             inv_mass: self.inv_mass,
             inv_inertia: self.inv_inertia,
         };
@@ -114,11 +135,18 @@ impl RobotBody {
         }
         let (_, rows) = self.rows.as_ref().expect("built above");
         self.traction = rows.solve(&motion, rim, &mut self.warm);
+        // Clear of everything, the chassis takes its step here, as rapier would take it.
+        if let Some(f) = self.free.as_mut() {
+            for t in &self.traction {
+                f.apply_impulse(t.impulse, t.offset, self.inv_mass, self.inv_inertia);
+            }
+            f.integrate(dt);
+        }
     }
 }
 
 /// Above this many robots the wheels are stepped on several threads.
-pub const PARALLEL_ROBOTS: usize = 4096;
+pub const PARALLEL_ROBOTS: usize = 1024;
 
 #[derive(Debug, Clone, Copy)]
 struct Touch {
@@ -154,6 +182,10 @@ pub struct TwinWorld {
     events: Vec<ContactEvent>,
     dt: f64,
     steps: u64,
+    /// Obstacles and walls, for the clearance check.
+    statics: Vec<StaticShape>,
+    /// The step of the next clearance check.
+    next_check: u64,
 }
 
 impl TwinWorld {
@@ -171,6 +203,8 @@ impl TwinWorld {
             events: Vec::new(),
             dt,
             steps: 0,
+            statics: Vec::new(),
+            next_check: 0,
         }
     }
 
@@ -192,6 +226,9 @@ impl TwinWorld {
             .collect();
         let collider = ColliderBuilder::convex_hull(&outline)
             .expect("validated convex outline")
+            // Without a skin, parry's polygon contact was lost when a turning chassis
+            // brought an edge parallel to a wall, and the robot drove into it (500 Hz).
+            .contact_skin(ROBOT_CONTACT_SKIN)
             .density(0.0)
             .restitution(profile.contact.restitution as Real)
             .friction(profile.contact.friction as Real)
@@ -228,6 +265,8 @@ impl TwinWorld {
             warm: [0.0; traction::ROWS],
             lifted: false,
             rows: None,
+            free: None,
+            radius: c.outline.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
         });
         index
     }
@@ -243,6 +282,7 @@ impl TwinWorld {
             body,
             Party::Obstacle(self.obstacles),
         );
+        self.statics.push(StaticShape::Disc([x, y], radius));
         self.obstacles += 1;
         self.obstacles - 1
     }
@@ -261,6 +301,7 @@ impl TwinWorld {
         ] {
             let col = ColliderBuilder::cuboid(w as Real, h as Real).translation(Vector::new(x as Real, y as Real));
             self.add_static(col, body, Party::Wall);
+            self.statics.push(StaticShape::Box([x, y], [w, h]));
         }
     }
 
@@ -287,6 +328,10 @@ impl TwinWorld {
         let r = &mut self.robots[robot];
         if !r.lifted {
             r.lifted = true;
+            if let Some(f) = r.free.as_mut() {
+                f.velocity = [0.0; 2];
+                f.yaw_rate = 0.0;
+            }
             let rb = &mut self.physics.bodies[r.body];
             rb.set_linvel(Vector::ZERO, false);
             rb.set_angvel(0.0, false);
@@ -310,12 +355,16 @@ impl TwinWorld {
         self.steps as f64 * self.dt
     }
 
-    /// One physics step: actuators, traction, rapier, contact bookkeeping.
+    /// One physics step: clearance check (when due), actuators, traction, the chassis of
+    /// robots driving clear, rapier for the others, contact bookkeeping.
     ///
     /// Each robot's actuators and traction depend only on its own body, so above
     /// [`PARALLEL_ROBOTS`] robots they run on rayon's threads; the impulses are applied in
     /// robot order afterwards, so the result does not depend on the thread count.
     pub fn step(&mut self) {
+        if self.steps >= self.next_check {
+            self.check_clearances();
+        }
         let dt = self.dt;
         let bodies = &self.physics.bodies;
         let drive = |r: &mut RobotBody| {
@@ -328,7 +377,7 @@ impl TwinWorld {
         } else {
             self.robots.iter_mut().for_each(drive);
         }
-        for r in self.robots.iter().filter(|r| !r.lifted) {
+        for r in self.robots.iter().filter(|r| !r.lifted && r.free.is_none()) {
             let rb = &mut self.physics.bodies[r.body];
             let centre = rb.translation();
             for t in &r.traction {
@@ -339,6 +388,56 @@ impl TwinWorld {
         self.physics.step();
         self.steps += 1;
         self.record_contacts();
+    }
+
+    /// Hands robots that came near something to rapier and takes those clear of
+    /// everything out of it ([`free_drive`]), and sets the next check.
+    fn check_clearances(&mut self) {
+        let centres: Vec<Option<[f64; 2]>> = (0..self.robots.len())
+            .map(|i| {
+                let s = self.state(i);
+                (!self.robots[i].lifted).then_some([s.x, s.y])
+            })
+            .collect();
+        let radii: Vec<f64> = self.robots.iter().map(|r| r.radius).collect();
+        let gaps = free_drive::clearances(&centres, &radii, &self.statics);
+        let mut fastest = 0.0f64;
+        for (r, gap) in self.robots.iter_mut().zip(gaps) {
+            if r.lifted {
+                continue;
+            }
+            let rb = &mut self.physics.bodies[r.body];
+            match r.free {
+                Some(f) if gap < free_drive::ENGAGE_MARGIN => {
+                    rb.set_translation(Vector::new(f.position[0] as Real, f.position[1] as Real), false);
+                    rb.set_rotation(Rotation::new(f.psi as Real), false);
+                    rb.set_linvel(Vector::new(f.velocity[0] as Real, f.velocity[1] as Real), false);
+                    rb.set_angvel(f.yaw_rate as Real, false);
+                    rb.set_enabled(true);
+                    r.free = None;
+                }
+                None if gap > free_drive::RELEASE_MARGIN => {
+                    let (p, v) = (rb.translation(), rb.linvel());
+                    r.free = Some(FreeMotion {
+                        position: [p.x as f64, p.y as f64],
+                        psi: rb.rotation().angle() as f64,
+                        velocity: [v.x as f64, v.y as f64],
+                        yaw_rate: rb.angvel() as f64,
+                    });
+                    rb.set_enabled(false);
+                }
+                _ => {}
+            }
+            let s = match &r.free {
+                Some(f) => (f.velocity[0].hypot(f.velocity[1]), f.yaw_rate),
+                None => {
+                    let v = rb.linvel();
+                    ((v.x as f64).hypot(v.y as f64), rb.angvel() as f64)
+                }
+            };
+            fastest = fastest.max(s.0 + s.1.abs() * r.radius);
+        }
+        self.next_check = self.steps + free_drive::check_interval(fastest, self.dt);
     }
 
     fn record_contacts(&mut self) {
@@ -409,6 +508,11 @@ impl TwinWorld {
         std::mem::take(&mut self.events)
     }
 
+    /// Whether `robot` drives clear of everything, stepped outside rapier ([`free_drive`]).
+    pub fn is_free(&self, robot: usize) -> bool {
+        self.robots[robot].free.is_some()
+    }
+
     /// Number of robots.
     pub fn robots(&self) -> usize {
         self.robots.len()
@@ -416,6 +520,16 @@ impl TwinWorld {
 
     /// True state of `robot`.
     pub fn state(&self, robot: usize) -> PlanarState {
+        if let Some(f) = &self.robots[robot].free {
+            return PlanarState {
+                x: f.position[0],
+                y: f.position[1],
+                psi: f.psi,
+                vx: f.velocity[0],
+                vy: f.velocity[1],
+                r: f.yaw_rate,
+            };
+        }
         let rb = &self.physics.bodies[self.robots[robot].body];
         let (p, v) = (rb.translation(), rb.linvel());
         PlanarState {

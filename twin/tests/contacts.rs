@@ -33,13 +33,19 @@ fn inradius(p: &RobotProfile) -> f64 {
         .fold(f64::MAX, f64::min)
 }
 
+/// Regression: at 500 Hz a robot that turned while sliding along the wall lost its contact
+/// when an edge came parallel to the wall, and drove 13 mm into it, for some start points
+/// a micrometre apart (before the robots' 1 mm contact skin). Several starts are tried.
 #[test]
 fn robot_stops_against_a_wall_without_tunnelling() {
-    for dt in [0.001, 0.002] {
+    for (dt, x0) in [0.001, 0.002]
+        .into_iter()
+        .flat_map(|dt| [0.0, 2e-6, 1e-4, 1e-3].map(|x| (dt, x)))
+    {
         let p = ntnu();
         let mut w = TwinWorld::new(dt);
         w.add_walls([-1.0, -1.0], [1.0, 0.5]);
-        w.add_robot(&p, 0.0, 0.0, 0.0, [1.0; 3]);
+        w.add_robot(&p, x0, 0.0, 0.0, [1.0; 3]);
         w.set_commands(0, FORWARD);
         let mut highest = f64::MIN;
         for _ in 0..(12.0 / dt) as usize {
@@ -50,7 +56,7 @@ fn robot_stops_against_a_wall_without_tunnelling() {
         // The chassis may turn against the wall; its outline never crosses it.
         assert!(
             highest < 0.5 + 0.003,
-            "dt {dt}: the chassis reached y = {highest}, the wall is at 0.5"
+            "dt {dt}, x0 {x0}: the chassis reached y = {highest}, the wall is at 0.5"
         );
         assert!(highest > 0.5 - 0.01, "dt {dt}: it got there: {highest}");
         let events = w.take_events();
@@ -126,4 +132,37 @@ fn two_robots_pushed_head_on_do_not_pass_through_each_other() {
             .fold(0.0, f64::max);
         assert!(peak > 1.0, "dt {dt}: the robots pushed each other: peak {peak} N");
     }
+}
+
+/// A robot clear of everything is stepped outside rapier's solver; it is handed to rapier
+/// before it reaches the wall and taken out again once it has backed away.
+#[test]
+fn robots_near_something_are_stepped_by_rapier_and_the_others_outside_it() {
+    let p = ntnu();
+    let mut w = TwinWorld::new(0.001);
+    w.add_walls([-1.0, -1.0], [1.0, 0.5]);
+    w.add_robot(&p, 0.0, 0.0, 0.0, [1.0; 3]);
+    w.step();
+    assert!(w.is_free(0), "1 m from every wall");
+    w.set_commands(0, FORWARD);
+    let mut engaged_at = None;
+    for _ in 0..8000 {
+        w.step();
+        let s = w.state(0);
+        if !w.is_free(0) && engaged_at.is_none() {
+            engaged_at = Some(top(&p, s.y, s.psi));
+        }
+    }
+    let gap = 0.5 - engaged_at.expect("handed to rapier before the wall");
+    assert!(gap > 0.0 && gap < 0.06, "handed over {gap} m from the wall");
+    let events = w.take_events();
+    assert!(
+        events.iter().any(|e| e.b == Party::Wall),
+        "rapier stopped it at the wall"
+    );
+    w.set_commands(0, [-20.0, 8.0, 8.0]);
+    for _ in 0..5000 {
+        w.step();
+    }
+    assert!(w.state(0).y < 0.0 && w.is_free(0), "{:?}", w.state(0));
 }
