@@ -1,8 +1,9 @@
 //! Wheel-floor traction: drive force from slip, bounded by friction; free rolling across.
 //!
 //! Rapier has no anisotropic friction, so each omniwheel contact is a soft velocity
-//! constraint solved here, before rapier's step, by projected Gauss-Seidel over the three
-//! wheels (they are coupled through the chassis):
+//! constraint solved here, before rapier's step, over the three wheels (they are coupled
+//! through the chassis): in one 3 x 3 product while last step's rows at their limits stay
+//! there (steady driving), else by projected Gauss-Seidel:
 //! - along the drive direction `d_i` the floor pushes with `F = C s` (slip stiffness `C`,
 //!   slip `s = w_i r - d_i . v_contact`), at most `mu N_i`;
 //! - across it (along the axle) the rollers resist with `F = -c (a_i . v_contact)`.
@@ -153,6 +154,13 @@ pub struct TractionRows {
     rows: [Row; ROWS],
     radius: f64,
     dt: f64,
+    /// Chassis mass and yaw inertia (kg, kg m^2).
+    inertia: [f64; 3],
+    /// Each row's Jacobian: its contact speed is `jacobian . (vx, vy, yaw rate)`, body frame.
+    jacobian: [[f64; 3]; ROWS],
+    /// `(M + sum of J^T J / gamma over the soft rows)^-1`: with no drive or roller row at
+    /// its limit and every dry row at its limit, the step's velocity in one product.
+    soft_inverse: [[f64; 3]; 3],
 }
 
 impl TractionRows {
@@ -197,7 +205,27 @@ impl TractionRows {
                 dw: turn * inv_inertia,
             }
         });
-        Self { rows, radius, dt }
+        let jacobian = rows.map(|r: Row| [r.dir[0], r.dir[1], cross(r.arm, r.dir)]);
+        let inertia = [1.0 / inv_mass, 1.0 / inv_mass, 1.0 / inv_inertia];
+        let mut a = [[0.0; 3]; 3];
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = inertia[i];
+        }
+        for (r, j) in rows.iter().zip(&jacobian).take(6) {
+            for (p, row) in a.iter_mut().enumerate() {
+                for (q, x) in row.iter_mut().enumerate() {
+                    *x += j[p] * j[q] / r.gamma;
+                }
+            }
+        }
+        Self {
+            rows,
+            radius,
+            dt,
+            inertia,
+            jacobian,
+            soft_inverse: inverse3(&a),
+        }
     }
 
     /// Step length the rows were built for (s).
@@ -218,9 +246,78 @@ impl TractionRows {
         // The chassis velocity in its own frame.
         let (s, c) = sc;
         let [vx, vy] = body.velocity;
-        let mut v = [c * vx + s * vy, c * vy - s * vx];
-        let mut wz = body.yaw_rate;
+        let v = [c * vx + s * vy, c * vy - s * vx];
+        let wz = body.yaw_rate;
         let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
+        let lambda = match self.direct([v[0], v[1], wz], rim_speeds, warm) {
+            Some(l) => l,
+            None => self.sweeps([v[0], v[1], wz], rim_speeds, warm),
+        };
+        *warm = lambda;
+        let dt = self.dt;
+        std::array::from_fn(|i| {
+            let (d, a) = (rows[i].dir, rows[i + 3].dir);
+            let (ld, la) = (lambda[i], lambda[i + 3] + lambda[i + 6]);
+            WheelTraction {
+                impulse: rot(sc, [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la]),
+                offset: rot(sc, rows[i].arm),
+                drive_force: ld / dt,
+                slip: slip0[i],
+                load_torque: ld / dt * self.radius,
+            }
+        })
+    }
+
+    /// The impulses in one solve, when last step's set of rows at their limits still
+    /// holds: every dry row at its limit (the rollers turning), no drive or roller row at
+    /// its limit. Then the soft rows are linear in the velocity, which comes out of one
+    /// 3 x 3 product; `None` when the result breaks the assumption (the sweeps decide).
+    fn direct(&self, u: [f64; 3], rim_speeds: [f64; 3], warm: &[f64; ROWS]) -> Option<[f64; ROWS]> {
+        let (rows, j) = (&self.rows, &self.jacobian);
+        let mut lambda = [0.0; ROWS];
+        let mut b: [f64; 3] = std::array::from_fn(|p| self.inertia[p] * u[p]);
+        for k in 0..ROWS {
+            let limit = rows[k].limit;
+            if k < 6 {
+                if warm[k].abs() >= limit {
+                    return None;
+                }
+                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
+                (0..3).for_each(|p| b[p] += j[k][p] * target / rows[k].gamma);
+            } else {
+                if warm[k].abs() != limit {
+                    return None;
+                }
+                lambda[k] = warm[k];
+                (0..3).for_each(|p| b[p] += j[k][p] * lambda[k]);
+            }
+        }
+        let m = &self.soft_inverse;
+        let next: [f64; 3] = std::array::from_fn(|p| m[p][0] * b[0] + m[p][1] * b[1] + m[p][2] * b[2]);
+        let speed = |k: usize| j[k][0] * next[0] + j[k][1] * next[1] + j[k][2] * next[2];
+        for k in 0..ROWS {
+            if k < 6 {
+                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
+                lambda[k] = (target - speed(k)) / rows[k].gamma;
+                if lambda[k].abs() > rows[k].limit {
+                    return None;
+                }
+            } else if lambda[k] * speed(k) > 0.0 {
+                // The dry resistance must oppose the axle's motion to stay at its limit.
+                return None;
+            }
+        }
+        Some(lambda)
+    }
+
+    /// Projected Gauss-Seidel over the nine rows from `warm`, for velocity `u`.
+    fn sweeps(&self, u: [f64; 3], rim_speeds: [f64; 3], warm: &[f64; ROWS]) -> [f64; ROWS] {
+        let rows = &self.rows;
+        let contact_speed = |v: [f64; 2], wz: f64, k: usize| {
+            let Row { dir, arm, .. } = rows[k];
+            dot(dir, [v[0] - wz * arm[1], v[1] + wz * arm[0]])
+        };
+        let (mut v, mut wz) = ([u[0], u[1]], u[2]);
         let mut lambda = [0.0f64; ROWS];
         for k in 0..ROWS {
             let Row { limit, dv, dw, .. } = rows[k];
@@ -252,20 +349,19 @@ impl TractionRows {
                 break;
             }
         }
-        *warm = lambda;
-        let dt = self.dt;
-        std::array::from_fn(|i| {
-            let (d, a) = (rows[i].dir, rows[i + 3].dir);
-            let (ld, la) = (lambda[i], lambda[i + 3] + lambda[i + 6]);
-            WheelTraction {
-                impulse: rot(sc, [d[0] * ld + a[0] * la, d[1] * ld + a[1] * la]),
-                offset: rot(sc, rows[i].arm),
-                drive_force: ld / dt,
-                slip: slip0[i],
-                load_torque: ld / dt * self.radius,
-            }
-        })
+        lambda
     }
+}
+
+/// The inverse of a symmetric positive definite 3 x 3 matrix (by cofactors).
+fn inverse3(a: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    };
+    let det = a[0][0] * c(0, 0) + a[0][1] * c(0, 1) + a[0][2] * c(0, 2);
+    std::array::from_fn(|i| std::array::from_fn(|j| c(j, i) / det))
 }
 
 #[cfg(test)]
@@ -284,10 +380,8 @@ mod tests {
         assert!(off[0] > off[1] && (off.iter().sum::<f64>() - 1.5 * 9.81).abs() < 1e-9);
     }
 
-    #[test]
-    fn turning_the_robot_turns_its_traction() {
-        // The rows live in the robot's frame: the same motion seen at another yaw gives
-        // the same wheel forces, and the impulses turned with it.
+    /// The lab robot's rows with an off-centre load, at 1 kHz.
+    fn lab_rows() -> TractionRows {
         let p = RobotProfile::built_in("ntnu-omni").unwrap();
         let wheels = wheel_geometry(&p.wheels);
         let set = WheelSet {
@@ -296,7 +390,14 @@ mod tests {
             radius: 0.0177,
             floor: &p.floor,
         };
-        let rows = TractionRows::new(&set, 1.0 / 1.5, 1.0 / 0.0113, 0.001);
+        TractionRows::new(&set, 1.0 / 1.5, 1.0 / 0.0113, 0.001)
+    }
+
+    #[test]
+    fn turning_the_robot_turns_its_traction() {
+        // The rows live in the robot's frame: the same motion seen at another yaw gives
+        // the same wheel forces, and the impulses turned with it.
+        let rows = lab_rows();
         let body = |psi: f64| {
             let (s, c) = psi.sin_cos();
             BodyMotion {
@@ -318,6 +419,34 @@ mod tests {
             assert!((i[0] - b.impulse[0]).abs() < 1e-12 && (i[1] - b.impulse[1]).abs() < 1e-12);
         }
         assert!(flat.iter().any(|t| t.drive_force.abs() > 0.1), "{flat:?}");
+    }
+
+    #[test]
+    fn one_product_gives_the_impulses_the_sweeps_converge_to() {
+        // Driving states of the lab robot, each after a step that put the rollers' dry
+        // resistance at its limit: the direct solve must agree with Gauss-Seidel.
+        let rows = lab_rows();
+        let mut direct = 0;
+        for k in 0..200 {
+            let a = k as f64 * 0.7;
+            let u = [0.08 * a.cos(), 0.08 * a.sin(), 0.2 * (1.3 * a).sin()];
+            // Rims turning at the ground speed give or take a few mm/s of slip.
+            let slip = [0.003 * (a + 1.0).sin(), 0.002 * (a + 2.0).cos(), -0.004 * a.sin()];
+            let rim: [f64; 3] = std::array::from_fn(|i| {
+                let j = rows.jacobian[i];
+                j[0] * u[0] + j[1] * u[1] + j[2] * u[2] + slip[i]
+            });
+            let warm = rows.sweeps(u, rim, &[0.0; ROWS]);
+            let Some(fast) = rows.direct(u, rim, &warm) else {
+                continue;
+            };
+            direct += 1;
+            let slow = rows.sweeps(u, rim, &warm);
+            for (f, s) in fast.iter().zip(&slow) {
+                assert!((f - s).abs() < 1e-9, "state {k}: {fast:?} against {slow:?}");
+            }
+        }
+        assert!(direct > 150, "the direct solve applied in {direct} of 200 states");
     }
 
     #[test]

@@ -13,6 +13,7 @@ use crate::traction::{self, BodyMotion, TractionRows, WheelGeometry, WheelTracti
 use rapier2d::prelude::*;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
 
 /// Contact skin of a robot's collider (m): contacts act this far out, which keeps them
 /// from being lost between polygon edges; small against any distance a lab measures.
@@ -71,11 +72,43 @@ pub struct WheelState {
     pub normal_load: f64,
 }
 
+/// One wheel's actuator, held in place rather than boxed: a robot's three sit with the rest
+/// of its state in memory, which thousands of robots stepped at 1 kHz notice.
+enum Actuator {
+    Servo(ServoActuator),
+    DcMotor(DcMotorActuator),
+}
+
+impl Actuator {
+    fn get(&self) -> &dyn WheelActuator {
+        match self {
+            Actuator::Servo(s) => s,
+            Actuator::DcMotor(d) => d,
+        }
+    }
+
+    fn get_mut(&mut self) -> &mut dyn WheelActuator {
+        match self {
+            Actuator::Servo(s) => s,
+            Actuator::DcMotor(d) => d,
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, dt: f64, load_torque: f64) -> f64 {
+        // Matched, not dispatched through the trait object, so the servo step inlines.
+        match self {
+            Actuator::Servo(s) => s.step(dt, load_torque),
+            Actuator::DcMotor(d) => d.step(dt, load_torque),
+        }
+    }
+}
+
 struct RobotBody {
     body: RigidBodyHandle,
     wheels: [WheelGeometry; 3],
     loads: [f64; 3],
-    actuators: Vec<Box<dyn WheelActuator>>,
+    actuators: [Actuator; 3],
     floor: Floor,
     wheel_radius: f64,
     inv_mass: f64,
@@ -85,8 +118,9 @@ struct RobotBody {
     warm: [f64; traction::ROWS],
     /// Taken off the floor: no traction, no collisions.
     lifted: bool,
-    /// The traction rows and the floor friction they were built for.
-    rows: Option<(f64, TractionRows)>,
+    /// Its traction rows, shared by every robot on the same floor with the same wheels
+    /// and loads: one copy stays in cache where thousands of robots drive.
+    rows: Arc<TractionRows>,
     /// Its chassis while it drives clear of everything (its rapier body is disabled then);
     /// `None` while rapier steps it.
     free: Option<FreeMotion>,
@@ -97,10 +131,11 @@ struct RobotBody {
 impl RobotBody {
     /// Steps the actuators against last step's load and solves this step's traction on
     /// `rb` (the robot's body), leaving the wheel impulses in `self.traction`.
-    fn drive(&mut self, rb: &RigidBody, dt: f64) {
+    fn drive(&mut self, bodies: &RigidBodySet, dt: f64) {
         let (v, wz, psi) = match &self.free {
             Some(f) => (f.velocity, f.yaw_rate, f.psi),
             None => {
+                let rb = &bodies[self.body];
                 let v = rb.linvel();
                 (
                     [v.x as f64, v.y as f64],
@@ -118,23 +153,7 @@ impl RobotBody {
             inv_mass: self.inv_mass,
             inv_inertia: self.inv_inertia,
         };
-        // The rows change only with the floor under the robot (a patch) or the step.
-        let stale = self
-            .rows
-            .as_ref()
-            .is_none_or(|(mu, rows)| *mu != self.floor.mu || rows.dt() != dt);
-        if stale {
-            let set = traction::WheelSet {
-                wheels: &self.wheels,
-                loads: self.loads,
-                radius: self.wheel_radius,
-                floor: &self.floor,
-            };
-            let rows = TractionRows::new(&set, self.inv_mass, self.inv_inertia, dt);
-            self.rows = Some((self.floor.mu, rows));
-        }
-        let (_, rows) = self.rows.as_ref().expect("built above");
-        self.traction = rows.solve(&motion, rim, &mut self.warm);
+        self.traction = self.rows.solve(&motion, rim, &mut self.warm);
         // Clear of everything, the chassis takes its step here, as rapier would take it.
         if let Some(f) = self.free.as_mut() {
             for t in &self.traction {
@@ -182,10 +201,14 @@ pub struct TwinWorld {
     events: Vec<ContactEvent>,
     dt: f64,
     steps: u64,
+    /// Traction rows by everything they are built from (as bits), shared between robots.
+    shared_rows: HashMap<Vec<u64>, Arc<TractionRows>>,
     /// Obstacles and walls, for the clearance check.
     statics: Vec<StaticShape>,
     /// The step of the next clearance check.
     next_check: u64,
+    /// The robots rapier steps (not driving free), in robot order.
+    engaged: Vec<usize>,
 }
 
 impl TwinWorld {
@@ -203,8 +226,10 @@ impl TwinWorld {
             events: Vec::new(),
             dt,
             steps: 0,
+            shared_rows: HashMap::new(),
             statics: Vec::new(),
             next_check: 0,
+            engaged: Vec::new(),
         }
     }
 
@@ -239,22 +264,29 @@ impl TwinWorld {
             .insert_with_parent(collider, body, &mut self.physics.bodies);
         let index = self.robots.len();
         self.parties.insert(handle, Party::Robot(index));
+        // Rapier steps it until the next check, which comes at once.
+        self.engaged.push(index);
+        self.next_check = self.steps;
         let wheels = traction::wheel_geometry(&profile.wheels);
-        let actuators: Vec<Box<dyn WheelActuator>> = match &profile.actuator {
-            ActuatorParams::Servo(s) => servo_gains
-                .iter()
-                .map(|&g| {
-                    let table = ServoTable::new(s.curve.clone()).expect("validated curve");
-                    Box::new(ServoActuator::new(table, s.time_constant, s.max_shaft_speed, g)) as Box<dyn WheelActuator>
-                })
-                .collect(),
-            ActuatorParams::DcMotor(d) => (0..3)
-                .map(|_| Box::new(DcMotorActuator::new(d.clone())) as Box<dyn WheelActuator>)
-                .collect(),
+        let actuators: [Actuator; 3] = match &profile.actuator {
+            ActuatorParams::Servo(s) => servo_gains.map(|g| {
+                let table = ServoTable::new(s.curve.clone()).expect("validated curve");
+                Actuator::Servo(ServoActuator::new(table, s.time_constant, s.max_shaft_speed, g))
+            }),
+            ActuatorParams::DcMotor(d) => std::array::from_fn(|_| Actuator::DcMotor(DcMotorActuator::new(d.clone()))),
         };
+        let loads = traction::static_normal_loads(&wheels, c.mass, c.centre_of_mass);
+        let rows = self.rows_for(
+            &wheels,
+            loads,
+            &profile.floor,
+            profile.wheels.radius,
+            1.0 / c.mass,
+            1.0 / c.inertia,
+        );
         self.robots.push(RobotBody {
             body,
-            loads: traction::static_normal_loads(&wheels, c.mass, c.centre_of_mass),
+            loads,
             wheels,
             actuators,
             floor: profile.floor.clone(),
@@ -264,7 +296,7 @@ impl TwinWorld {
             traction: [WheelTraction::default(); 3],
             warm: [0.0; traction::ROWS],
             lifted: false,
-            rows: None,
+            rows: Arc::clone(&rows),
             free: None,
             radius: c.outline.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
         });
@@ -318,7 +350,7 @@ impl TwinWorld {
     /// Sets the three wheel commands of `robot` (servo table units, or wheel rad/s).
     pub fn set_commands(&mut self, robot: usize, commands: [f64; 3]) {
         for (a, c) in self.robots[robot].actuators.iter_mut().zip(commands) {
-            a.set_command(c);
+            a.get_mut().set_command(c);
         }
     }
 
@@ -342,7 +374,54 @@ impl TwinWorld {
     /// Sets the wheel-floor friction coefficient under `robot` (a floor patch it drives
     /// onto); the profile's other floor parameters stay.
     pub fn set_floor_mu(&mut self, robot: usize, mu: f64) {
-        self.robots[robot].floor.mu = mu;
+        let r = &self.robots[robot];
+        if r.floor.mu != mu {
+            let floor = Floor { mu, ..r.floor.clone() };
+            let (wheels, loads, radius, inv_mass, inv_inertia) =
+                (r.wheels, r.loads, r.wheel_radius, r.inv_mass, r.inv_inertia);
+            let rows = self.rows_for(&wheels, loads, &floor, radius, inv_mass, inv_inertia);
+            let r = &mut self.robots[robot];
+            r.floor = floor;
+            r.rows = rows;
+        }
+    }
+
+    /// The traction rows of a robot with these wheels, loads (N), floor, wheel radius (m),
+    /// inverse mass and inertia, over this world's step: shared with any robot alike.
+    fn rows_for(
+        &mut self,
+        wheels: &[WheelGeometry; 3],
+        loads: [f64; 3],
+        floor: &Floor,
+        radius: f64,
+        inv_mass: f64,
+        inv_inertia: f64,
+    ) -> Arc<TractionRows> {
+        let mut key: Vec<f64> = wheels
+            .iter()
+            .flat_map(|w| [w.position, w.drive, w.axle])
+            .flatten()
+            .collect();
+        key.extend(loads);
+        key.extend([
+            floor.mu,
+            floor.slip_stiffness,
+            floor.roller_resistance,
+            floor.rolling_resistance,
+        ]);
+        key.extend([radius, inv_mass, inv_inertia, self.dt]);
+        let key: Vec<u64> = key.into_iter().map(f64::to_bits).collect();
+        let dt = self.dt;
+        let rows = self.shared_rows.entry(key).or_insert_with(|| {
+            let set = traction::WheelSet {
+                wheels,
+                loads,
+                radius,
+                floor,
+            };
+            Arc::new(TractionRows::new(&set, inv_mass, inv_inertia, dt))
+        });
+        Arc::clone(rows)
     }
 
     /// Physics step (s).
@@ -369,7 +448,7 @@ impl TwinWorld {
         let bodies = &self.physics.bodies;
         let drive = |r: &mut RobotBody| {
             if !r.lifted {
-                r.drive(&bodies[r.body], dt);
+                r.drive(bodies, dt);
             }
         };
         if self.robots.len() > PARALLEL_ROBOTS {
@@ -377,7 +456,7 @@ impl TwinWorld {
         } else {
             self.robots.iter_mut().for_each(drive);
         }
-        for r in self.robots.iter().filter(|r| !r.lifted && r.free.is_none()) {
+        for r in self.engaged.iter().map(|&i| &self.robots[i]).filter(|r| !r.lifted) {
             let rb = &mut self.physics.bodies[r.body];
             let centre = rb.translation();
             for t in &r.traction {
@@ -438,6 +517,9 @@ impl TwinWorld {
             fastest = fastest.max(s.0 + s.1.abs() * r.radius);
         }
         self.next_check = self.steps + free_drive::check_interval(fastest, self.dt);
+        self.engaged.clear();
+        self.engaged
+            .extend((0..self.robots.len()).filter(|&i| self.robots[i].free.is_none()));
     }
 
     fn record_contacts(&mut self) {
@@ -546,7 +628,7 @@ impl TwinWorld {
     pub fn wheels(&self, robot: usize) -> [WheelState; 3] {
         let r = &self.robots[robot];
         std::array::from_fn(|i| WheelState {
-            actuator: r.actuators[i].state(),
+            actuator: r.actuators[i].get().state(),
             slip: r.traction[i].slip,
             drive_force: r.traction[i].drive_force,
             normal_load: r.loads[i],
