@@ -76,21 +76,22 @@ pub struct WheelState {
 /// of its state in memory, which thousands of robots stepped at 1 kHz notice.
 enum Actuator {
     Servo(ServoActuator),
-    DcMotor(DcMotorActuator),
+    /// Boxed: its parameters would triple the size of every robot's wheels.
+    DcMotor(Box<DcMotorActuator>),
 }
 
 impl Actuator {
     fn get(&self) -> &dyn WheelActuator {
         match self {
             Actuator::Servo(s) => s,
-            Actuator::DcMotor(d) => d,
+            Actuator::DcMotor(d) => d.as_ref(),
         }
     }
 
     fn get_mut(&mut self) -> &mut dyn WheelActuator {
         match self {
             Actuator::Servo(s) => s,
-            Actuator::DcMotor(d) => d,
+            Actuator::DcMotor(d) => d.as_mut(),
         }
     }
 
@@ -104,12 +105,18 @@ impl Actuator {
     }
 }
 
+/// What a robot's traction rows are built from: read when the floor under it changes,
+/// kept apart from [`RobotBody`] so that the state stepped 1000 times a second packs tight.
+struct RobotSpec {
+    wheels: [WheelGeometry; 3],
+    /// Static normal loads (N).
+    loads: [f64; 3],
+    floor: Floor,
+}
+
 struct RobotBody {
     body: RigidBodyHandle,
-    wheels: [WheelGeometry; 3],
-    loads: [f64; 3],
     actuators: [Actuator; 3],
-    floor: Floor,
     wheel_radius: f64,
     inv_mass: f64,
     inv_inertia: f64,
@@ -195,6 +202,8 @@ const STATIC_FRICTION: Real = 0.5;
 pub struct TwinWorld {
     physics: PhysicsWorld,
     robots: Vec<RobotBody>,
+    /// What each robot's traction rows are built from, by robot.
+    specs: Vec<RobotSpec>,
     parties: HashMap<ColliderHandle, Party>,
     obstacles: usize,
     touching: BTreeMap<(Party, Party), Touch>,
@@ -220,6 +229,7 @@ impl TwinWorld {
         Self {
             physics,
             robots: Vec::new(),
+            specs: Vec::new(),
             parties: HashMap::new(),
             obstacles: 0,
             touching: BTreeMap::new(),
@@ -273,7 +283,9 @@ impl TwinWorld {
                 let table = ServoTable::new(s.curve.clone()).expect("validated curve");
                 Actuator::Servo(ServoActuator::new(table, s.time_constant, s.max_shaft_speed, g))
             }),
-            ActuatorParams::DcMotor(d) => std::array::from_fn(|_| Actuator::DcMotor(DcMotorActuator::new(d.clone()))),
+            ActuatorParams::DcMotor(d) => {
+                std::array::from_fn(|_| Actuator::DcMotor(Box::new(DcMotorActuator::new(d.clone()))))
+            }
         };
         let loads = traction::static_normal_loads(&wheels, c.mass, c.centre_of_mass);
         let rows = self.rows_for(
@@ -284,12 +296,14 @@ impl TwinWorld {
             1.0 / c.mass,
             1.0 / c.inertia,
         );
+        self.specs.push(RobotSpec {
+            wheels,
+            loads,
+            floor: profile.floor.clone(),
+        });
         self.robots.push(RobotBody {
             body,
-            loads,
-            wheels,
             actuators,
-            floor: profile.floor.clone(),
             wheel_radius: profile.wheels.radius,
             inv_mass: 1.0 / c.mass,
             inv_inertia: 1.0 / c.inertia,
@@ -374,15 +388,17 @@ impl TwinWorld {
     /// Sets the wheel-floor friction coefficient under `robot` (a floor patch it drives
     /// onto); the profile's other floor parameters stay.
     pub fn set_floor_mu(&mut self, robot: usize, mu: f64) {
-        let r = &self.robots[robot];
-        if r.floor.mu != mu {
-            let floor = Floor { mu, ..r.floor.clone() };
+        let (r, spec) = (&self.robots[robot], &self.specs[robot]);
+        if spec.floor.mu != mu {
+            let floor = Floor {
+                mu,
+                ..spec.floor.clone()
+            };
             let (wheels, loads, radius, inv_mass, inv_inertia) =
-                (r.wheels, r.loads, r.wheel_radius, r.inv_mass, r.inv_inertia);
+                (spec.wheels, spec.loads, r.wheel_radius, r.inv_mass, r.inv_inertia);
             let rows = self.rows_for(&wheels, loads, &floor, radius, inv_mass, inv_inertia);
-            let r = &mut self.robots[robot];
-            r.floor = floor;
-            r.rows = rows;
+            self.specs[robot].floor = floor;
+            self.robots[robot].rows = rows;
         }
     }
 
@@ -481,13 +497,16 @@ impl TwinWorld {
         let radii: Vec<f64> = self.robots.iter().map(|r| r.radius).collect();
         let gaps = free_drive::clearances(&centres, &radii, &self.statics);
         let mut fastest = 0.0f64;
+        let bodies = &mut self.physics.bodies;
         for (r, gap) in self.robots.iter_mut().zip(gaps) {
             if r.lifted {
                 continue;
             }
-            let rb = &mut self.physics.bodies[r.body];
+            // Only a hand-over touches the body mutably: rapier revisits every body
+            // borrowed so at its next step.
             match r.free {
                 Some(f) if gap < free_drive::ENGAGE_MARGIN => {
+                    let rb = &mut bodies[r.body];
                     rb.set_translation(Vector::new(f.position[0] as Real, f.position[1] as Real), false);
                     rb.set_rotation(Rotation::new(f.psi as Real), false);
                     rb.set_linvel(Vector::new(f.velocity[0] as Real, f.velocity[1] as Real), false);
@@ -496,6 +515,7 @@ impl TwinWorld {
                     r.free = None;
                 }
                 None if gap > free_drive::RELEASE_MARGIN => {
+                    let rb = &mut bodies[r.body];
                     let (p, v) = (rb.translation(), rb.linvel());
                     r.free = Some(FreeMotion {
                         position: [p.x as f64, p.y as f64],
@@ -510,6 +530,7 @@ impl TwinWorld {
             let s = match &r.free {
                 Some(f) => (f.velocity[0].hypot(f.velocity[1]), f.yaw_rate),
                 None => {
+                    let rb = &bodies[r.body];
                     let v = rb.linvel();
                     ((v.x as f64).hypot(v.y as f64), rb.angvel() as f64)
                 }
@@ -631,7 +652,7 @@ impl TwinWorld {
             actuator: r.actuators[i].get().state(),
             slip: r.traction[i].slip,
             drive_force: r.traction[i].drive_force,
-            normal_load: r.loads[i],
+            normal_load: self.specs[robot].loads[i],
         })
     }
 }
