@@ -8,8 +8,6 @@
 //! it is handed back to rapier, which then handles the contact; it is taken out again once
 //! it is [`RELEASE_MARGIN`] clear.
 
-use std::f64::consts::{PI, TAU};
-
 /// Clearance (m) between bounding circles, or to an obstacle or wall, under which a robot
 /// is stepped by rapier.
 pub const ENGAGE_MARGIN: f64 = 0.05;
@@ -51,14 +49,7 @@ impl FreeMotion {
     pub fn integrate(&mut self, dt: f64) {
         self.position[0] += self.velocity[0] * dt;
         self.position[1] += self.velocity[1] * dt;
-        let psi = self.psi + self.yaw_rate * dt;
-        self.psi = if psi > PI {
-            psi - TAU
-        } else if psi <= -PI {
-            psi + TAU
-        } else {
-            psi
-        };
+        self.psi = crate::kinematic_base::wrap(self.psi + self.yaw_rate * dt);
     }
 }
 

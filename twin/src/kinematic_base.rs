@@ -55,7 +55,8 @@ impl KinematicBase {
     }
 }
 
-fn wrap(a: f64) -> f64 {
+/// Wraps a yaw (rad) to (-pi, pi].
+pub(crate) fn wrap(a: f64) -> f64 {
     // A step turns by far less than a turn: the remainder (slow) is rarely needed.
     if a > -PI && a <= PI {
         return a;

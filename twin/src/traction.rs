@@ -228,11 +228,6 @@ impl TractionRows {
         }
     }
 
-    /// Step length the rows were built for (s).
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
-
     /// Solves one step for `body` (its inverse mass and inertia are those of
     /// [`TractionRows::new`]) at rim speeds (m/s), warm-started from `warm`, which receives
     /// this step's impulses.
