@@ -6,11 +6,13 @@
 //! positive ones.
 
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A measured servo curve: `(command, shaft speed rad/s)` points for non-negative commands.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ServoCurve {
-    points: Vec<[f64; 2]>,
+    /// Shared by the clones: a group of robots reads one table, which stays in cache.
+    points: Arc<[[f64; 2]]>,
     dead_band: f64,
 }
 
@@ -73,7 +75,10 @@ impl ServoCurve {
         if points.last().is_some_and(|p| p[1] == 0.0) {
             return Err(ServoCurveError::NotMonotonic(points.len() - 1));
         }
-        Ok(Self { points, dead_band })
+        Ok(Self {
+            points: points.into(),
+            dead_band,
+        })
     }
 
     /// Commands with magnitude below this give no motion.

@@ -17,6 +17,8 @@ pub struct Network {
     /// Above this many robots each is handed only the broadcasts of its neighbourhood and
     /// of those it listens to ([`SPARSE_ABOVE`]; `usize::MAX` hands everyone everything).
     pub sparse_above: usize,
+    /// The largest sensing range of the group (m), which sizes the neighbourhoods.
+    pub reach: f64,
 }
 
 impl Default for Network {
@@ -24,6 +26,7 @@ impl Default for Network {
         Self {
             latest: Vec::new(),
             sparse_above: SPARSE_ABOVE,
+            reach: 0.0,
         }
     }
 }
@@ -54,9 +57,9 @@ type DueRobot<'w> = (
     Option<&'w NeighbourInbox>,
 );
 
-/// What one tick hands back to be gathered in order.
+/// What one tick hands back to be gathered in order (its record stays in the
+/// controller's `last`).
 struct TickResult {
-    record: AgentRecord,
     exposed_at: Option<f64>,
     message: AgentMessage,
     /// Wall time of `Agent::tick` (ns), when a probe is listening.
@@ -91,13 +94,17 @@ fn tick_agents(
     records.0.clear();
     let keep_records = recorder.is_some();
     let timed = probe.is_some();
-    if schedule.is_some_and(|s| !s.any_due(clock.tick)) {
+    if schedule.as_ref().is_some_and(|s| !s.any_due(clock.tick)) {
         return;
     }
-    let mut due: Vec<DueRobot> = robots.iter_mut().filter(|r| r.0.due(clock.tick)).collect();
+    // One period and phase for all (kinematic and dynamic scenes): no controller is asked.
+    let all = schedule.as_ref().is_some_and(|s| s.all_due(clock.tick));
+    let mut due: Vec<DueRobot> = robots.iter_mut().filter(|r| all || r.0.due(clock.tick)).collect();
     let sparse = network.latest.len() > network.sparse_above;
-    if sparse {
-        handout.prepare(due.iter().map(|r| &r.0.agent), &network.latest, t);
+    if sparse && !due.is_empty() {
+        // Cells of the sensing range plus a tick's travel, so the 3x3 block around a
+        // robot holds everyone it can sense.
+        handout.grid.rebuild(&network.latest, t, network.reach + 0.25);
     }
     let (latest, handout) = (&network.latest, &*handout);
     // Everyone ticking now hears the same messages; this step's broadcasts go out after
@@ -129,7 +136,6 @@ fn tick_agents(
         };
         controller.last = Some(out.record);
         TickResult {
-            record: out.record,
             exposed_at: received.map(|r| r.exposed_at),
             message: out.message,
             nanos,
@@ -148,9 +154,9 @@ fn tick_agents(
     }
     let mut probe = probe;
     sent.clear();
-    for r in results.drain(..) {
-        if keep_records {
-            records.0.push((r.record, r.exposed_at));
+    for (r, robot) in results.drain(..).zip(&due) {
+        if keep_records && let Some(record) = robot.0.last {
+            records.0.push((record, r.exposed_at));
         }
         sent.push(r.message);
         if let (Some(p), Some(n)) = (probe.as_mut(), r.nanos) {
@@ -172,28 +178,9 @@ fn tick_agents(
 #[derive(Default)]
 struct NeighbourHandout {
     grid: NeighbourGrid,
-    /// Grid cell (m): the largest sensing range met so far, plus a tick's travel.
-    cell: f64,
 }
 
 impl NeighbourHandout {
-    /// Rebuilds the grid over `latest` at time `t` (s) for the robots `ticking` now.
-    fn prepare<'a>(
-        &mut self,
-        ticking: impl Iterator<Item = &'a omni_controllers::Agent>,
-        latest: &[AgentMessage],
-        t: f64,
-    ) {
-        let mut any = false;
-        for agent in ticking {
-            any = true;
-            self.cell = self.cell.max(agent.sensing_range() + 0.25);
-        }
-        if any {
-            self.grid.rebuild(latest, t, self.cell);
-        }
-    }
-
     /// The broadcasts `agent` needs out of `latest` (one per robot, in robot order), built
     /// in `buffers` (indices, messages).
     fn pick<'a>(

@@ -10,11 +10,13 @@ fn sense(
     schedule: Option<Res<ControlSchedule>>,
     mut robots: Query<(&TrueState, &Controller, &mut CameraInbox)>,
 ) {
-    if schedule.is_some_and(|s| !s.any_due(clock.tick)) {
+    if schedule.as_ref().is_some_and(|s| !s.any_due(clock.tick)) {
         return;
     }
+    // One period and phase for all (kinematic and dynamic scenes): no controller is asked.
+    let all = schedule.as_ref().is_some_and(|s| s.all_due(clock.tick));
     for (truth, controller, mut inbox) in &mut robots {
-        if controller.due(clock.tick) {
+        if all || controller.due(clock.tick) {
             inbox.0 = Some(ReceivedPose {
                 pose: Pose2::new(truth.0.x, truth.0.y, truth.0.psi),
                 exposed_at: clock.time(),

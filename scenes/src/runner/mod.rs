@@ -2,6 +2,7 @@
 
 pub mod agents;
 pub mod clock;
+pub mod close_pairs;
 pub mod csv_writer;
 pub mod dynamic_plant;
 pub mod fault_injector;
@@ -327,8 +328,10 @@ pub(crate) fn populate(
     }
     app.insert_resource(schedule);
     // Robots announce themselves before the first tick.
+    let reach = q.iter(app.world()).map(|c| c.agent.sensing_range()).fold(0.0, f64::max);
     app.insert_resource(Network {
         latest: messages,
+        reach,
         ..Default::default()
     });
     app.finish();

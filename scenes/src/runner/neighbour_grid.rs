@@ -6,6 +6,7 @@
 //! so the commands are the same (tested), only the `neighbours` heard count in
 //! `agents.csv` differs.
 
+use super::close_pairs::floor_i64;
 use omni_controllers::{AgentMessage, Vec2};
 
 /// Above this many robots each robot is handed only its neighbourhood.
@@ -92,7 +93,7 @@ impl NeighbourGrid {
     }
 
     fn key(&self, p: Vec2) -> (i64, i64) {
-        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+        (floor_i64(p.x / self.cell), floor_i64(p.y / self.cell))
     }
 
     /// Appends the indices of the messages in the 3x3 cells around `p` (in no set order).

@@ -85,4 +85,10 @@ impl ControlSchedule {
     pub fn any_due(&self, tick: u64) -> bool {
         self.0.is_empty() || self.0.iter().any(|&(every, phase)| ticks_at(every, phase, tick))
     }
+
+    /// Whether every controller ticks at `tick`, so that none needs asking (never, when
+    /// none was noted).
+    pub fn all_due(&self, tick: u64) -> bool {
+        !self.0.is_empty() && self.0.iter().all(|&(every, phase)| ticks_at(every, phase, tick))
+    }
 }
