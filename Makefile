@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint fuzz soak stress ci bench
+.PHONY: setup demo test lint fuzz soak stress ci bench calibration-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -67,3 +67,19 @@ bench: setup
 	cargo bench --bench vision_pipeline
 	cargo bench --bench full_loop
 	cargo bench --workspace $(FEATURES) --bench offscreen_render
+
+# Refits the shipped parameter file from the Robotino logs in ../shared (issue 6's split:
+# the gray runs whose direction is a multiple of 30 degrees, and the identification log)
+# and checks that docs/calibration/robotino-gray-surface.json is what the code gives
+# today. About 40 s after the release build.
+ROBOTINO ?= ../shared/data/robotino
+calibration-check: setup
+	cargo build --release -p omni-scenes
+	@mkdir -p runs
+	train=$$(for f in $(ROBOTINO)/gray_surface/*.csv; do \
+	  awk -F';' -v f="$$f" 'NR==4 { d = atan2($$3, $$2) * 57.29577951308232; if (d < 0) d += 360; \
+	    if (int(d + 0.5) % 30 == 0) print f; exit }' "$$f"; done); \
+	$(CARGO_TARGET_DIR)/release/omnitwin calibrate --profile robotino --out runs/calibration.json \
+	  $(ROBOTINO)/dc_motor_identification/data_for_identification_with_integral.csv $$train
+	cmp runs/calibration.json docs/calibration/robotino-gray-surface.json
+	@echo "docs/calibration/robotino-gray-surface.json is what calibrate gives today"
