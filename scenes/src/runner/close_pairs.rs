@@ -7,7 +7,7 @@
 //! `skin / 2` from where it was, it is still more than `best` apart and cannot be a new
 //! closest approach: each step compares only the listed pairs, exactly.
 
-use super::metrics::Approach;
+use super::metrics::{Approach, closer};
 use omni_controllers::Vec2;
 
 /// A robot's grid cell, index and position.
@@ -158,13 +158,6 @@ impl ClosePairs {
         );
         // The key is unique, so an unstable sort gives one order.
         self.pts.sort_unstable_by_key(|p| (p.0, p.1, p.2));
-    }
-}
-
-/// Keeps the closer of `slot` and `candidate` (the earlier one on a tie).
-pub fn closer(slot: &mut Option<Approach>, candidate: Approach) {
-    if slot.is_none_or(|s| candidate.distance < s.distance) {
-        *slot = Some(candidate);
     }
 }
 

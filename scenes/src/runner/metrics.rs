@@ -1,7 +1,7 @@
 //! Safety metrics over the whole run: closest robot pair and closest robot-obstacle approach.
 
 use super::clock::{SimClock, SimSet};
-use super::close_pairs::{ClosePairs, closer};
+use super::close_pairs::ClosePairs;
 use super::robot::{RobotIndex, TrueState};
 use bevy::prelude::*;
 use omni_controllers::Vec2;
@@ -28,6 +28,13 @@ pub struct SafetyMetrics {
     pub robots: Option<Approach>,
     /// Closest robot to an obstacle centre.
     pub obstacle: Option<Approach>,
+}
+
+/// Keeps the closer of `slot` and `candidate` (the earlier one on a tie).
+pub fn closer(slot: &mut Option<Approach>, candidate: Approach) {
+    if slot.is_none_or(|s| candidate.distance < s.distance) {
+        *slot = Some(candidate);
+    }
 }
 
 /// Above this many robots the closest pair is found from a list of close pairs
