@@ -208,6 +208,9 @@ pub struct RunArgs {
     pub frame_ms: u64,
 }
 
+/// Logs larger than this (bytes) are announced before a run starts.
+pub const LARGE_LOGS_BYTES: f64 = 1e9;
+
 /// How a run is drawn besides its plot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum RenderMode {
@@ -221,7 +224,9 @@ pub enum RenderMode {
 
 /// Parses the command line and runs it.
 pub fn main() -> ExitCode {
+    quiet_runtime_dir();
     let cli = Cli::parse();
+    crate::files::clean_up_on_signals();
     match cli.command {
         Command::Run(args) => run(args),
         Command::Check { scenes } => {
@@ -294,6 +299,27 @@ pub fn main() -> ExitCode {
             camera_params,
             logs,
         } => crate::lab_log::compare_command::calibrate_main(&profile, camera_params.as_deref(), &out, &logs),
+    }
+}
+
+/// Mesa's Vulkan loader prints `error: XDG_RUNTIME_DIR is invalid or not set` twice when
+/// the variable is missing (a CI job, a container, `sudo`), which reads as a failure but is
+/// not one: the renderer needs no runtime folder off-screen. Give it a private one.
+fn quiet_runtime_dir() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+        return;
+    }
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("omnitwin-runtime-{uid}"));
+    // Created here or earlier; used only while it is a private folder of this user.
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    let private = std::fs::symlink_metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0);
+    if private {
+        // SAFETY: called first thing in `main`, before any thread exists.
+        unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     }
 }
 
@@ -428,12 +454,11 @@ fn run(args: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            eprintln!("error: --duration must be a positive number of seconds, got {d}");
-            return ExitCode::from(2);
-        }
-        scene.duration = d;
+    if let Some(d) = args.duration
+        && let Err(why) = scene.set_duration(d)
+    {
+        eprintln!("error: --duration: {why}");
+        return ExitCode::from(2);
     }
     if let Some(s) = args.seed {
         scene.seed = s;
@@ -474,12 +499,42 @@ fn run(args: RunArgs) -> ExitCode {
     };
     let window = args.render == RenderMode::Window;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
-    let mut fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
-    if fidelity == crate::runner::Fidelity::Full
-        && let Some(why) = crate::camera::view::out_of_view(&scene)
-    {
-        eprintln!("note: {why}; running at dynamic fidelity instead");
-        fidelity = crate::runner::Fidelity::Dynamic;
+    let fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
+    if fidelity == crate::runner::Fidelity::Full {
+        let asked = if args.fidelity.is_some() {
+            "--fidelity full".to_string()
+        } else {
+            format!("{}: fidelity = \"full\"", args.scene.display())
+        };
+        // Full fidelity is a promise that the robots see only through the camera: a scene
+        // the camera cannot serve is refused, not run quietly with ideal sensing.
+        if let Some(why) = crate::camera::view::out_of_view(&scene) {
+            eprintln!("error: {asked}: {why}; move it into view, or run it at --fidelity dynamic");
+            return ExitCode::from(2);
+        }
+        let colours: Vec<crate::scene::Colour> = scene.robots.iter().map(|r| r.colour).collect();
+        if let Err((i, why)) = crate::scene::marker_layout::robots_told_apart(&colours, scene.markers) {
+            eprintln!(
+                "error: {asked}: {}: field `robots[{}].colour`: {why}",
+                args.scene.display(),
+                i + 1
+            );
+            return ExitCode::from(2);
+        }
+    }
+    if let Some(why) = scene.inert_fault(fidelity) {
+        eprintln!("error: {why}");
+        return ExitCode::from(2);
+    }
+    let bytes = scene.log_bytes();
+    if bytes > LARGE_LOGS_BYTES {
+        eprintln!(
+            "warning: {} s of {} robots will write about {:.1} GB of logs into {} (a longer world.log_period or a shorter --duration writes less)",
+            scene.duration,
+            scene.robots.len(),
+            bytes / 1e9,
+            out_dir.display()
+        );
     }
     let opts = RunOptions {
         fidelity,
@@ -512,9 +567,15 @@ fn run(args: RunArgs) -> ExitCode {
 
 /// The short end-of-run report.
 pub fn print_report(s: &Summary) {
+    let factor = s.performance.real_time_factor;
+    let factor = if factor >= 10.0 {
+        format!("{factor:.0}")
+    } else {
+        format!("{factor:.2}")
+    };
     println!(
-        "{}: {:.1} s simulated in {:.3} s ({:.0}x real time), {} fidelity",
-        s.scene, s.duration_s, s.performance.wall_time_s, s.performance.real_time_factor, s.fidelity
+        "{}: {:.1} s simulated in {:.3} s ({factor}x real time), {} fidelity",
+        s.scene, s.duration_s, s.performance.wall_time_s, s.fidelity
     );
     let states: Vec<String> = s
         .mission_states

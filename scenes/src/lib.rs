@@ -5,6 +5,7 @@
 
 pub mod camera;
 pub mod cli;
+pub mod files;
 pub mod lab_log;
 pub mod output;
 #[cfg(feature = "render")]

@@ -89,7 +89,7 @@ fn bad_duration_is_refused() {
     assert!(
         String::from_utf8(out.stderr)
             .unwrap()
-            .contains("--duration must be a positive number")
+            .contains("--duration: must be a positive number")
     );
 }
 
@@ -335,7 +335,7 @@ fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, "{\"pixel_resolution_x\": -1, \"pixel_resolution_y\": 1}").unwrap();
     for (flag, why) in [
-        ("--camera-params", "pixel_resolution_x = -1: use a positive size"),
+        ("--camera-params", "field `pixel_resolution_x`: -1 is not a pixel size"),
         ("--params", "write it with `omnitwin calibrate`"),
     ] {
         let out = omnitwin()
@@ -467,4 +467,421 @@ fn soak_restarts_the_scene_checks_each_run_and_notes_memory() {
         "{verdict}"
     );
     assert_eq!(verdict["memory_flat"], true, "{verdict}");
+}
+
+/// A scene of `SCENE_5_3` with one line replaced, written into `dir`.
+fn scene_with(dir: &std::path::Path, from: &str, to: &str) -> std::path::PathBuf {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let text = std::fs::read_to_string(format!("{root}/scenes/thesis/5.3-two-agent-collision.toml")).unwrap();
+    assert!(text.contains(from), "{from}");
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    path
+}
+
+#[test]
+fn a_scene_name_that_is_not_one_folder_is_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in [
+        "..",
+        ".",
+        ".hidden",
+        "a/b",
+        "/tmp/x",
+        "line\nbreak",
+        "tab\tname",
+        "",
+        "caf\u{e9}",
+    ] {
+        let scene = scene_with(
+            dir.path(),
+            "name = \"5.3-two-agent-collision\"",
+            &format!("name = {name:?}"),
+        );
+        let out = omnitwin()
+            .current_dir(dir.path())
+            .args(["run", "scene.toml", "--duration", "1", "--no-plot"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("field `name`"), "{name:?}: {err}");
+        let listing: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert_eq!(listing, vec![std::ffi::OsString::from("scene.toml")], "{name:?}");
+        std::fs::remove_file(scene).unwrap();
+    }
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let frame = dir.path().join("f0.png");
+    image::RgbImage::new(8, 8).save(&frame).unwrap();
+    let before = std::fs::read(&frame).unwrap();
+    let out = omnitwin()
+        .arg("track")
+        .arg("--out")
+        .arg(&frame)
+        .arg(&frame)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is also an input"));
+    assert_eq!(std::fs::read(&frame).unwrap(), before);
+
+    let log = dir.path().join("exp.csv");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/robotino/exp144.csv"),
+        &log,
+    )
+    .unwrap();
+    let before = std::fs::read(&log).unwrap();
+    // Spelt differently: through `.` of the folder.
+    let spelt = dir.path().join(".").join("exp.csv");
+    let out = omnitwin()
+        .arg("calibrate")
+        .arg("--out")
+        .arg(&spelt)
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is also an input"));
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+}
+
+#[test]
+fn a_run_into_an_older_runs_folder_leaves_only_its_own_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let out = omnitwin()
+            .args([
+                "run",
+                "scenes/thesis/5.3-two-agent-collision.toml",
+                "--duration",
+                "1",
+                "--out",
+            ])
+            .arg(dir.path())
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["--fidelity", "dynamic"]);
+    std::fs::write(dir.path().join("notes.txt"), b"mine").unwrap();
+    assert!(dir.path().join("wheels.csv").exists() && dir.path().join("trajectories.png").exists());
+    run(&["--fidelity", "kinematic", "--no-plot"]);
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["agents.csv", "notes.txt", "poses.csv", "summary.json"]);
+}
+
+#[test]
+fn a_killed_run_leaves_no_partial_file_and_the_previous_run_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "run",
+        "scenes/thesis/5.3-two-agent-collision.toml",
+        "--no-plot",
+        "--out",
+    ];
+    let out = omnitwin()
+        .args(args)
+        .arg(dir.path())
+        .args(["--duration", "2"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let previous: Vec<(String, Vec<u8>)> = ["poses.csv", "agents.csv", "summary.json"]
+        .iter()
+        .map(|f| (f.to_string(), std::fs::read(dir.path().join(f)).unwrap()))
+        .collect();
+    for signal in ["TERM", "INT"] {
+        let mut child = omnitwin()
+            .args(args)
+            .arg(dir.path())
+            .args(["--duration", "86400", "--quiet"])
+            .spawn()
+            .unwrap();
+        // Wait until the run has its partial files open, then signal it.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let partials = || {
+            std::fs::read_dir(dir.path())
+                .unwrap()
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+                .count()
+        };
+        while partials() == 0 && std::time::Instant::now() < deadline {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        assert!(partials() > 0, "the run never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let status = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let code = child.wait().unwrap();
+        assert!(!code.success(), "SIG{signal}: {code:?}");
+        assert_eq!(partials(), 0, "SIG{signal} left partial files");
+        for (f, bytes) in &previous {
+            assert_eq!(
+                &std::fs::read(dir.path().join(f)).unwrap(),
+                bytes,
+                "SIG{signal}: {f} changed"
+            );
+        }
+    }
+}
+
+#[test]
+fn requests_that_cannot_be_honoured_are_refused_not_run_otherwise() {
+    let dir = tempfile::tempdir().unwrap();
+    // A duration that is not a whole number of steps.
+    let out = omnitwin()
+        .args([
+            "run",
+            "scenes/thesis/5.3-two-agent-collision.toml",
+            "--duration",
+            "0.015",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not a whole number of world steps") && err.contains("0.01 or 0.02"),
+        "{err}"
+    );
+    // A camera fault in a kinematic run.
+    let out = omnitwin()
+        .args([
+            "run",
+            "scenes/thesis/5.3-two-agent-collision.toml",
+            "--duration",
+            "1",
+            "--fault",
+        ])
+        .arg("{kind = \"position-noise\", sigma = 0.01, heading_sigma = 0.01, start = 0.0}")
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("faults[1]") && err.contains("--fidelity full"), "{err}");
+    // Full fidelity asked for a scene the camera cannot see.
+    let far = scene_with(
+        dir.path(),
+        "[[robots]]",
+        "[[obstacles]]\nposition = [50.0, 0.0]\nradius = 0.1\n\n[[robots]]",
+    );
+    let out = omnitwin()
+        .arg("run")
+        .arg(&far)
+        .args(["--fidelity", "full", "--out"])
+        .arg(dir.path().join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stdout));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--fidelity full") && err.contains("--fidelity dynamic"),
+        "{err}"
+    );
+    assert!(!dir.path().join("o").exists());
+    // Two robots of one colour at full fidelity: `check` refuses it with the field.
+    let shared = scene_with(dir.path(), "colour = \"red\"", "colour = \"blue\"");
+    let text = std::fs::read_to_string(&shared)
+        .unwrap()
+        .replacen("[world]", "fidelity = \"full\"\n\n[world]", 1);
+    std::fs::write(&shared, text).unwrap();
+    let out = omnitwin().arg("check").arg(&shared).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("field `robots[2].colour`") && err.contains("both blue"),
+        "{err}"
+    );
+}
+
+#[test]
+fn numbers_at_the_edge_of_a_float_are_refused_where_the_file_is_loaded() {
+    let dir = tempfile::tempdir().unwrap();
+    for (from, to, field) in [
+        ("start = [0.0, 0.0]", "start = [1e19, 0.0]", "robots[1].start"),
+        ("start = [0.0, 0.0]", "start = [1e307, 0.0]", "robots[1].start"),
+        ("start = [0.0, 0.0]", "start = [2000.0, 0.0]", "robots[1].start"),
+        ("duration = ", "duration = 1e9 #", "duration"),
+    ] {
+        let scene = scene_with(dir.path(), from, to);
+        let out = omnitwin().arg("check").arg(&scene).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{to}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("field `{field}")), "{to}: {err}");
+        assert!(err.len() < 400, "a short message: {err}");
+    }
+    let out = omnitwin()
+        .args([
+            "run",
+            "scenes/thesis/5.3-two-agent-collision.toml",
+            "--set",
+            "world.speed_limit=1e400",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a finite number"));
+}
+
+#[test]
+fn a_soak_ends_at_its_hours_even_when_runs_do_not_divide_them() {
+    let dir = tempfile::tempdir().unwrap();
+    // 36 s in runs of 7 s: five whole runs and one of 1 s.
+    let out = omnitwin()
+        .args(["soak", "scenes/thesis/5.3-two-agent-collision.toml", "--hours", "0.01"])
+        .args(["--restart-every", "7", "--jobs", "1", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let verdict: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("soak.json")).unwrap()).unwrap();
+    assert_eq!(verdict["runs"], 6, "{verdict}");
+    assert!(
+        (verdict["simulated_h"].as_f64().unwrap() - 0.01).abs() < 1e-9,
+        "{verdict}"
+    );
+}
+
+#[test]
+fn track_with_its_defaults_finds_every_robot_of_a_shipped_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    // 4.7 has a red robot, which the library's default robot colours leave out.
+    let out = omnitwin()
+        .args([
+            "render",
+            "scenes/thesis/4.7-four-robot-square-lab.toml",
+            "--frames",
+            "2",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let frames: Vec<_> = ["frame_00000.png", "frame_00001.png"]
+        .iter()
+        .map(|f| dir.path().join(f))
+        .collect();
+    let lines = dir.path().join("tracked.jsonl");
+    let out = omnitwin()
+        .arg("track")
+        .arg("--out")
+        .arg(&lines)
+        .args(&frames)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        !String::from_utf8_lossy(&out.stderr).contains("warning"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for line in std::fs::read_to_string(&lines).unwrap().lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let mut colours: Vec<&str> = v["robots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["colour"].as_str().unwrap())
+            .collect();
+        colours.sort_unstable();
+        assert_eq!(colours, ["blue", "green", "magenta", "red"], "{line}");
+        assert_eq!(v["objects"].as_array().unwrap().len(), 0, "{line}");
+    }
+    // 5.8's red obstacle and blue target have no heading marker: objects, mapped on the
+    // objects' plane (0.1 m, the obstacle's top; the target lies on the floor, which only a
+    // `--config` with `object_heights` can say), with a warning that says so.
+    let out = omnitwin()
+        .args([
+            "render",
+            "scenes/thesis/5.8-two-robots-obstacle-target-lab.toml",
+            "--frames",
+            "1",
+            "--out",
+        ])
+        .arg(dir.path().join("58"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let out = omnitwin()
+        .arg("track")
+        .arg("--out")
+        .arg(&lines)
+        .arg(dir.path().join("58/frame_00000.png"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("warning: 2 in 1 frames: blobs of a robot colour with no heading marker"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_str(std::fs::read_to_string(&lines).unwrap().trim()).unwrap();
+    let at = |colour: &str| {
+        let o = v["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["colour"] == colour)
+            .unwrap();
+        [o["x"].as_f64().unwrap(), o["y"].as_f64().unwrap()]
+    };
+    let (obstacle, target) = (at("red"), at("blue"));
+    assert!((obstacle[0] - 0.0).hypot(obstacle[1] - 0.3) < 0.005, "{obstacle:?}");
+    // On the floor, seen as if 0.1 m up: 0.1 / 2.5 of its 0.82 m from the camera's axis.
+    let off = (target[0] - 0.8).hypot(target[1] + 0.2);
+    assert!((off - 0.82 * 0.1 / 2.5).abs() < 0.005, "{target:?}");
+}
+
+#[test]
+fn calibrate_refuses_logs_that_cannot_identify_the_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/robotino/exp144.csv"
+    ))
+    .unwrap();
+    let short: Vec<&str> = text.lines().take(5).collect();
+    let log = dir.path().join("two-rows.csv");
+    std::fs::write(&log, short.join("\n") + "\n").unwrap();
+    let params = dir.path().join("params.json");
+    let out = omnitwin()
+        .arg("calibrate")
+        .arg("--out")
+        .arg(&params)
+        .arg(&log)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("two-rows.csv") && err.contains("cannot identify the parameters"),
+        "{err}"
+    );
+    assert!(!params.exists(), "no parameter file from a log that identifies nothing");
 }

@@ -87,6 +87,109 @@ fn shards_together_give_the_whole_sweep() {
     assert_eq!(results(parts.path()), results(whole.path()));
 }
 
+/// How many runs a sweep's closing line says it ran itself.
+fn ran(out: &Output) -> usize {
+    let text = String::from_utf8_lossy(&out.stdout);
+    let after = text
+        .split("; ran ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no closing line: {text}"));
+    after.split(' ').next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn two_shards_and_two_whole_sweeps_sharing_a_folder_run_every_run_exactly_once() {
+    let (alone, shared) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    // Dynamic runs of 10 s, long enough (tens of ms each) for the four processes to meet.
+    let args = [
+        "sweep",
+        SCENE,
+        "--set",
+        "controller.collision.distance=0.3:0.5:3",
+        "--runs",
+        "4",
+        "--duration",
+        "10",
+        "--fidelity",
+        "dynamic",
+        "--jobs",
+        "1",
+        "--out",
+    ];
+    let out = omnitwin().args(args).arg(alone.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Started together: two shards (the cluster use) and two unsharded sweeps, all into
+    // one folder, one job each.
+    let started: Vec<std::process::Child> = [&["--shard", "1/2"][..], &["--shard", "2/2"], &[], &[]]
+        .iter()
+        .map(|extra| {
+            let mut c = omnitwin();
+            c.args(args)
+                .arg(shared.path())
+                .args(*extra)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped());
+            c.spawn().unwrap()
+        })
+        .collect();
+    let outs: Vec<Output> = started.into_iter().map(|c| c.wait_with_output().unwrap()).collect();
+    for o in &outs {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let ran: Vec<usize> = outs.iter().map(ran).collect();
+    println!("runs each process ran: {ran:?}");
+    assert_eq!(
+        ran.iter().sum::<usize>(),
+        12,
+        "each of the 12 runs ran once in all: {ran:?}"
+    );
+    let rows = results(shared.path());
+    assert_eq!(rows, results(alone.path()), "the same rows as the sweep run alone");
+    assert!(rows.iter().all(|r| !r.contains("failed")), "{rows:?}");
+    let leftovers: Vec<_> = walk(shared.path())
+        .into_iter()
+        .filter(|p| p.ends_with(".partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+fn walk(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p.display().to_string());
+        }
+    }
+    out
+}
+
+#[test]
+fn a_failed_run_is_retried_by_a_rerun() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(sweep(dir.path(), &["--jobs", "1"]).status.success());
+    // Mark one run failed, as a crash of its process would have left it.
+    let row_path = dir.path().join("runs/p1-r0/row.json");
+    let row = std::fs::read_to_string(&row_path).unwrap();
+    let mut failed: serde_json::Value = serde_json::from_str(&row).unwrap();
+    failed["outcome"] = "failed".into();
+    std::fs::write(&row_path, failed.to_string()).unwrap();
+    let out = sweep(dir.path(), &["--jobs", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(ran(&out), 1, "{}", String::from_utf8_lossy(&out.stdout));
+    let without_clock = |text: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["real_time_factor"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(
+        without_clock(&std::fs::read_to_string(&row_path).unwrap()),
+        without_clock(&row)
+    );
+}
+
 #[test]
 fn an_interrupted_sweep_keeps_its_finished_runs_and_a_rerun_completes_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -141,6 +244,15 @@ fn bad_sweeps_are_refused_before_anything_runs() {
         (&["--set", "network.loss=0:1:0"], "count must be 1 to"),
         (&["--shard", "3/2"], "expected i/N with 1 <= i <= N"),
         (&["--runs", "0"], "--runs and --jobs must be at least 1"),
+        (
+            &["--set", "network.loss=0:0.1:1000", "--set", "network.delay=0:0.1:1000"],
+            "1000 values x 1000 values x 1 runs is more than 100000 runs",
+        ),
+        (&["--runs", "1000000"], "1000000 runs is more than 100000 runs"),
+        (
+            &["--set", "network.loss=0,0.1", "--set", "network.loss=0.2"],
+            "the field is swept twice",
+        ),
     ] {
         let out = omnitwin()
             .args(["sweep", SCENE, "--duration", "1", "--out"])

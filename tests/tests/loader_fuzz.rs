@@ -53,6 +53,20 @@ const TOKENS: &[&str] = &[
     "e",
 ];
 
+/// Numbers at the edge of what a float holds, and of what a scene may hold.
+const EXTREMES: &[&str] = &[
+    "1e19",
+    "-1e19",
+    "1e200",
+    "1e307",
+    "-1e307",
+    "1.7976931348623157e308",
+    "4e-324",
+    "1e6",
+    "1000.001",
+    "86400.01",
+];
+
 /// SplitMix64: the fuzzer's own stream, so a failure is replayed from its seed.
 struct Rng(u64);
 
@@ -75,7 +89,7 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
     let mut b = seed.to_vec();
     for _ in 0..1 + rng.below(4) {
         let at = rng.below(b.len() + 1);
-        match rng.below(7) {
+        match rng.below(9) {
             0 if !b.is_empty() => {
                 let i = at.min(b.len() - 1);
                 b[i] = rng.next() as u8;
@@ -104,6 +118,31 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
                 let lines: Vec<&[u8]> = text.split(|&c| c == b'\n').collect();
                 let line = lines[rng.below(lines.len())].to_vec();
                 b.splice(at..at, line.into_iter().chain([b'\n']));
+            }
+            6 => {
+                // Replace the number starting near `at` with one at the edge of a float.
+                let start = (at..b.len()).find(|&i| b[i].is_ascii_digit()).unwrap_or(b.len());
+                let end = (start..b.len())
+                    .find(|&i| !(b[i].is_ascii_digit() || b[i] == b'.'))
+                    .unwrap_or(b.len());
+                let t = EXTREMES[rng.below(EXTREMES.len())].as_bytes();
+                b.splice(start..end, t.iter().copied());
+            }
+            7 => {
+                // Every row at one time: the first field of each line after the first
+                // (the time column of both log formats) set equal.
+                let text = String::from_utf8_lossy(&b).into_owned();
+                let lines: Vec<String> = text
+                    .split('\n')
+                    .enumerate()
+                    .map(|(i, l)| match l.find([',', ';']) {
+                        Some(cut) if i > 0 && l.starts_with(|c: char| c.is_ascii_digit()) => {
+                            format!("1000{}", &l[cut..])
+                        }
+                        _ => l.to_string(),
+                    })
+                    .collect();
+                b = lines.join("\n").into_bytes();
             }
             _ => {
                 let end = (at + rng.below(8)).min(b.len());
@@ -180,7 +219,18 @@ fn scene_loader_never_panics() {
     .collect();
     let path = repo_root().join("scenes/thesis/fuzz.toml");
     fuzz("scene", &seeds, |t| {
-        Scene::parse(t, &path).map(|_| ()).map_err(|e| e.to_string())
+        let s = Scene::parse(t, &path).map_err(|e| e.to_string())?;
+        // What the loader promises of every scene it accepts.
+        let far = s
+            .robots
+            .iter()
+            .map(|r| r.pose.position())
+            .chain(s.obstacles.iter().map(|o| o.position));
+        for p in far.chain(s.target.iter().map(|t| t.position)) {
+            assert!(p.x.abs() <= omni_scenes::scene::MAX_COORDINATE && p.y.abs() <= omni_scenes::scene::MAX_COORDINATE);
+        }
+        assert!(s.duration > 0.0 && s.duration <= omni_scenes::scene::MAX_DURATION && s.steps() >= 1);
+        Ok(())
     });
 }
 
@@ -223,9 +273,10 @@ fn robotino_log_reader_never_panics() {
         head("tests/data/robotino/exp156.csv", 8),
     ];
     fuzz("robotino-log", &seeds, |t| {
-        robotino_log::parse(Path::new("exp.csv"), t)
-            .map(|_| ())
-            .map_err(|e| e.to_string())
+        let run = robotino_log::parse(Path::new("exp.csv"), t).map_err(|e| e.to_string())?;
+        let span = run.duration();
+        assert!(span > 0.0 && span <= robotino_log::MAX_LOG_SPAN_S, "span {span}");
+        Ok(())
     });
 }
 
@@ -235,9 +286,9 @@ fn agents_log_reader_never_panics() {
         "agents-log",
         &[head("tests/data/bad/agents-not-a-number.csv", 12)],
         |t| {
-            twin_log::parse(Path::new("agents.csv"), t, 1)
-                .map(|_| ())
-                .map_err(|e| e.to_string())
+            let run = twin_log::parse(Path::new("agents.csv"), t, 1).map_err(|e| e.to_string())?;
+            assert!(run.duration() > 0.0);
+            Ok(())
         },
     );
 }

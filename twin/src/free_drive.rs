@@ -97,7 +97,10 @@ impl StaticShape {
 pub fn clearances(centres: &[Option<[f64; 2]>], radii: &[f64], statics: &[StaticShape]) -> Vec<f64> {
     let largest = radii.iter().copied().fold(0.0, f64::max);
     let cell = 2.0 * largest + RELEASE_MARGIN;
-    let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
+    // Cells clamped far inside i64, so that the neighbour cells `c - 1..=c + 1` of a robot
+    // at any finite (or non-finite) position exist: a start of 1e19 m once overflowed here.
+    let cell_of = |v: f64| (v / cell).floor().clamp(-1e15, 1e15) as i64;
+    let key = |p: [f64; 2]| (cell_of(p[0]), cell_of(p[1]));
     let mut sorted: Vec<((i64, i64), usize)> = centres
         .iter()
         .enumerate()
@@ -133,6 +136,21 @@ pub fn clearances(centres: &[Option<[f64; 2]>], radii: &[f64], statics: &[Static
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn robots_at_the_edge_of_a_float_do_not_overflow_the_cell_grid() {
+        let centres = [
+            Some([1e19, 0.0]),
+            Some([-1e300, 1e300]),
+            Some([f64::MAX, f64::MIN]),
+            Some([0.0, 0.0]),
+        ];
+        let gaps = clearances(&centres, &[0.15; 4], &[]);
+        assert!(
+            gaps.iter().all(|g| *g == f64::INFINITY),
+            "no robot is near another: {gaps:?}"
+        );
+    }
 
     #[test]
     fn clearances_match_every_pair() {

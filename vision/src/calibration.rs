@@ -3,73 +3,35 @@
 
 use opencv::core::{Mat, Point2f, Vector};
 use opencv::prelude::*;
-use serde::Deserialize;
 
-/// Calibration: `image_size`, `camera_matrix`, `dist_coeffs` (k1 k2 p1 p2 k3), `rvec`,
-/// `tvec` (world to camera; world z up from the floor).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct Calibration {
-    /// `[width, height]` (px).
-    pub image_size: [u32; 2],
-    /// Intrinsics (px).
-    pub camera_matrix: [[f64; 3]; 3],
-    /// Distortion.
-    pub dist_coeffs: [f64; 5],
-    /// Rodrigues rotation, world to camera (rad).
-    pub rvec: [f64; 3],
-    /// Translation, world to camera (m).
-    pub tvec: [f64; 3],
-}
+/// The tracker's calibration is the camera model the renderer uses (`omni-camera`): one
+/// type, one validation, so a file the tracker takes is one the twin can draw.
+pub use omni_camera::{CalibrationError, CameraCalibration as Calibration};
 
-/// Why a calibration could not be read.
-#[derive(Debug, thiserror::Error)]
-#[error("{file}: {message}")]
-pub struct CalibrationError {
-    /// The file.
-    pub file: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl Calibration {
-    /// Reads a calibration JSON file.
-    pub fn load(path: &std::path::Path) -> Result<Self, CalibrationError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CalibrationError {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        let c: Self = serde_json::from_str(&text).map_err(|e| CalibrationError {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
-        if c.camera_matrix[0][0] <= 0.0 || c.camera_matrix[1][1] <= 0.0 {
-            return Err(CalibrationError {
-                file,
-                message: "camera_matrix: fx and fy must be positive".into(),
-            });
-        }
-        Ok(c)
-    }
-
-    /// The world-to-camera rotation, from `rvec` by OpenCV's Rodrigues.
-    fn rotation(&self) -> opencv::Result<[[f64; 3]; 3]> {
-        let rvec = Mat::from_slice(&self.rvec)?;
-        let mut r = Mat::default();
-        opencv::calib3d::rodrigues(&rvec, &mut r, &mut opencv::core::no_array())?;
-        let mut out = [[0.0; 3]; 3];
-        for (i, row) in out.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = *r.at_2d::<f64>(i as i32, j as i32)?;
-            }
-        }
-        Ok(out)
-    }
-
+/// Pixel to floor for the tracker, through OpenCV's undistortion.
+pub trait PlaneMapping {
     /// Maps pixels to the world plane `z = height` (m): undistort (OpenCV), then intersect
     /// the viewing ray with the plane. Robots are tall: their markers must be mapped on the
     /// marker's plane, not the floor.
-    pub fn pixels_to_plane(&self, pixels: &[[f64; 2]], height: f64) -> opencv::Result<Vec<Option<[f64; 2]>>> {
+    fn pixels_to_plane(&self, pixels: &[[f64; 2]], height: f64) -> opencv::Result<Vec<Option<[f64; 2]>>>;
+}
+
+/// The world-to-camera rotation, from `rvec` by OpenCV's Rodrigues.
+fn rotation(c: &Calibration) -> opencv::Result<[[f64; 3]; 3]> {
+    let rvec = Mat::from_slice(&c.rvec)?;
+    let mut r = Mat::default();
+    opencv::calib3d::rodrigues(&rvec, &mut r, &mut opencv::core::no_array())?;
+    let mut out = [[0.0; 3]; 3];
+    for (i, row) in out.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = *r.at_2d::<f64>(i as i32, j as i32)?;
+        }
+    }
+    Ok(out)
+}
+
+impl PlaneMapping for Calibration {
+    fn pixels_to_plane(&self, pixels: &[[f64; 2]], height: f64) -> opencv::Result<Vec<Option<[f64; 2]>>> {
         if pixels.is_empty() {
             return Ok(Vec::new());
         }
@@ -85,7 +47,7 @@ impl Calibration {
             &opencv::core::no_array(),
             &opencv::core::no_array(),
         )?;
-        let r = self.rotation()?;
+        let r = rotation(self)?;
         let t = self.tvec;
         // Camera centre in the world: C = -R^T t.
         let c = [

@@ -11,7 +11,7 @@ pub mod marker_pattern;
 pub mod tracker;
 pub mod tracker_config;
 
-pub use calibration::Calibration;
+pub use calibration::{Calibration, PlaneMapping};
 pub use detections::{Detections, ObjectDetection, RobotDetection};
 pub use fast_tracker::FastTracker;
 pub use marker_pattern::PatternLayout;

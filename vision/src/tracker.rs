@@ -2,7 +2,7 @@
 //! per colour, erosion, Canny, `findContours`, moments; then area filters, association of
 //! heading markers to centre markers, pixel -> world on the marker's plane, heading by atan2.
 
-use crate::calibration::Calibration;
+use crate::calibration::{Calibration, PlaneMapping};
 use crate::colour_range::ColourRange;
 use crate::detections::{Detections, ObjectDetection, RobotDetection};
 use crate::tracker_config::TrackerConfig;
@@ -329,19 +329,30 @@ impl Tracker {
                             pattern: None,
                         });
                     }
-                    None => out.objects.push(ObjectDetection {
-                        colour: name.clone(),
-                        x: w[0],
-                        y: w[1],
-                        u: b.u,
-                        v: b.v,
-                        area_px: b.area,
-                        kind: if is_robot {
-                            "no heading marker".into()
+                    None => {
+                        // A robot colour without a heading marker is an object of that
+                        // colour (an obstacle, a target) as far as the camera can tell:
+                        // mapped on the objects' plane, not the robots'.
+                        let w = if is_robot {
+                            let h = cfg.object_heights.get(name).copied().unwrap_or(cfg.object_height);
+                            world(std::slice::from_ref(b), h)?[0].unwrap_or(w)
                         } else {
-                            "object".into()
-                        },
-                    }),
+                            w
+                        };
+                        out.objects.push(ObjectDetection {
+                            colour: name.clone(),
+                            x: w[0],
+                            y: w[1],
+                            u: b.u,
+                            v: b.v,
+                            area_px: b.area,
+                            kind: if is_robot {
+                                "no heading marker".into()
+                            } else {
+                                "object".into()
+                            },
+                        })
+                    }
                 }
             }
         }

@@ -3,7 +3,6 @@
 
 use omni_vision::{Calibration, PixelFormat, Tracker, TrackerConfig};
 use serde_json::json;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -31,13 +30,29 @@ pub(crate) fn tracker_inputs(
     Ok((calib, config))
 }
 
+/// The robot colours `omnitwin track` looks for without `--config`: every centre colour a
+/// shipped scene gives its robots.
+pub const TRACK_ROBOT_COLOURS: [&str; 5] = ["green", "magenta", "blue", "cyan", "red"];
+
 /// Runs the tracker over `frames` and writes `out`.
 pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[PathBuf]) -> ExitCode {
-    let (calib, config) = match tracker_inputs(calib, config) {
+    let mut inputs: Vec<&Path> = frames.iter().map(PathBuf::as_path).collect();
+    inputs.extend(calib.into_iter().chain(config));
+    if let Err(e) = crate::files::refuse_output_over_inputs(out, "--out", &inputs) {
+        return fail(e.to_string());
+    }
+    let given = config.is_some();
+    let (calib, mut config) = match tracker_inputs(calib, config) {
         Ok(x) => x,
         Err(e) => return fail(e),
     };
+    if !given {
+        // Without settings, every robot colour the shipped scenes use (4.7 has a red robot);
+        // a red disc without a heading marker is still reported as an object.
+        config.robot_colours = TRACK_ROBOT_COLOURS.iter().map(|c| c.to_string()).collect();
+    }
     let tracker = Tracker::new(calib, config);
+    let mut unpaired = std::collections::BTreeMap::<String, usize>::new();
     let mut lines = String::new();
     let mut failed = 0;
     for f in frames {
@@ -52,7 +67,14 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
                 .map_err(|e| e.to_string())
         });
         let line = match result {
-            Ok(d) => json!({"frame": name, "robots": d.robots, "objects": d.objects}),
+            Ok(d) => {
+                for o in &d.objects {
+                    if o.kind == "heading marker without a centre" || o.kind == "no heading marker" {
+                        *unpaired.entry(o.kind.clone()).or_default() += 1;
+                    }
+                }
+                json!({"frame": name, "robots": d.robots, "objects": d.objects})
+            }
             Err(e) => {
                 failed += 1;
                 eprintln!("warning: {}: {e}", f.display());
@@ -62,12 +84,17 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
         lines.push_str(&line.to_string());
         lines.push('\n');
     }
-    let partial = out.with_extension("partial");
-    let written = std::fs::File::create(&partial)
-        .and_then(|mut w| w.write_all(lines.as_bytes()))
-        .and_then(|_| std::fs::rename(&partial, out));
+    let written = crate::files::write_atomically(out, lines.as_bytes());
     if let Err(e) = written {
         return fail(format!("{}: {e}", out.display()));
+    }
+    for (kind, n) in &unpaired {
+        let why = if kind == "no heading marker" {
+            "blobs of a robot colour with no heading marker beside them: objects of that colour (an obstacle, a target), or robots whose heading marker was not seen; they are listed as objects"
+        } else {
+            "heading markers with no robot's centre beside them: a robot colour missing from `robot_colours`, or a centre marker cut off by the image edge"
+        };
+        eprintln!("warning: {n} in {} frames: {why}", frames.len());
     }
     println!(
         "tracked {} frames ({failed} could not be tracked) into {}",

@@ -9,7 +9,7 @@ use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::camera_stream::{CameraStream, Exposure};
 use omni_twin::degradation::Degradations;
 use omni_twin::frame_renderer::{DiscMarker, FrameScene, RobotMarkers};
-use omni_vision::{Calibration, Detections, FastTracker, PixelFormat, TrackError, TrackerConfig};
+use omni_vision::{Calibration, Detections, FastTracker, PixelFormat, PlaneMapping, TrackError, TrackerConfig};
 use serde::Serialize;
 use std::f64::consts::PI;
 

@@ -6,7 +6,6 @@ use super::vision_check::{budget, check};
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation::Degradations;
 use omni_twin::degradation_preset::PRESET_NAMES;
-use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -113,11 +112,8 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
         reports.push(r);
     }
     let json = a.out.join("vision_check.json");
-    let partial = json.with_extension("partial");
     let body = serde_json::to_string_pretty(&reports).expect("reports serialise");
-    let written = std::fs::File::create(&partial)
-        .and_then(|mut f| f.write_all(body.as_bytes()))
-        .and_then(|_| std::fs::rename(&partial, &json));
+    let written = crate::files::write_atomically(&json, body.as_bytes());
     if let Err(e) = written {
         return fail(format!("{}: {e}", json.display()));
     }

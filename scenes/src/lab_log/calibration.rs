@@ -158,6 +158,62 @@ pub enum CalibrationError {
     /// The optimiser failed.
     #[error("optimiser: {0}")]
     Optimiser(String),
+    /// A log holds too little to fit anything to.
+    #[error("{file}: {why}: it cannot identify the parameters; leave it out of the fit")]
+    Unidentifiable {
+        /// The log.
+        file: String,
+        /// What it lacks.
+        why: String,
+    },
+}
+
+/// The shortest log a fit uses (s): the speed loop settles in about half a second.
+pub const MIN_FIT_SPAN_S: f64 = 1.0;
+
+/// The least a camera run must move to say anything of traction (m).
+pub const MIN_FIT_TRAVEL_M: f64 = 0.05;
+
+/// Why `run` cannot take part in a fit, if it cannot.
+fn unidentifiable(run: &LabRun) -> Option<String> {
+    let span = run.duration();
+    if span < MIN_FIT_SPAN_S {
+        return Some(format!("spans {span:.3} s, less than {MIN_FIT_SPAN_S} s"));
+    }
+    if run.samples.iter().all(|s| s.shaft_commands.iter().all(|w| *w == 0.0)) {
+        return Some("commands no wheel speed at all".into());
+    }
+    if let Some((_, first)) = run.first_pose() {
+        let last = run.samples.iter().rev().find_map(|s| s.camera)?;
+        let moved = (last.x - first.x).hypot(last.y - first.y);
+        if moved < MIN_FIT_TRAVEL_M {
+            return Some(format!(
+                "the camera saw the robot move {:.1} mm, less than {:.0} mm",
+                moved * 1e3,
+                MIN_FIT_TRAVEL_M * 1e3
+            ));
+        }
+    }
+    None
+}
+
+/// The fitted parameters that ended within 1 % of an end of their range, with the range:
+/// the logs pushed them there, so the range (or the model) is what they say, not the
+/// robot.
+pub fn at_bounds(params: &CalibratedParams) -> Vec<(String, f64, f64, f64)> {
+    params
+        .values
+        .iter()
+        .filter_map(|(name, v)| {
+            let b = MOTOR.iter().chain(&FLOOR).find(|b| b.name == name)?;
+            let u = if b.log && b.lo > 0.0 {
+                (v.ln() - b.lo.ln()) / (b.hi.ln() - b.lo.ln())
+            } else {
+                (v - b.lo) / (b.hi - b.lo)
+            };
+            (!(0.01..=0.99).contains(&u)).then(|| (name.clone(), *v, b.lo, b.hi))
+        })
+        .collect()
 }
 
 impl CalibratedParams {
@@ -355,6 +411,12 @@ fn fit(
 pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedParams, CalibrationError> {
     if !matches!(profile.actuator, ActuatorParams::DcMotor(_)) {
         return Err(CalibrationError::Unsupported(profile.name.clone()));
+    }
+    if let Some((run, why)) = runs.iter().find_map(|r| unidentifiable(r).map(|w| (r, w))) {
+        return Err(CalibrationError::Unidentifiable {
+            file: run.file.display().to_string(),
+            why,
+        });
     }
     let tracked: Vec<LabRun> = runs.iter().filter(|r| r.first_pose().is_some()).cloned().collect();
     // The speed loop: the runs without a camera and every third camera run (their motor

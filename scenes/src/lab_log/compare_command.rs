@@ -290,7 +290,7 @@ pub fn compare_command(
     let c = compare(&runs, profile, failed);
     let path = out.join("metrics.json");
     let json = serde_json::to_string_pretty(&c.metrics).expect("serialises");
-    crate::runner::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::files::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
     if !c.runs.is_empty() {
         super::compare_plot::overlays(&out.join("overlays.png"), &c.runs, &c.tracks).map_err(|e| e.0)?;
         super::compare_plot::polar(&out.join("speed_ratio_polar.png"), &c.runs).map_err(|e| e.0)?;
@@ -321,7 +321,7 @@ pub fn calibrate_command(
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    crate::runner::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::files::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((params, failed))
 }
 
@@ -363,6 +363,9 @@ fn report_failures(failed: &[FailedRun]) {
     }
 }
 
+/// The files `omnitwin compare` writes into its folder (and `motor_<log>.png`).
+pub const COMPARE_OUTPUTS: [&str; 3] = ["metrics.json", "overlays.png", "speed_ratio_polar.png"];
+
 /// `omnitwin compare` from the command line: exit 0, 1 when some files failed (the rest
 /// are in metrics.json), 2 on bad arguments.
 pub fn compare_main(
@@ -373,6 +376,15 @@ pub fn compare_main(
     files: &[PathBuf],
 ) -> std::process::ExitCode {
     use std::process::ExitCode;
+    // Every file compare writes, against every file it reads.
+    let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    inputs.extend(params.into_iter().chain(camera));
+    for name in COMPARE_OUTPUTS {
+        if let Err(e) = crate::files::refuse_output_over_inputs(&out.join(name), "--out", &inputs) {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    }
     let (mut p, scale) = match load_profile(profile).and_then(|p| Ok((p, load_scale(camera)?))) {
         Ok(x) => x,
         Err(e) => {
@@ -429,6 +441,12 @@ pub fn compare_main(
 /// `omnitwin calibrate` from the command line.
 pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
     use std::process::ExitCode;
+    let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    inputs.extend(camera);
+    if let Err(e) = crate::files::refuse_output_over_inputs(out, "--out", &inputs) {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
     let (p, scale) = match load_profile(profile).and_then(|p| Ok((p, load_scale(camera)?))) {
         Ok(x) => x,
         Err(e) => {
@@ -448,6 +466,11 @@ pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &
             }
             for (name, v) in &params.values {
                 println!("  {name} = {v:.6}");
+            }
+            for (name, v, lo, hi) in super::calibration::at_bounds(&params) {
+                eprintln!(
+                    "warning: `{name}` = {v:.6} ended at an end of its range [{lo}, {hi}]: the logs push it past what the fit allows, so it is not identified by them"
+                );
             }
             println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
             batch_exit(&failed)

@@ -159,9 +159,12 @@ pub fn polar(path: &Path, runs: &[RunComparison]) -> Result<(), PlotError> {
         (LAB, "lab", |r: &RunComparison| r.lab_speed_ratio),
         (TWIN, "twin", |r: &RunComparison| r.twin_speed_ratio),
     ] {
+        // A ratio off the chart (a run that did not move, a corrupt log) is left out, not
+        // handed to the backend as an infinite coordinate.
         chart
             .draw_series(
                 runs.iter()
+                    .filter(|r| f(r).is_finite() && f(r).abs() <= 1.15 && r.direction_deg.is_finite())
                     .map(|r| Circle::new(at(f(r), r.direction_deg), 3, colour.filled())),
             )
             .map_err(|x| e(&x))?

@@ -43,3 +43,45 @@ impl LogError {
         Self::file(file, format!("cannot read: {e}"))
     }
 }
+
+/// Checks a header row: the format's separator (`sep`, named `sep_name` in the message,
+/// the format `format`), and each column named once. `line` is its line (from 1).
+pub fn check_header(
+    path: &Path,
+    line: usize,
+    raw: &str,
+    names: &[&str],
+    sep: char,
+    format: &str,
+) -> Result<(), LogError> {
+    if names.len() == 1 {
+        for (other, what) in [(',', "commas"), (';', "semicolons"), ('\t', "tabs")] {
+            if other != sep && raw.contains(other) {
+                return Err(LogError::at(
+                    path,
+                    line,
+                    None,
+                    format!("fields are separated by {what}; {format} separates them by `{sep}`"),
+                ));
+            }
+        }
+    }
+    let twice = names
+        .iter()
+        .enumerate()
+        .find(|(i, n)| !n.is_empty() && names[..*i].contains(n));
+    if let Some((i, name)) = twice {
+        let first = names.iter().position(|n| n == name).unwrap_or(0);
+        return Err(LogError::at(
+            path,
+            line,
+            Some(name),
+            format!(
+                "appears twice in the header (fields {} and {}): each column once",
+                first + 1,
+                i + 1
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -52,10 +52,14 @@ impl CameraScale {
             ("pixel_resolution_x", s.pixel_resolution_x),
             ("pixel_resolution_y", s.pixel_resolution_y),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            // From a micrometre to a metre a pixel: any camera that sees a robot.
+            if !(v.is_finite() && (1e-3..=1e3).contains(&v)) {
                 return Err(LogError::file(
                     path,
-                    format!("{name} = {v}: use a positive size in mm/px"),
+                    format!(
+                        "field `{name}`: {} is not a pixel size; use mm/px in [0.001, 1000] (the study's camera: 1.84)",
+                        crate::scene::number(v)
+                    ),
                 ));
             }
         }
@@ -63,25 +67,38 @@ impl CameraScale {
     }
 }
 
-/// (short name, unit) of the columns read; `true` where the column must be there.
-const COLUMNS: &[(&str, &str, bool)] = &[
-    ("t", "ms", true),
-    ("m1setvel", "rad/s", true),
-    ("m2setvel", "rad/s", true),
-    ("m3setvel", "rad/s", true),
-    ("xsetspeed", "m/s", false),
-    ("ysetspeed", "m/s", false),
-    ("setvel", "rad/s", false),
-    ("m1pos", "ticks", false),
-    ("m2pos", "ticks", false),
-    ("m3pos", "ticks", false),
-    ("m1vel", "rad/s", false),
-    ("m2vel", "rad/s", false),
-    ("m3vel", "rad/s", false),
-    ("xpos", "pix", false),
-    ("ypos", "pix", false),
-    ("ang", "deg", false),
+/// (short name, unit, the largest magnitude a Robotino can log) of the columns read;
+/// `true` where the column must be there. The bounds are several times what the robot
+/// can do (its motors reach about 200 rad/s, its set speeds 0.3 m/s in the study's logs):
+/// a value beyond one is a corrupt or foreign file, not a measurement.
+const COLUMNS: &[(&str, &str, bool, f64)] = &[
+    ("t", "ms", true, f64::MAX),
+    ("m1setvel", "rad/s", true, MAX_MOTOR_SPEED),
+    ("m2setvel", "rad/s", true, MAX_MOTOR_SPEED),
+    ("m3setvel", "rad/s", true, MAX_MOTOR_SPEED),
+    ("xsetspeed", "m/s", false, 10.0),
+    ("ysetspeed", "m/s", false, 10.0),
+    ("setvel", "rad/s", false, 100.0),
+    ("m1pos", "ticks", false, 1e12),
+    ("m2pos", "ticks", false, 1e12),
+    ("m3pos", "ticks", false, 1e12),
+    ("m1vel", "rad/s", false, MAX_MOTOR_SPEED),
+    ("m2vel", "rad/s", false, MAX_MOTOR_SPEED),
+    ("m3vel", "rad/s", false, MAX_MOTOR_SPEED),
+    ("xpos", "pix", false, 1e5),
+    ("ypos", "pix", false, 1e5),
+    ("ang", "deg", false, 1e5),
 ];
+
+/// The largest motor speed a log may hold (rad/s, motor side): five times the Robotino's.
+pub const MAX_MOTOR_SPEED: f64 = 1000.0;
+
+/// The longest gap between two samples (s): the study logs every 30 ms, at most 0.35 s
+/// apart; a longer gap is a corrupt timestamp, which would stretch the replay.
+pub const MAX_SAMPLE_GAP_S: f64 = 5.0;
+
+/// The longest log (s): an hour, fifty times the study's longest.
+pub const MAX_LOG_SPAN_S: f64 = 3600.0;
 
 fn fields(line: &str) -> Vec<&str> {
     let line = line.trim_end_matches(['\r', '\n']);
@@ -104,8 +121,9 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
         ));
     }
     let (units, names) = (fields(lines[1]), fields(lines[2]));
+    super::log_error::check_header(path, 3, lines[2], &names, ';', "a Robotino log")?;
     let mut index = [None; COLUMNS.len()];
-    for (k, &(name, unit, required)) in COLUMNS.iter().enumerate() {
+    for (k, &(name, unit, required, _)) in COLUMNS.iter().enumerate() {
         match names.iter().position(|n| *n == name) {
             Some(i) => {
                 let got = units.get(i).copied().unwrap_or("");
@@ -186,10 +204,23 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
         }
         let num = |i: usize| -> Result<f64, LogError> {
             let s = f[i];
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| LogError::at(path, number, Some(names[i]), format!("`{s}` is not a finite number")))
+            let v =
+                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    LogError::at(path, number, Some(names[i]), format!("`{s}` is not a finite number"))
+                })?;
+            let limit = COLUMNS.iter().find(|c| c.0 == names[i]).map_or(f64::MAX, |c| c.3);
+            if v.abs() > limit {
+                return Err(LogError::at(
+                    path,
+                    number,
+                    Some(names[i]),
+                    format!(
+                        "`{s}` is beyond what a Robotino logs (at most {limit:e} {} in magnitude): a corrupt row?",
+                        COLUMNS.iter().find(|c| c.0 == names[i]).map_or("", |c| c.1)
+                    ),
+                ));
+            }
+            Ok(v)
         };
         let three =
             |cols: &[usize]| -> Result<[f64; 3], LogError> { Ok([num(cols[0])?, num(cols[1])?, num(cols[2])?]) };
@@ -201,6 +232,24 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
                 number,
                 Some("t"),
                 "time goes backwards: rows must be in time order",
+            ));
+        }
+        if let Some(gap) = samples.last().map(|s| t - s.t).filter(|&g| g > MAX_SAMPLE_GAP_S) {
+            return Err(LogError::at(
+                path,
+                number,
+                Some("t"),
+                format!(
+                    "{gap:.3} s after the row before, more than {MAX_SAMPLE_GAP_S} s: a corrupt timestamp? (the Robotino logs every 30 ms)"
+                ),
+            ));
+        }
+        if t > MAX_LOG_SPAN_S {
+            return Err(LogError::at(
+                path,
+                number,
+                Some("t"),
+                format!("{t:.0} s after the first row: a log is at most {MAX_LOG_SPAN_S} s long; split it"),
             ));
         }
         let motor = three(&set)?;
@@ -249,6 +298,14 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
     }
     if samples.len() < 2 {
         return Err(LogError::file(path, "fewer than two samples: nothing to compare"));
+    }
+    if samples.last().is_some_and(|s| s.t <= 0.0) {
+        return Err(LogError::at(
+            path,
+            4,
+            Some("t"),
+            "every row has the same time: the log spans no time, so it holds no motion to compare",
+        ));
     }
     Ok(LabRun {
         file: path.to_path_buf(),

@@ -30,6 +30,8 @@ const COLUMNS: &[&str] = &[
 pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> {
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = lines.next().map(|(_, l)| l.split(',').collect()).unwrap_or_default();
+    let raw = text.lines().next().unwrap_or("");
+    super::log_error::check_header(path, 1, raw, &header, ',', "an omnitwin agents.csv")?;
     let mut index = [0usize; COLUMNS.len()];
     for (k, name) in COLUMNS.iter().enumerate() {
         index[k] = header.iter().position(|h| h == name).ok_or_else(|| {
@@ -59,16 +61,50 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
         }
         let num = |k: usize| -> Result<f64, LogError> {
             let s = f[index[k]];
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| LogError::at(path, number, Some(COLUMNS[k]), format!("`{s}` is not a finite number")))
+            let v =
+                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                    LogError::at(path, number, Some(COLUMNS[k]), format!("`{s}` is not a finite number"))
+                })?;
+            if v.abs() > crate::scene::span_index::MAX_MAGNITUDE {
+                return Err(LogError::at(
+                    path,
+                    number,
+                    Some(COLUMNS[k]),
+                    format!(
+                        "`{s}` is beyond +-{:e}: omnitwin never logs such a value; a corrupt row?",
+                        crate::scene::span_index::MAX_MAGNITUDE
+                    ),
+                ));
+            }
+            Ok(v)
         };
         if num(1)? as usize != robot {
             continue;
         }
         let t = num(0)?;
         let t = t - *t0.get_or_insert(t);
+        if let Some(last) = samples.last().map(|s: &LabSample| s.t) {
+            if t < last {
+                return Err(LogError::at(
+                    path,
+                    number,
+                    Some("t"),
+                    "time goes backwards: rows must be in time order",
+                ));
+            }
+            if t - last > super::robotino_log::MAX_SAMPLE_GAP_S {
+                return Err(LogError::at(
+                    path,
+                    number,
+                    Some("t"),
+                    format!(
+                        "{:.3} s after robot {robot}'s row before, more than {} s: a corrupt timestamp?",
+                        t - last,
+                        super::robotino_log::MAX_SAMPLE_GAP_S
+                    ),
+                ));
+            }
+        }
         let camera = if num(2)? == 1.0 {
             Some(Pose2::new(num(3)?, num(4)?, num(5)?))
         } else {
@@ -91,6 +127,14 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
         return Err(LogError::file(
             path,
             format!("robot {robot} has fewer than two ticks in this log: nothing to compare"),
+        ));
+    }
+    if samples.last().is_some_and(|s| s.t <= 0.0) {
+        return Err(LogError::file(
+            path,
+            format!(
+                "robot {robot}'s rows all have the same time: the log spans no time, so it holds no motion to compare"
+            ),
         ));
     }
     Ok(LabRun {

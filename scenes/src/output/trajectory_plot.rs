@@ -65,7 +65,11 @@ fn thin(track: &[TrackPoint], min_step: f64) -> Vec<(f64, f64)> {
     out
 }
 
-/// Draws the figure for a finished run.
+/// The widest area a figure draws (m): past it plotters' axis ticks take minutes and the
+/// robots are less than a pixel.
+pub const MAX_DRAWN_SPAN: f64 = 1e5;
+
+/// Draws the figure of a run into `path`.
 pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Summary) -> Result<(), PlotError> {
     ensure_font()?;
     let e = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
@@ -91,7 +95,15 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
         grow(a[0], a[1], 0.0);
         grow(a[2], a[3], 0.0);
     }
-    let pad = 0.06 * (hi.0 - lo.0).max(hi.1 - lo.1).max(0.5);
+    let span = (hi.0 - lo.0).max(hi.1 - lo.1);
+    if !(span.is_finite() && span <= MAX_DRAWN_SPAN) {
+        return Err(PlotError(format!(
+            "{}: the run spans {} m, more than the {MAX_DRAWN_SPAN} m a plot of millimetre tracks can show; the logs are written (run with --no-plot to skip the figure)",
+            path.display(),
+            crate::scene::number(span)
+        )));
+    }
+    let pad = 0.06 * span.max(0.5);
     let (mut x0, mut x1, mut y0, mut y1) = (lo.0 - pad, hi.0 + pad, lo.1 - pad, hi.1 + pad);
     let (plot_w, plot_h_max) = (1300.0, 1100.0);
     let mut plot_h = plot_w * (y1 - y0) / (x1 - x0);

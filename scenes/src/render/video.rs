@@ -22,9 +22,9 @@ pub fn write(dir: &Path, frames: &[Vec<u8>], w: u32, h: u32, delay_ms: u32) -> i
     image::save_buffer(&png, &rgb, w, h, image::ColorType::Rgb8).map_err(other)?;
     written.push(png);
     let gif = dir.join("video.gif");
-    let partial = gif.with_extension("partial");
+    let partial = crate::files::PartialFile::new(&gif);
     {
-        let file = std::io::BufWriter::new(std::fs::File::create(&partial)?);
+        let file = std::io::BufWriter::new(std::fs::File::create(partial.partial())?);
         let mut encoder = GifEncoder::new_with_speed(file, 20);
         encoder.set_repeat(Repeat::Infinite).map_err(other)?;
         for f in frames {
@@ -34,7 +34,6 @@ pub fn write(dir: &Path, frames: &[Vec<u8>], w: u32, h: u32, delay_ms: u32) -> i
                 .map_err(other)?;
         }
     }
-    std::fs::rename(&partial, &gif)?;
-    written.push(gif);
+    written.push(partial.commit()?);
     Ok(written)
 }

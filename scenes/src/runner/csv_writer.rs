@@ -2,22 +2,23 @@
 //! decimals (1 um, 1 urad, 1 us), trailing zeros trimmed: exact, deterministic, and several
 //! times faster than shortest-round-trip float formatting, which dominated run time.
 
+use crate::files::PartialFile;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// Writes `<name>.partial` and renames it to `<name>` on [`CsvWriter::finish`], so a
-/// crashed or interrupted run never leaves a truncated file under the final name.
+/// Writes a temporary file of its own and renames it to its final name on
+/// [`CsvWriter::finish`], so a crashed or interrupted run never leaves a truncated file
+/// under the final name; dropped unfinished (an error, a panic) it removes the file.
 pub struct CsvWriter {
     out: BufWriter<File>,
-    partial: PathBuf,
-    path: PathBuf,
+    file: PartialFile,
     line: Vec<u8>,
 }
 
 impl std::fmt::Debug for CsvWriter {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CsvWriter").field("path", &self.path).finish()
+        f.debug_struct("CsvWriter").field("path", &self.file.path()).finish()
     }
 }
 
@@ -58,14 +59,13 @@ pub fn push_number(buf: &mut Vec<u8>, v: f64) {
 impl CsvWriter {
     /// Creates the file with its header line.
     pub fn create(path: &Path, header: &str) -> io::Result<Self> {
-        let partial = path.with_extension("csv.partial");
-        let mut out = BufWriter::with_capacity(1 << 16, File::create(&partial)?);
+        let file = PartialFile::new(path);
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(file.partial())?);
         out.write_all(header.as_bytes())?;
         out.write_all(b"\n")?;
         Ok(Self {
             out,
-            partial,
-            path: path.to_path_buf(),
+            file,
             line: Vec::with_capacity(512),
         })
     }
@@ -111,8 +111,7 @@ impl CsvWriter {
     pub fn finish(mut self) -> io::Result<PathBuf> {
         self.out.flush()?;
         drop(self.out);
-        std::fs::rename(&self.partial, &self.path)?;
-        Ok(self.path)
+        self.file.commit()
     }
 }
 

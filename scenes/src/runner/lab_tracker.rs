@@ -92,28 +92,18 @@ pub fn tracker_config(scene: &Scene) -> TrackerConfig {
 impl LabTracker {
     /// The tracker for `scene`'s camera.
     pub fn new(scene: &Scene) -> Result<Self, String> {
+        let colours: Vec<Colour> = scene.robots.iter().map(|r| r.colour).collect();
+        crate::scene::marker_layout::robots_told_apart(&colours, scene.markers)
+            .map_err(|(i, why)| format!("{}: field `robots[{}].colour`: {why}", scene.file.display(), i + 1))?;
         let mut robots = BTreeMap::new();
         let patterned = scene.markers == crate::scene::MarkerLayout::Pattern;
         let codes =
             crate::scene::marker_layout::robot_codes(&scene.robots.iter().map(|r| r.colour).collect::<Vec<_>>());
         for (i, r) in scene.robots.iter().enumerate() {
-            if r.colour == Colour::Yellow {
-                return Err(format!(
-                    "robot {} is yellow, the heading markers' colour: the camera cannot tell it apart",
-                    i + 1
-                ));
-            }
             let code = patterned.then_some(codes[i]);
-            if robots.insert((r.colour.name().to_string(), code), i).is_some() {
-                return Err(format!(
-                    "robots share the colour {}: the camera tells robots apart by colour, give each its own",
-                    r.colour.name()
-                ));
-            }
+            robots.insert((r.colour.name().to_string(), code), i);
         }
-        let calib: Calibration = serde_json::to_string(&scene.camera.calibration)
-            .and_then(|j| serde_json::from_str(&j))
-            .map_err(|e| e.to_string())?;
+        let calib: Calibration = scene.camera.calibration.clone();
         let config = tracker_config(scene);
         let pipeline = if scene.camera.fast_tracker {
             Pipeline::Fast(Box::new(

@@ -65,6 +65,12 @@ pub enum RunError {
     /// Off-screen rendering is not available.
     #[error("off-screen rendering: {0}")]
     Render(String),
+    /// A fault of the scene acts on a part this fidelity does not simulate.
+    #[error("{0}")]
+    InertFault(String),
+    /// The lab camera's tracker cannot be set up for the scene (full fidelity).
+    #[error("the lab tracker: {0}")]
+    Tracker(String),
 }
 
 /// How to run a scene.
@@ -115,8 +121,8 @@ pub struct RunReport {
     pub tracks: Vec<Vec<recorder::TrackPoint>>,
 }
 
-/// How faithfully the lab is simulated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How faithfully the lab is simulated (ordered: each level has what the one below has).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Fidelity {
     /// `x' = u` with speed saturation, ideal sensing.
     Kinematic,
@@ -224,8 +230,7 @@ pub(crate) fn populate(
         Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
         Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
         Fidelity::Full => {
-            let tracker =
-                lab_tracker::LabTracker::new(scene).map_err(|message| RunError::Agent { robot: 0, message })?;
+            let tracker = lab_tracker::LabTracker::new(scene).map_err(RunError::Tracker)?;
             app.insert_resource(tracker)
                 .add_plugins(FullFidelityPlugin { scene: scene.clone() })
         }
@@ -418,7 +423,11 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         let path = path.to_path_buf();
         move |source| RunError::Io { path, source }
     };
+    if let Some(why) = scene.inert_fault(opts.fidelity) {
+        return Err(RunError::InertFault(why));
+    }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
+    crate::files::remove_orphaned_partials(dir);
     let adjusted;
     let scene = if opts.fidelity != Fidelity::Kinematic {
         adjusted = scene.for_dynamic();
@@ -534,7 +543,7 @@ pub(crate) fn finish_run(
     let summary = summarise(scene, opts.fidelity, world, wall);
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     let summary_path = dir.join("summary.json");
-    write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
+    crate::files::write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
     files.push(summary_path);
 
     #[cfg(feature = "render")]
@@ -553,6 +562,7 @@ pub(crate) fn finish_run(
         trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
         files.push(path);
     }
+    remove_stale_run_files(dir, &files).map_err(io(dir))?;
     Ok(RunReport {
         summary,
         files,
@@ -560,11 +570,34 @@ pub(crate) fn finish_run(
     })
 }
 
-/// Writes `bytes` to `path` through a temporary file, so the old file survives a failure.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let partial = path.with_extension("partial");
-    std::fs::write(&partial, bytes)?;
-    std::fs::rename(partial, path)
+/// Every file a run may write into its folder. A run removes those of them it did not
+/// write this time, so that a folder holds one run (a `--no-plot` kinematic run over a
+/// dynamic one leaves no `wheels.csv` or `trajectories.png` of the older run); other
+/// files in the folder are the user's and are left alone.
+pub const RUN_FILES: [&str; 10] = [
+    "poses.csv",
+    "agents.csv",
+    "contacts.csv",
+    "wheels.csv",
+    "tracker.csv",
+    "faults.csv",
+    "summary.json",
+    "trajectories.png",
+    "video.gif",
+    "last_frame.png",
+];
+
+fn remove_stale_run_files(dir: &Path, written: &[PathBuf]) -> std::io::Result<()> {
+    for name in RUN_FILES {
+        let path = dir.join(name);
+        if !written.contains(&path) {
+            match std::fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+                _ => {}
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The true states of all robots, in robot order.

@@ -123,6 +123,20 @@ impl Fault {
         t >= self.start && t < self.end
     }
 
+    /// The lowest fidelity at which the fault acts: the camera, tracker and network are
+    /// only simulated at full fidelity, floor friction from dynamic up; drives and removal
+    /// act at every level.
+    pub fn acts_from(&self) -> crate::runner::Fidelity {
+        use crate::runner::Fidelity;
+        match self.kind {
+            FaultKind::ServoStuck { .. } | FaultKind::ServoDead { .. } | FaultKind::RobotRemoved { .. } => {
+                Fidelity::Kinematic
+            }
+            FaultKind::LowFriction { .. } => Fidelity::Dynamic,
+            _ => Fidelity::Full,
+        }
+    }
+
     /// The `kind` name.
     pub fn name(&self) -> &'static str {
         KINDS[match self.kind {

@@ -67,6 +67,35 @@ pub fn pattern_dots(
     dots
 }
 
+/// Whether the camera can tell every robot apart: none yellow (the heading markers'
+/// colour), and no two with one colour (and, with patterns, one code). The error names
+/// the first robot at fault (from 0) and why.
+pub fn robots_told_apart(colours: &[Colour], layout: MarkerLayout) -> Result<(), (usize, String)> {
+    let codes = robot_codes(colours);
+    let mut seen = std::collections::BTreeMap::new();
+    for (i, c) in colours.iter().enumerate() {
+        if *c == Colour::Yellow {
+            return Err((
+                i,
+                "yellow is the heading markers' colour: the camera cannot tell this robot apart; give it blue, red, green, cyan or magenta".into(),
+            ));
+        }
+        let code = (layout == MarkerLayout::Pattern).then_some(codes[i]);
+        if let Some(first) = seen.insert((c.name(), code), i) {
+            return Err((
+                i,
+                format!(
+                    "robots {} and {} are both {}: the camera tells robots apart by colour, give each its own (or `markers = \"pattern\"`)",
+                    first + 1,
+                    i + 1,
+                    c.name()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -80,5 +109,20 @@ mod tests {
         let dots = pattern_dots(5);
         let colours: Vec<[u8; 3]> = dots.iter().flatten().map(|d| d.colour).collect();
         assert_eq!(colours, [Cyan, Magenta, Green, Green].map(|c| c.camera_rgb()));
+    }
+
+    #[test]
+    fn robots_are_told_apart_by_colour_or_by_pattern() {
+        use Colour::*;
+        assert!(robots_told_apart(&[Blue, Red, Green], MarkerLayout::Colour).is_ok());
+        let (i, why) = robots_told_apart(&[Blue, Red, Blue], MarkerLayout::Colour).unwrap_err();
+        assert_eq!(i, 2);
+        assert!(why.contains("robots 1 and 3 are both blue"), "{why}");
+        assert_eq!(
+            robots_told_apart(&[Blue, Yellow], MarkerLayout::Colour).unwrap_err().0,
+            1
+        );
+        // With patterns, two blue robots carry two codes.
+        assert!(robots_told_apart(&[Blue, Blue, Red], MarkerLayout::Pattern).is_ok());
     }
 }

@@ -10,6 +10,10 @@ pub mod schema;
 pub mod span_index;
 mod validate;
 
+pub use validate::{
+    MAX_COORDINATE, MAX_DURATION, MAX_NAME_LENGTH, MIN_PHYSICS_RATE, NAME_CHARACTERS, check_name, number,
+};
+
 pub use error::SceneError;
 pub use marker_layout::MarkerLayout;
 pub use profile::RobotHardware;
@@ -208,6 +212,38 @@ impl Scene {
         s
     }
 
+    /// Replaces the run's length (`--duration`): a positive number of seconds, at most
+    /// [`MAX_DURATION`], and a whole number of world steps, so that what is reported is
+    /// what is simulated.
+    pub fn set_duration(&mut self, seconds: f64) -> Result<(), String> {
+        self.duration = duration_in_steps(seconds, self.step)?;
+        Ok(())
+    }
+
+    /// Why the run at `fidelity` would ignore one of the scene's faults (the first), if it
+    /// would: a fault that cannot act is refused rather than logged as if it had.
+    pub fn inert_fault(&self, fidelity: crate::runner::Fidelity) -> Option<String> {
+        let (i, f) = self.faults.iter().enumerate().find(|(_, f)| f.acts_from() > fidelity)?;
+        Some(format!(
+            "{}: field `faults[{}]`: `{}` acts on what is only simulated at {} fidelity and up; this run is {}: run it at --fidelity {} or leave the fault out",
+            self.file.display(),
+            i + 1,
+            f.name(),
+            f.acts_from().name(),
+            fidelity.name(),
+            f.acts_from().name()
+        ))
+    }
+
+    /// About how many bytes a run's `poses.csv` and `agents.csv` take (about 40 bytes a
+    /// robot and log period, 250 a robot and controller tick), to warn before a long run
+    /// fills a disk.
+    pub fn log_bytes(&self) -> f64 {
+        let steps = self.steps() as f64;
+        let robots = self.robots.len() as f64;
+        robots * steps * (40.0 / self.log_every.max(1) as f64 + 250.0 / self.agent_every.max(1) as f64)
+    }
+
     /// Number of world steps in the run.
     pub fn steps(&self) -> u64 {
         (self.duration / self.step).round() as u64
@@ -222,4 +258,32 @@ impl Scene {
         };
         f.shapes.get(idx)
     }
+}
+
+/// `seconds` checked as a run's length with world step `step` (s); the error says why and
+/// what to use instead.
+pub fn duration_in_steps(seconds: f64, step: f64) -> Result<f64, String> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(format!(
+            "must be a positive number of seconds, found {}",
+            number(seconds)
+        ));
+    }
+    if seconds > MAX_DURATION {
+        return Err(format!(
+            "{} s is longer than a simulated day ({MAX_DURATION} s): split it into runs (omnitwin soak, omnitwin sweep)",
+            number(seconds)
+        ));
+    }
+    let steps = seconds / step;
+    let whole = steps.round();
+    if whole < 1.0 || (steps - whole).abs() > 1e-6 * steps.max(1.0) {
+        let below = (steps.floor().max(1.0) * step * 1e9).round() / 1e9;
+        let above = (steps.ceil().max(1.0) * step * 1e9).round() / 1e9;
+        return Err(format!(
+            "{} s is not a whole number of world steps ({step} s): use {below} or {above}",
+            number(seconds)
+        ));
+    }
+    Ok(seconds)
 }

@@ -54,6 +54,15 @@ impl SceneOverride {
             None => (field.to_string(), false),
         };
         check_path(&field)?;
+        if value.trim().parse::<f64>().is_ok_and(|v| !v.is_finite()) {
+            return Err(OverrideError {
+                field,
+                message: format!(
+                    "`{}` is not a finite number (a double holds at most about 1.8e308)",
+                    value.trim()
+                ),
+            });
+        }
         Ok(Self {
             field,
             value: parse_value(value),

@@ -10,7 +10,14 @@ pub struct SpanIndex {
     spans: HashMap<String, Range<usize>>,
     /// The first float that is infinite or NaN: its path and span.
     pub non_finite: Option<(String, Range<usize>)>,
+    /// The first number (other than `seed`) beyond [`MAX_MAGNITUDE`]: path, span, value.
+    pub too_large: Option<(String, Range<usize>, f64)>,
 }
+
+/// The largest magnitude any number of a scene may have (positions are bounded tighter,
+/// at [`super::validate::MAX_COORDINATE`]): beyond it sums and squares of positions,
+/// rates and gains lose their meaning long before a float overflows.
+pub const MAX_MAGNITUDE: f64 = 1e6;
 
 impl SpanIndex {
     /// Indexes a parsed document.
@@ -46,10 +53,24 @@ impl SpanIndex {
                 if !finite && self.non_finite.is_none() {
                     self.non_finite = Some((path.clone(), span.clone()));
                 }
+                let v = f.as_str().replace('_', "").parse::<f64>().unwrap_or(0.0);
+                self.note_magnitude(&path, &span, v);
+            }
+            DeValue::Integer(i) => {
+                let v = i128::from_str_radix(&i.as_str().replace('_', ""), i.radix()).map_or(f64::MAX, |v| v as f64);
+                if path != "seed" {
+                    self.note_magnitude(&path, &span, v);
+                }
             }
             _ => {}
         }
         self.spans.insert(path, span);
+    }
+
+    fn note_magnitude(&mut self, path: &str, span: &Range<usize>, v: f64) {
+        if v.is_finite() && v.abs() > MAX_MAGNITUDE && self.too_large.is_none() {
+            self.too_large = Some((path.to_string(), span.clone(), v));
+        }
     }
 
     /// The span of `path`, or of its closest indexed ancestor.

@@ -41,7 +41,36 @@ impl Ctx<'_> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("must be greater than 0, found {v}")))
+            Err(self.err(field, format!("must be greater than 0, found {}", number(v))))
+        }
+    }
+
+    /// A speed (m/s): positive and at most [`MAX_SPEED`].
+    fn speed(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        let v = self.positive(field, v)?;
+        if v > MAX_SPEED {
+            return Err(self.err(
+                field,
+                format!(
+                    "{} m/s is faster than any lab robot; at most {MAX_SPEED} m/s",
+                    number(v)
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A point of the floor: each coordinate within [`MAX_COORDINATE`] of the origin.
+    fn point(&self, field: &str, p: &[f64]) -> Result<(), SceneError> {
+        match p.iter().find(|c| c.abs() > MAX_COORDINATE) {
+            Some(c) => Err(self.err(
+                field,
+                format!(
+                    "coordinate {} is more than {MAX_COORDINATE} m from the origin: a lab's floor is smaller (metres, not millimetres?)",
+                    number(*c)
+                ),
+            )),
+            None => Ok(()),
         }
     }
 
@@ -84,18 +113,53 @@ impl Ctx<'_> {
     }
 }
 
+/// How far from the origin a position may be (m): beyond it distances squared and the
+/// plots' scales lose the millimetres a run is judged by.
+pub const MAX_COORDINATE: f64 = 1000.0;
+
+/// The highest speed limit a scene may give (m/s): ten times a fast lab robot's.
+pub const MAX_SPEED: f64 = 10.0;
+
+/// The longest run a scene may ask for (s): a simulated day, about 40 GB of logs for 100
+/// robots at the default log period. Longer studies are soaks or sweeps of shorter runs.
+pub const MAX_DURATION: f64 = 86_400.0;
+
+/// A number for a message: plain when short, `1e300` rather than 301 digits.
+pub fn number(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e7 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The finest physics rate allowed (Hz): 100 physics steps a millisecond of a lab robot.
+pub const MAX_PHYSICS_RATE: f64 = 100_000.0;
+
 /// The coarsest physics rate allowed (Hz); see `twin/tests/contacts.rs`.
 pub const MIN_PHYSICS_RATE: f64 = 500.0;
 
 pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
     let syntax = |e: toml::de::Error| {
         let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+        let mut message = e.message().trim_end().to_string();
+        // toml says "duplicate key" and points at it: name it.
+        if message.starts_with("duplicate key")
+            && let Some(key) = e
+                .span()
+                .and_then(|s| text.get(s))
+                .map(str::trim)
+                .filter(|k| !k.is_empty())
+            && !message.contains(key)
+        {
+            message = format!("duplicate key `{key}`: give each key once in its table");
+        }
         SceneError::Invalid {
             file: file.to_path_buf(),
             line,
             column,
             field: None,
-            message: e.message().to_string(),
+            message,
         }
     };
     let doc = toml::de::DeTable::parse(text).map_err(syntax)?;
@@ -111,6 +175,17 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
             "must be a finite number, not inf or nan",
         ));
     }
+    if let Some((field, span, v)) = &ctx.index.too_large {
+        return Err(ctx.at(
+            span.start,
+            Some(field.clone()),
+            format!(
+                "{} is beyond +-{:e}: no number in a lab scene is that large",
+                number(*v),
+                super::span_index::MAX_MAGNITUDE
+            ),
+        ));
+    }
     let raw: SceneFile = toml::from_str(text).map_err(|e| {
         let offset = e.span().map_or(0, |s| s.start);
         let field = ctx.index.field_at(offset).map(str::to_string);
@@ -120,15 +195,26 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
 }
 
 fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
-    if raw.name.trim().is_empty() {
-        return Err(ctx.err("name", "must not be empty"));
+    if let Err(why) = check_name(&raw.name) {
+        return Err(ctx.err("name", why));
     }
     let duration = ctx.positive("duration", raw.duration)?;
     let step = ctx.positive("world.step", raw.world.step)?;
     if step > 0.1 {
         return Err(ctx.err("world.step", "must be at most 0.1 s"));
     }
-    let speed_limit = ctx.positive("world.speed_limit", raw.world.speed_limit)?;
+    if step < 1.0 / raw.world.physics_rate.max(MIN_PHYSICS_RATE) {
+        return Err(ctx.err(
+            "world.step",
+            format!(
+                "{} s is shorter than one physics step (1/{} Hz): the world step must be a whole number of physics steps",
+                number(step),
+                raw.world.physics_rate.max(MIN_PHYSICS_RATE)
+            ),
+        ));
+    }
+    let duration = super::duration_in_steps(duration, step).map_err(|m| ctx.err("duration", m))?;
+    let speed_limit = ctx.speed("world.speed_limit", raw.world.speed_limit)?;
     ctx.positive("world.log_period", raw.world.log_period)?;
     let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
     let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
@@ -140,6 +226,12 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
         .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
     let physics_rate = ctx.positive("world.physics_rate", raw.world.physics_rate)?;
+    if physics_rate > MAX_PHYSICS_RATE {
+        return Err(ctx.err(
+            "world.physics_rate",
+            format!("must be at most {MAX_PHYSICS_RATE} Hz, found {}", number(physics_rate)),
+        ));
+    }
     if physics_rate < MIN_PHYSICS_RATE {
         return Err(ctx.err(
             "world.physics_rate",
@@ -164,14 +256,19 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     let c = &raw.controller;
     let rate = ctx.positive("controller.rate", c.rate)?;
     let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step).map_err(|_| {
+        let slower = 1.0 / (step * ((1.0 / rate) / step).ceil().max(1.0));
+        let faster = 1.0 / (step * ((1.0 / rate) / step).floor().max(1.0));
+        let pick = if format!("{slower:.2}") == format!("{faster:.2}") {
+            format!("{slower:.2} Hz")
+        } else {
+            format!("{slower:.2} Hz or {faster:.2} Hz")
+        };
         ctx.err(
             "controller.rate",
             format!(
-                "{rate} Hz has a period of {:.4} s, not a whole number of world steps ({step} s); \
-                 pick a rate such as {:.2} Hz or {:.2} Hz",
+                "{} Hz has a period of {:.4} s, not a whole number of world steps ({step} s); pick a rate such as {pick}",
+                number(rate),
                 1.0 / rate,
-                1.0 / (step * ((1.0 / rate) / step).ceil()),
-                1.0 / (step * ((1.0 / rate) / step).floor().max(1.0))
             ),
         )
     })?;
@@ -190,7 +287,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             ));
         }
     }
-    let command_limit = ctx.positive("controller.speed_limit", c.speed_limit.unwrap_or(speed_limit))?;
+    let command_limit = ctx.speed("controller.speed_limit", c.speed_limit.unwrap_or(speed_limit))?;
     let obstacle = c
         .obstacle
         .as_ref()
@@ -205,6 +302,18 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     // Robots, obstacles and target, and where they start relative to each other.
     if raw.robots.is_empty() {
         return Err(ctx.err("robots", "a scene needs at least one [[robots]] entry"));
+    }
+    for (i, r) in raw.robots.iter().enumerate() {
+        ctx.point(&format!("robots[{}].start", i + 1), &r.start)?;
+    }
+    for (i, o) in raw.obstacles.iter().enumerate() {
+        ctx.point(&format!("obstacles[{}].position", i + 1), &o.position)?;
+    }
+    if let Some(t) = &raw.target {
+        ctx.point("target.position", &t.position)?;
+    }
+    if let Some(a) = &raw.world.arena {
+        ctx.point("world.arena", a)?;
     }
     let robots: Vec<RobotStart> = raw
         .robots
@@ -238,6 +347,15 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
                     ),
                 ));
             }
+        }
+    }
+    if raw.fidelity == FidelitySpec::Full {
+        let colours: Vec<Colour> = robots.iter().map(|r| r.colour).collect();
+        if let Err((i, why)) = super::marker_layout::robots_told_apart(&colours, raw.robot.markers) {
+            return Err(ctx.err(
+                &format!("robots[{}].colour", i + 1),
+                format!("{why} (fidelity = \"full\")"),
+            ));
         }
     }
     let mut obstacles = Vec::new();
@@ -312,7 +430,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
             Some(TargetParams {
                 position: [t.position.x, t.position.y],
                 gain: ctx.positive("controller.goto.gain", g.gain)?,
-                speed_limit: ctx.positive("controller.goto.speed_limit", g.speed_limit)?,
+                speed_limit: ctx.speed("controller.goto.speed_limit", g.speed_limit)?,
             })
         }
         None => None,
@@ -425,6 +543,39 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         network: network(ctx, &raw.network)?,
         faults,
     })
+}
+
+/// The characters a scene name may hold: it names the default output folder
+/// `runs/<name>`, so it must be one safe path component on every system.
+pub const NAME_CHARACTERS: &str = "letters a-z and A-Z, digits, `-`, `_` and `.` (not first)";
+
+/// The longest scene name (characters).
+pub const MAX_NAME_LENGTH: usize = 100;
+
+/// Whether `name` can be a folder of its own under `runs/`: ASCII letters, digits, `-`,
+/// `_` and `.`, not starting with `.` (no `..`, no hidden folder), at most
+/// [`MAX_NAME_LENGTH`] characters.
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty".into());
+    }
+    let bad = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')));
+    if let Some(c) = bad {
+        return Err(format!(
+            "{c:?} cannot be in a name: it names the output folder runs/<name>; use {NAME_CHARACTERS}"
+        ));
+    }
+    if name.starts_with('.') {
+        return Err(format!(
+            "must not start with `.` (`{name}` would be a hidden or parent folder); use {NAME_CHARACTERS}"
+        ));
+    }
+    if name.len() > MAX_NAME_LENGTH {
+        return Err(format!("is {} characters long; at most {MAX_NAME_LENGTH}", name.len()));
+    }
+    Ok(())
 }
 
 fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, SceneError> {
@@ -622,7 +773,7 @@ fn mission(
         return Err(ctx.err("mission.kind", format!("a `{kind_name}` mission needs a [target]")));
     };
     let gain = ctx.positive("mission.gain", ctx.need("gain", m.gain, kind_name)?)?;
-    let speed_limit = ctx.positive(
+    let speed_limit = ctx.speed(
         "mission.speed_limit",
         ctx.need("speed_limit", m.speed_limit, kind_name)?,
     )?;

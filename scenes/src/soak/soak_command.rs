@@ -4,7 +4,8 @@
 //! is noted in `soak.csv`; the verdict (memory flat, every run complete) in `soak.json`.
 
 use super::check_logs;
-use crate::runner::{Fidelity, RunOptions, run_scene, write_atomically};
+use crate::files::write_atomically;
+use crate::runner::{Fidelity, RunOptions, run_scene};
 use crate::scene::Scene;
 use crate::sweep::sweep_plan::derived_seed;
 use serde::Serialize;
@@ -36,6 +37,9 @@ pub struct SoakArgs {
     #[arg(long, default_value = "runs/soak")]
     pub out: PathBuf,
 }
+
+/// The most runs one soak makes.
+pub const MAX_RUNS: usize = 1_000_000;
 
 /// Header of `soak.csv`: one row per run, in the order they finished.
 pub const SOAK_HEADER: &str =
@@ -104,12 +108,26 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
             args.hours
         ));
     }
-    if !(args.restart_every.is_finite() && args.restart_every >= base.step) {
+    if let Err(why) = crate::scene::duration_in_steps(args.restart_every, base.step) {
+        return fail(format!("--restart-every: {why}"));
+    }
+    let total_s = args.hours * 3600.0;
+    // Runs of `--restart-every`, the last one cut to what is left of `--hours`.
+    let runs = (total_s / args.restart_every - 1e-9).ceil().max(1.0);
+    if runs > MAX_RUNS as f64 {
         return fail(format!(
-            "--restart-every {}: give at least one world step ({} s)",
-            args.restart_every, base.step
+            "--hours {} with --restart-every {} makes {} runs, more than {MAX_RUNS}: restart less often",
+            crate::scene::number(args.hours),
+            args.restart_every,
+            crate::scene::number(runs)
         ));
     }
+    let runs = runs as usize;
+    let run_seconds = |run: usize| -> f64 {
+        let left = total_s - run as f64 * args.restart_every;
+        let steps = (left.min(args.restart_every) / base.step).round().max(1.0);
+        steps * base.step
+    };
     if args.jobs == 0 {
         return fail("--jobs 0: give at least 1");
     }
@@ -125,7 +143,6 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     if fidelity == Fidelity::Full && base.robots.is_empty() {
         fidelity = Fidelity::Dynamic;
     }
-    let runs = (args.hours * 3600.0 / args.restart_every).ceil() as usize;
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         return fail(format!("{}: {e}", args.out.display()));
     }
@@ -154,18 +171,19 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     std::thread::scope(|s| {
         for job in 0..args.jobs.min(runs) {
             let (base, next, progress, out) = (&base, &next, &progress, &args.out);
-            let restart_every = args.restart_every;
+            let run_seconds = &run_seconds;
             s.spawn(move || {
                 loop {
                     let run = next.fetch_add(1, Ordering::SeqCst);
                     if run >= runs {
                         break;
                     }
-                    let one = soak_run(base, fidelity, run, restart_every, &out.join(format!("job-{job}")));
+                    let seconds = run_seconds(run);
+                    let one = soak_run(base, fidelity, run, seconds, &out.join(format!("job-{job}")));
                     let rss = resident_mib("VmRSS:");
                     let mut p = progress.lock().expect("no job panics holding it");
                     p.done += 1;
-                    p.simulated_s += restart_every;
+                    p.simulated_s += seconds;
                     p.rss.push(rss);
                     let (outcome, rows) = match one {
                         Ok(r) => ("ok".to_string(), r),

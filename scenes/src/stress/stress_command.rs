@@ -3,7 +3,8 @@
 //! memory is the point's own and a crash ends only that fidelity.
 
 use super::{StressPoint, StressRow, stress_row};
-use crate::runner::{Fidelity, write_atomically};
+use crate::files::write_atomically;
+use crate::runner::Fidelity;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 

@@ -5,7 +5,8 @@
 use super::sweep_plan::derived_seed;
 use super::sweep_row::results_csv;
 use super::{PlannedRun, Shard, SweepAxis, SweepPlan, SweepRow};
-use crate::runner::{Fidelity, RunOptions, run_scene, write_atomically};
+use crate::files::write_atomically;
+use crate::runner::{Fidelity, RunOptions, run_scene};
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -62,10 +63,24 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     if args.runs == 0 || args.jobs == 0 {
         return fail("--runs and --jobs must be at least 1");
     }
-    if let Some(d) = args.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return fail(format_args!("--duration must be a positive number of seconds, got {d}"));
+    let total = axes
+        .iter()
+        .try_fold(args.runs, |n, a: &SweepAxis| n.checked_mul(a.values.len()))
+        .filter(|&n| n <= MAX_RUNS);
+    if total.is_none() {
+        let sizes: Vec<String> = axes.iter().map(|a| format!("{} values", a.values.len())).collect();
+        return fail(format_args!(
+            "{}{} runs is more than {MAX_RUNS} runs: sweep fewer values or fewer --runs, or split the sweep",
+            sizes.iter().map(|s| format!("{s} x ")).collect::<String>(),
+            args.runs
+        ));
+    }
+    let mut fields_seen = std::collections::BTreeSet::new();
+    if let Some(a) = axes.iter().find(|a| !fields_seen.insert(a.field.as_str())) {
+        return fail(format_args!(
+            "--set {}: the field is swept twice; give all its values in one --set",
+            a.field
+        ));
     }
     let shard = match args.shard.as_deref().map(Shard::parse).transpose() {
         Ok(s) => s,
@@ -86,8 +101,10 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
             Ok(s) => s,
             Err(e) => return fail(e),
         };
-        if let Some(d) = plan.duration {
-            scene.duration = d;
+        if let Some(d) = plan.duration
+            && let Err(why) = scene.set_duration(d)
+        {
+            return fail(format_args!("--duration: {why}"));
         }
         let fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
         if fidelity == Fidelity::Full
@@ -95,32 +112,31 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         {
             return fail(format_args!("{}: {why}; sweep it at --fidelity dynamic", r.id));
         }
+        if let Some(why) = scene.inert_fault(fidelity) {
+            return fail(format_args!("{}: {why}", r.id));
+        }
         scenes.insert(r.point, (scene, fidelity));
     }
     let manifest = serde_json::to_string_pretty(&plan).expect("plan serialises");
     if let Err(e) = std::fs::create_dir_all(args.out.join("runs")) {
         return fail(format_args!("{}: cannot create: {e}", args.out.display()));
     }
-    let manifest_path = args.out.join("sweep.json");
-    match std::fs::read_to_string(&manifest_path) {
-        Ok(old) if old != manifest => {
-            return fail(format_args!(
-                "{} holds another sweep (its sweep.json differs): use another --out, or delete the folder to start again",
-                args.out.display()
-            ));
-        }
-        Ok(_) => {}
-        Err(_) => {
-            if let Err(e) = write_atomically(&manifest_path, manifest.as_bytes()) {
-                return fail(format_args!("{}: {e}", manifest_path.display()));
-            }
-        }
+    if let Err(e) = claim_folder(&args.out, &manifest) {
+        return fail(e);
     }
     let mine: Vec<&PlannedRun> = all.iter().filter(|r| shard.is_none_or(|s| s.owns(r.index))).collect();
+    // A run is to do when it has no row, or a `failed` one (a rerun retries failures).
+    // Which failed rows were there at the start is noted, so that a run another process
+    // has just tried and failed is not tried again by this one.
+    let failed_before: std::collections::BTreeSet<&str> = mine
+        .iter()
+        .filter(|r| matches!(read_row(&args.out, r), Some(row) if row.outcome == "failed"))
+        .map(|r| r.id.as_str())
+        .collect();
     let todo: Vec<&PlannedRun> = mine
         .iter()
         .copied()
-        .filter(|r| !row_path(&args.out, r).exists())
+        .filter(|r| failed_before.contains(r.id.as_str()) || !row_path(&args.out, r).exists())
         .collect();
     println!(
         "{} combinations x {} runs = {} runs{}; {} done already, {} to run on {} jobs",
@@ -145,12 +161,37 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
             .progress_chars("=> "),
     );
     let next = AtomicUsize::new(0);
+    let ran = AtomicUsize::new(0);
     // results.csv is rebuilt from every row.json; at most every CSV_EVERY, so that a large
     // sweep does not reread all its rows after each run (the rows are what counts).
     let csv_written = Mutex::new(Instant::now());
     let started = Instant::now();
     let worker = || {
         while let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
+            // Claimed by a lock on its own file: another process (another shard, a second
+            // sweep into this folder) holding it runs it; the lock goes when its process
+            // ends, however it ends, so a killed sweep's runs are free for a rerun.
+            let claim = match RunClaim::take(&args.out, run) {
+                Ok(Some(c)) => c,
+                Ok(None) => {
+                    bar.inc(1);
+                    continue;
+                }
+                Err(e) => {
+                    bar.println(format!("error: {e}"));
+                    bar.inc(1);
+                    continue;
+                }
+            };
+            match read_row(&args.out, run) {
+                Some(row) if row.outcome != "failed" || !failed_before.contains(run.id.as_str()) => {
+                    // Done meanwhile by another process.
+                    drop(claim);
+                    bar.inc(1);
+                    continue;
+                }
+                _ => {}
+            }
             let (base, fidelity) = &scenes[&run.point];
             let mut scene = base.clone();
             scene.seed = derived_seed(base.seed, run.repeat);
@@ -170,6 +211,8 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
             if let Err(e) = write_atomically(&row_path(&args.out, run), json.as_bytes()) {
                 bar.println(format!("error: {}: {e}", row_path(&args.out, run).display()));
             }
+            drop(claim);
+            ran.fetch_add(1, Ordering::Relaxed);
             let mut last = csv_written.lock().unwrap_or_else(|p| p.into_inner());
             if last.elapsed() >= CSV_EVERY {
                 write_results(&args.out, &fields, &all);
@@ -196,17 +239,19 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         *outcomes.entry(r.outcome.as_str()).or_default() += 1;
     }
     let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
+    let ran = ran.load(Ordering::Relaxed);
     println!(
-        "{} of {} runs in results.csv ({}); ran {} in {:.2} min ({:.1} runs/min); wrote {}",
+        "{} of {} runs in results.csv ({}); ran {} in {:.2} min ({:.1} runs/min){}; wrote {}",
         rows.len(),
         all.len(),
         counts.join(", "),
-        todo.len(),
+        ran,
         minutes,
-        if minutes > 0.0 {
-            todo.len() as f64 / minutes
+        if minutes > 0.0 { ran as f64 / minutes } else { 0.0 },
+        if ran < todo.len() {
+            format!(", {} run or done by another process", todo.len() - ran)
         } else {
-            0.0
+            String::new()
         },
         args.out.display()
     );
@@ -217,6 +262,9 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     }
 }
 
+/// The most runs one sweep may plan (all shards together).
+pub const MAX_RUNS: usize = 100_000;
+
 /// How often a running sweep refreshes `results.csv`; it is always written at the end.
 const CSV_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
@@ -224,22 +272,74 @@ fn row_path(out: &Path, run: &PlannedRun) -> PathBuf {
     out.join("runs").join(&run.id).join("row.json")
 }
 
-/// Rewrites `results.csv` from every finished run's row (any shard's), in run order.
+fn read_row(out: &Path, run: &PlannedRun) -> Option<SweepRow> {
+    let text = std::fs::read_to_string(row_path(out, run)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Makes `out` this sweep's folder: `sweep.json` is created once, atomically, by whichever
+/// process comes first; every other process checks it holds the same plan.
+fn claim_folder(out: &Path, manifest: &str) -> Result<(), String> {
+    let path = out.join("sweep.json");
+    crate::files::create_atomically(&path, manifest.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    let old = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if old != manifest {
+        return Err(format!(
+            "{} holds another sweep (its sweep.json differs): use another --out, or delete the folder to start again",
+            out.display()
+        ));
+    }
+    Ok(())
+}
+
+/// This process's claim on one run: an exclusive lock on `runs/<id>/claim.lock`, released
+/// when dropped or when the process ends (a `SIGKILL` included).
+struct RunClaim {
+    /// Held, not read: the lock lives as long as the open file.
+    _lock: std::fs::File,
+}
+
+impl RunClaim {
+    /// The claim, or `None` when another process holds it.
+    fn take(out: &Path, run: &PlannedRun) -> Result<Option<Self>, String> {
+        let dir = out.join("runs").join(&run.id);
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let path = dir.join("claim.lock");
+        let file = crate::files::lock_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {
+                // Whoever held the run before died in it (any host: a live holder would
+                // still have the lock): its temporary files are garbage now.
+                for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+                    if e.file_name().to_string_lossy().ends_with(".partial") {
+                        let _ = std::fs::remove_file(e.path());
+                    }
+                }
+                Ok(Some(Self { _lock: file }))
+            }
+            Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+            Err(std::fs::TryLockError::Error(e)) => Err(format!("{}: cannot lock: {e}", path.display())),
+        }
+    }
+}
+
+/// Rewrites `results.csv` from every finished run's row (any shard's), in run order. The
+/// rows are read and the file replaced under a lock on `results.lock`, so that of several
+/// processes finishing together the last to write has read every row the others wrote.
 fn write_results(out: &Path, fields: &[String], all: &[PlannedRun]) -> Vec<SweepRow> {
-    let rows: Vec<SweepRow> = all
-        .iter()
-        .filter_map(|r| {
-            let text = std::fs::read_to_string(row_path(out, r)).ok()?;
-            serde_json::from_str(&text).ok()
-        })
-        .collect();
+    let lock_path = out.join("results.lock");
+    let lock = crate::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
+    if let Err(e) = &lock {
+        eprintln!(
+            "warning: {}: {e}; results.csv written without the lock",
+            lock_path.display()
+        );
+    }
+    let rows: Vec<SweepRow> = all.iter().filter_map(|r| read_row(out, r)).collect();
     let path = out.join("results.csv");
-    // A name of this process's own, so that shards sharing the folder do not clobber a
-    // half-written file; the rename is atomic.
-    let partial = out.join(format!("results.csv.{}.partial", std::process::id()));
-    let written = std::fs::write(&partial, results_csv(fields, &rows)).and_then(|_| std::fs::rename(&partial, &path));
-    if let Err(e) = written {
+    if let Err(e) = write_atomically(&path, results_csv(fields, &rows).as_bytes()) {
         eprintln!("error: {}: {e}", path.display());
     }
+    drop(lock);
     rows
 }
