@@ -136,7 +136,7 @@ pub fn number(v: f64) -> String {
 /// The finest physics rate allowed (Hz): 100 physics steps a millisecond of a lab robot.
 pub const MAX_PHYSICS_RATE: f64 = 100_000.0;
 
-/// The coarsest physics rate allowed (Hz); see `twin/tests/contacts.rs`.
+/// The coarsest physics rate allowed (Hz); see `twin/tests/it/contacts.rs`.
 pub const MIN_PHYSICS_RATE: f64 = 500.0;
 
 pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {

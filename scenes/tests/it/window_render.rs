@@ -2,14 +2,12 @@
 //! window's surface. The run is paced at real time, its logs are complete, and the
 //! window's last frame shows each robot where its true pose says. Without a display the
 //! command says why and exits 2.
-#![cfg(feature = "window")]
 
-mod common;
+use super::common;
 
 use omni_scenes::scene::Scene;
 use std::path::Path;
 use std::process::{Child, Command};
-use std::time::{Duration, Instant};
 
 /// An Xvfb server on a free display, stopped when dropped.
 struct VirtualDisplay {
@@ -19,26 +17,22 @@ struct VirtualDisplay {
 
 impl VirtualDisplay {
     fn start() -> Self {
-        let n = (100..200)
-            .find(|n| !Path::new(&format!("/tmp/.X11-unix/X{n}")).exists())
-            .expect("a free X display number");
-        let server = Command::new("Xvfb")
-            .args([
-                format!(":{n}").as_str(),
-                "-screen",
-                "0",
-                "1024x768x24",
-                "-nolisten",
-                "tcp",
-            ])
+        // `-displayfd 1`: Xvfb picks a free display itself and writes its number on
+        // stdout once it accepts clients, so neither a stale lock nor another test's
+        // server can be mistaken for ours.
+        let mut server = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
             .spawn()
             .expect("Xvfb runs (install the xvfb package: `make setup`)");
-        let socket = format!("/tmp/.X11-unix/X{n}");
-        let started = Instant::now();
-        while !Path::new(&socket).exists() {
-            assert!(started.elapsed() < Duration::from_secs(20), "Xvfb did not start");
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        let mut line = String::new();
+        let stdout = server.stdout.take().expect("piped");
+        std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line).expect("Xvfb reports its display");
+        let n: u32 = line
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("Xvfb did not start: {line:?}"));
         Self {
             server,
             display: format!(":{n}"),
@@ -48,7 +42,8 @@ impl VirtualDisplay {
 
 impl Drop for VirtualDisplay {
     fn drop(&mut self) {
-        let _ = self.server.kill();
+        // SIGTERM, so that Xvfb removes its socket and lock file.
+        let _ = Command::new("kill").arg(self.server.id().to_string()).status();
         let _ = self.server.wait();
     }
 }

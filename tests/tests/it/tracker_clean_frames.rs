@@ -10,7 +10,7 @@ use omni_vision::{Calibration, TrackerConfig};
 
 #[test]
 fn clean_frames_meet_the_accuracy_budget() {
-    let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let cal: Calibration = Calibration::default_lab();
     let r = check(
         &CameraCalibration::default_lab(),
         &cal,
@@ -60,7 +60,7 @@ fn patterns_number_robots_that_share_a_centre_colour() {
     use omni_twin::frame_renderer::{FrameScene, RobotMarkers, render};
     use omni_vision::{FastTracker, PixelFormat, Tracker};
     let cam = CameraCalibration::default_lab();
-    let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let cal: Calibration = Calibration::default_lab();
     let config = TrackerConfig {
         robot_colours: vec!["blue".into(), "red".into()],
         pattern: Some(pattern_layout()),

@@ -1,9 +1,8 @@
 //! Off-screen rendering on whatever Vulkan adapter there is (Mesa's software llvmpipe in
 //! CI): a few frames of the 4.7 lab experiment come back from bevy's renderer, and each
 //! robot's colour is drawn where its true pose says.
-#![cfg(feature = "render")]
 
-mod common;
+use super::common;
 
 use omni_scenes::runner::{Fidelity, RunOptions, VideoSettings, run_scene};
 use omni_scenes::scene::Scene;

@@ -35,7 +35,7 @@ impl Both {
 fn tracker() -> Both {
     static FAST: OnceLock<Mutex<FastTracker>> = OnceLock::new();
     Both(FAST.get_or_init(|| {
-        let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+        let cal: Calibration = Calibration::default_lab();
         Mutex::new(FastTracker::new(cal, TrackerConfig::default()).unwrap())
     }))
 }
@@ -134,7 +134,7 @@ fn floor_targets_use_their_own_plane_height() {
             discs: vec![target],
         },
     );
-    let json: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let json: Calibration = Calibration::default_lab();
     let mut config = TrackerConfig::default();
     let at_default = Tracker::new(json.clone(), config.clone())
         .track(&f.rgb, f.width, f.height, PixelFormat::Rgb8)
@@ -164,7 +164,7 @@ fn tall_robot_near_the_corner_needs_the_marker_plane() {
             discs: vec![],
         },
     );
-    let json: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let json: Calibration = Calibration::default_lab();
     let at = |h: f64| {
         let config = TrackerConfig {
             robot_height: h,

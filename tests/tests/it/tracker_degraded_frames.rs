@@ -8,7 +8,7 @@ use omni_twin::degradation_preset::{PRESET_NAMES, preset};
 use omni_vision::{Calibration, TrackerConfig};
 
 fn run(name: &str) -> VisionReport {
-    let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let cal: Calibration = Calibration::default_lab();
     let d = preset(name).unwrap();
     let r = check(
         &CameraCalibration::default_lab(),

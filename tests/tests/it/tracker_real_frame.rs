@@ -21,7 +21,7 @@ fn project(cal: &Calibration, pts: &[[f64; 3]]) -> Vec<Point> {
 
 #[test]
 fn markers_drawn_by_opencv_with_noise_are_found_where_drawn() {
-    let cal: Calibration = serde_json::from_str(include_str!("../../twin/cameras/lab.json")).unwrap();
+    let cal: Calibration = Calibration::default_lab();
     let mut frame =
         Mat::new_rows_cols_with_default(480, 640, core::CV_8UC3, Scalar::new(95.0, 100.0, 104.0, 0.0)).unwrap();
     let (x, y, psi, h) = (0.45, -0.3, 2.2f64, 0.12);

@@ -1,0 +1,11 @@
+//! The `omnitwin` binary and the bevy app end to end, one binary: the CLI, sweeps, and
+//! rendering off-screen and in a window (with the features that build them).
+
+mod cli;
+#[cfg(any(feature = "render", feature = "window"))]
+mod common;
+#[cfg(feature = "render")]
+mod offscreen_render;
+mod sweep;
+#[cfg(feature = "window")]
+mod window_render;

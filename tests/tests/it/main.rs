@@ -1,0 +1,20 @@
+//! The end-to-end tests, one binary: each module is one area (the thesis outcomes, faults,
+//! the tracker on rendered frames, the bad-file corpus, the loaders' fuzzing, ...).
+
+mod bad_files;
+mod closed_form_formation;
+mod determinism;
+mod dynamic_outcomes;
+mod faults;
+mod full_honesty;
+mod full_logs;
+mod full_outcomes;
+mod lab_compare;
+mod loader_fuzz;
+mod neighbour_query;
+mod scene_errors;
+mod thesis_outcomes;
+mod tracker_bad_frames;
+mod tracker_clean_frames;
+mod tracker_degraded_frames;
+mod tracker_real_frame;
