@@ -3,12 +3,12 @@
 //!
 //! Run: `cargo bench --bench dynamic_scale` (add `-- 10 100` to pick sizes).
 
+use omni_runner::runner::{Fidelity, build_app, run_to_end};
 use omni_scenes::Scene;
-use omni_scenes::runner::{Fidelity, build_app, run_to_end};
 use std::path::Path;
 use std::time::Instant;
 
-use omni_scenes::scene::scene_family::ring_grid as ring_scene;
+use omni_scene::scene_family::ring_grid as ring_scene;
 
 fn wall_per_sim_second(scene: &Scene) -> f64 {
     // `OMNI_BENCH_KINEMATIC=1`: the same scenes at kinematic fidelity.
@@ -22,7 +22,7 @@ fn wall_per_sim_second(scene: &Scene) -> f64 {
     // comparison with the neighbourhood query.
     if std::env::var_os("OMNI_ALL_BROADCASTS").is_some() {
         app.world_mut()
-            .resource_mut::<omni_scenes::runner::agents::Network>()
+            .resource_mut::<omni_runner::runner::agents::Network>()
             .sparse_above = usize::MAX;
     }
     let start = Instant::now();

@@ -6,10 +6,10 @@
 //!
 //! Run: `cargo bench --bench full_loop`.
 
+use omni_runner::runner::lab_camera::LabCamera;
+use omni_runner::runner::lab_tracker::LabTracker;
+use omni_runner::runner::{Fidelity, build_app, run_to_end};
 use omni_scenes::Scene;
-use omni_scenes::runner::lab_camera::LabCamera;
-use omni_scenes::runner::lab_tracker::LabTracker;
-use omni_scenes::runner::{Fidelity, build_app, run_to_end};
 use std::path::Path;
 use std::time::Instant;
 

@@ -5,8 +5,9 @@
 //!
 //! Run: `cargo bench --features omni-scenes/render --bench offscreen_render`.
 
+use omni_runner::run::{build_render_app, run_rendered};
+use omni_runner::runner::{Fidelity, VideoSettings, build_app, run_to_end};
 use omni_scenes::Scene;
-use omni_scenes::runner::{Fidelity, VideoSettings, build_app, build_render_app, run_rendered, run_to_end};
 use std::path::Path;
 use std::time::Instant;
 
@@ -33,7 +34,7 @@ fn main() {
     let n = frames.len() as f64;
     let dir = tempfile::tempdir().unwrap();
     let t = Instant::now();
-    omni_scenes::render::video::write(dir.path(), &frames, video.size[0], video.size[1], 100).unwrap();
+    omni_runner::output::video::write(dir.path(), &frames, video.size[0], video.size[1], 100).unwrap();
     let encode = t.elapsed().as_secs_f64();
     println!(
         "4.7, {} s simulated, full fidelity, {} frames of {}x{}",

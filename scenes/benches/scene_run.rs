@@ -2,8 +2,9 @@
 //! with its CSV logs, and the simulation alone. Real-time factor = 60 s / time per run.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use omni_runner::run::run_scene;
+use omni_runner::runner::{Fidelity, RunOptions, build_app, run_to_end};
 use omni_scenes::Scene;
-use omni_scenes::runner::{Fidelity, RunOptions, build_app, run_scene, run_to_end};
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {

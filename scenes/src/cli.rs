@@ -1,9 +1,10 @@
 //! The `omnitwin` command line.
 
-use crate::output::Summary;
-use crate::runner::{RunOptions, run_scene};
-use crate::scene::Scene;
 use clap::{Parser, Subcommand, ValueEnum};
+use omni_runner::output::Summary;
+use omni_runner::run::run_scene;
+use omni_runner::runner::RunOptions;
+use omni_scene::Scene;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -146,26 +147,7 @@ pub enum Command {
     },
 }
 
-/// How faithfully the lab is simulated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Fidelity {
-    /// `x' = u` with speed saturation and ideal sensing (the thesis' simulations).
-    Kinematic,
-    /// Rapier chassis, wheel traction, servo or DC-motor actuators, contacts; ideal sensing.
-    Dynamic,
-    /// The dynamic plant seen only through the camera and tracker, over the lab network.
-    Full,
-}
-
-impl From<Fidelity> for crate::runner::Fidelity {
-    fn from(f: Fidelity) -> Self {
-        match f {
-            Fidelity::Kinematic => Self::Kinematic,
-            Fidelity::Dynamic => Self::Dynamic,
-            Fidelity::Full => Self::Full,
-        }
-    }
-}
+pub use omni_scene::Fidelity;
 
 /// Arguments of `omnitwin run`.
 #[derive(Debug, clap::Args)]
@@ -226,7 +208,7 @@ pub enum RenderMode {
 pub fn main() -> ExitCode {
     quiet_runtime_dir();
     let cli = Cli::parse();
-    crate::files::clean_up_on_signals();
+    omni_runner::files::clean_up_on_signals();
     match cli.command {
         Command::Run(args) => run(args),
         Command::Check { scenes } => {
@@ -377,7 +359,7 @@ fn render(
             return ExitCode::from(2);
         }
     };
-    match crate::camera::frame_writer::render_run(&scene, fidelity.into(), &calib, &degradations, frames, out) {
+    match omni_runner::frame_writer::render_run(&scene, fidelity, &calib, &degradations, frames, out) {
         Ok(files) => {
             println!(
                 "wrote {} frames ({} dropped) and truth.jsonl to {}",
@@ -404,7 +386,10 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     };
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-fidelities", scene.name)));
     let mut tracks = Vec::new();
-    for f in [crate::runner::Fidelity::Kinematic, crate::runner::Fidelity::Dynamic] {
+    for f in [
+        omni_runner::runner::Fidelity::Kinematic,
+        omni_runner::runner::Fidelity::Dynamic,
+    ] {
         let opts = RunOptions {
             fidelity: f,
             out_dir: out.join(f.name()),
@@ -437,8 +422,8 @@ fn run(args: RunArgs) -> ExitCode {
     let overrides = match args
         .set
         .iter()
-        .map(|a| crate::scene::SceneOverride::parse(a))
-        .chain(args.fault.iter().map(|f| crate::scene::SceneOverride::fault(f)))
+        .map(|a| omni_scene::SceneOverride::parse(a))
+        .chain(args.fault.iter().map(|f| omni_scene::SceneOverride::fault(f)))
         .collect::<Result<Vec<_>, _>>()
     {
         Ok(o) => o,
@@ -470,14 +455,14 @@ fn run(args: RunArgs) -> ExitCode {
                 eprintln!("error: --frame-ms must be at least 1");
                 return ExitCode::from(2);
             }
-            Some(crate::runner::VideoSettings {
+            Some(omni_runner::runner::VideoSettings {
                 every: args.frame_ms as f64 / 1000.0,
                 ..Default::default()
             })
         }
         RenderMode::Window => {
             #[cfg(feature = "window")]
-            let problem = crate::render::window::display_problem();
+            let problem = omni_runner::render::window::display_problem();
             #[cfg(not(feature = "window"))]
             let problem = Some(
                 if std::env::var_os("DISPLAY")
@@ -499,8 +484,8 @@ fn run(args: RunArgs) -> ExitCode {
     };
     let window = args.render == RenderMode::Window;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
-    let fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
-    if fidelity == crate::runner::Fidelity::Full {
+    let fidelity = args.fidelity.unwrap_or(scene.fidelity);
+    if fidelity == omni_runner::runner::Fidelity::Full {
         let asked = if args.fidelity.is_some() {
             "--fidelity full".to_string()
         } else {
@@ -508,12 +493,12 @@ fn run(args: RunArgs) -> ExitCode {
         };
         // Full fidelity is a promise that the robots see only through the camera: a scene
         // the camera cannot serve is refused, not run quietly with ideal sensing.
-        if let Some(why) = crate::camera::view::out_of_view(&scene) {
+        if let Some(why) = omni_scene::camera_view::out_of_view(&scene) {
             eprintln!("error: {asked}: {why}; move it into view, or run it at --fidelity dynamic");
             return ExitCode::from(2);
         }
-        let colours: Vec<crate::scene::Colour> = scene.robots.iter().map(|r| r.colour).collect();
-        if let Err((i, why)) = crate::scene::marker_layout::robots_told_apart(&colours, scene.markers) {
+        let colours: Vec<omni_scene::Colour> = scene.robots.iter().map(|r| r.colour).collect();
+        if let Err((i, why)) = omni_scene::marker_layout::robots_told_apart(&colours, scene.markers) {
             eprintln!(
                 "error: {asked}: {}: field `robots[{}].colour`: {why}",
                 args.scene.display(),
@@ -586,7 +571,7 @@ pub fn print_report(s: &Summary) {
     if let Some(f) = &s.final_formation {
         println!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
     }
-    let approach = |name: &str, a: &crate::output::summary::ClosestApproach, what: &str| {
+    let approach = |name: &str, a: &omni_runner::output::summary::ClosestApproach, what: &str| {
         let safety = a
             .safety_distance_m
             .map(|d| format!(", {what} {d:.2} m, margin {:+.3} m", a.distance_m - d))

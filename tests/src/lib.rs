@@ -1,7 +1,7 @@
 //! End-to-end test helpers: run a shipped scene into a temporary folder and read back
 //! what a user would read: `summary.json` and `poses.csv`.
 
-pub use omni_scenes::runner::Fidelity;
+pub use omni_runner::runner::Fidelity;
 use omni_scenes::{RunOptions, Scene, run_scene};
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -177,33 +177,16 @@ impl Degradations {
         Ok(d)
     }
 
-    /// A preset by name (see [`crate::degradation_preset`]) or else a TOML file at `name`.
-    pub fn named_or_file(name: &str) -> Result<Self, DegradationError> {
-        if let Some(d) = crate::degradation_preset::preset(name) {
-            return Ok(d);
-        }
-        match std::fs::read_to_string(name) {
-            Ok(text) => Self::parse(&text, name),
-            Err(source) => Err(DegradationError::Unknown {
-                name: name.into(),
-                presets: crate::degradation_preset::PRESET_NAMES.join(", "),
-                source,
-            }),
-        }
-    }
-
     /// Whether the frame with this number (from 0) is dropped, for this seed.
     pub fn dropped(&self, seed: u64, frame: u64) -> bool {
         self.drop_probability > 0.0 && unit(mix(seed ^ 0xd409_f2a1, frame)) < self.drop_probability
     }
 }
 
-/// A 64-bit mix of a seed and a counter (SplitMix64's finaliser).
+/// A 64-bit mix of a seed and a counter: draw `counter` of the SplitMix64 stream `seed`,
+/// without stepping through the ones before it.
 pub(crate) fn mix(seed: u64, counter: u64) -> u64 {
-    let mut z = seed.wrapping_add(counter.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    crate::seed::SplitMix64::new(seed.wrapping_add(counter.wrapping_mul(crate::seed::GOLDEN_GAMMA))).next_u64()
 }
 
 /// A uniform draw in [0, 1) from 64 random bits.

@@ -1,7 +1,7 @@
 //! Named degradation sets: `clean`, the everyday `lab` camera (the default degradations),
 //! and one preset per effect on top of `lab`, each stronger than a good lab would see.
 
-use crate::degradation::{Degradations, HotSpot};
+use crate::degradation::{DegradationError, Degradations, HotSpot};
 
 /// Every preset name, in the order the README's table lists them.
 pub const PRESET_NAMES: [&str; 12] = [
@@ -63,6 +63,23 @@ pub fn preset(name: &str) -> Option<Degradations> {
         "latency" => Degradations { latency: 0.1, ..lab },
         _ => return None,
     })
+}
+
+impl Degradations {
+    /// A preset by name (see [`preset`]) or else a TOML file at `name`.
+    pub fn named_or_file(name: &str) -> Result<Self, DegradationError> {
+        if let Some(d) = preset(name) {
+            return Ok(d);
+        }
+        match std::fs::read_to_string(name) {
+            Ok(text) => Self::parse(&text, name),
+            Err(source) => Err(DegradationError::Unknown {
+                name: name.into(),
+                presets: PRESET_NAMES.join(", "),
+                source,
+            }),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ pub mod free_drive;
 pub mod kinematic_base;
 pub mod planar_state;
 pub mod profile;
+pub mod seed;
 pub mod servo_actuator;
 pub mod servo_table;
 pub mod traction;

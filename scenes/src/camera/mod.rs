@@ -1,7 +1,4 @@
-//! The overhead camera in a run: what it sees of a scene, and `omnitwin render`.
+//! The overhead camera from the command line: `omnitwin track` and `omnitwin vision-check`.
 
-pub mod frame_writer;
 pub mod track_frames;
-pub mod view;
-pub mod vision_check;
 pub mod vision_check_command;

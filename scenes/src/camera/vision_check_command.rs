@@ -2,7 +2,7 @@
 //! written as `vision_check.json` with an error map per preset.
 
 use super::track_frames::tracker_inputs;
-use super::vision_check::{budget, check};
+use omni_scene::vision_check::{budget, check};
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation::Degradations;
 use omni_twin::degradation_preset::PRESET_NAMES;
@@ -113,7 +113,7 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
     }
     let json = a.out.join("vision_check.json");
     let body = serde_json::to_string_pretty(&reports).expect("reports serialise");
-    let written = crate::files::write_atomically(&json, body.as_bytes());
+    let written = omni_runner::files::write_atomically(&json, body.as_bytes());
     if let Err(e) = written {
         return fail(format!("{}: {e}", json.display()));
     }

@@ -1,8 +1,8 @@
 //! The comparison's figures: lab and twin trajectories overlaid for a few runs, and speed
 //! ratio against commanded direction as a polar plot.
 
-use super::compare_command::{ComparedTracks, RunComparison};
-use crate::output::trajectory_plot::{PlotError, circle, ensure_font};
+use super::run_comparison::{ComparedTracks, RunComparison};
+use omni_runner::output::trajectory_plot::{PlotError, circle, ensure_font};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;

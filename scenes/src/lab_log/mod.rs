@@ -9,6 +9,7 @@ pub mod log_error;
 pub mod motor_response;
 pub mod replay;
 pub mod robotino_log;
+pub mod run_comparison;
 pub mod run_metrics;
 pub mod twin_log;
 

@@ -58,7 +58,7 @@ impl CameraScale {
                     path,
                     format!(
                         "field `{name}`: {} is not a pixel size; use mm/px in [0.001, 1000] (the study's camera: 1.84)",
-                        crate::scene::number(v)
+                        omni_scene::number(v)
                     ),
                 ));
             }

@@ -65,14 +65,14 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
                 s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
                     LogError::at(path, number, Some(COLUMNS[k]), format!("`{s}` is not a finite number"))
                 })?;
-            if v.abs() > crate::scene::span_index::MAX_MAGNITUDE {
+            if v.abs() > omni_scene::span_index::MAX_MAGNITUDE {
                 return Err(LogError::at(
                     path,
                     number,
                     Some(COLUMNS[k]),
                     format!(
                         "`{s}` is beyond +-{:e}: omnitwin never logs such a value; a corrupt row?",
-                        crate::scene::span_index::MAX_MAGNITUDE
+                        omni_scene::span_index::MAX_MAGNITUDE
                     ),
                 ));
             }

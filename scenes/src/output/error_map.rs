@@ -1,8 +1,8 @@
 //! `error_map_<preset>.png`: the tracker's position error over the image plane, one dot
 //! per robot and frame at its marker's pixel, coloured by error; misses are black crosses.
 
-use super::trajectory_plot::{PlotError, ensure_font};
-use crate::camera::vision_check::VisionReport;
+use omni_runner::output::trajectory_plot::{PlotError, ensure_font};
+use omni_scene::vision_check::VisionReport;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -1,8 +1,8 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
-use super::trajectory_plot::{PlotError, circle, ensure_font, rgb};
-use crate::runner::recorder::TrackPoint;
-use crate::scene::Scene;
+use omni_runner::output::trajectory_plot::{PlotError, circle, ensure_font, rgb};
+use omni_runner::runner::recorder::TrackPoint;
+use omni_scene::Scene;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -1,8 +1,4 @@
-//! What a run leaves behind besides its logs: the summary and the figures.
+//! The application's figures: kinematic against dynamic, and the tracker's error maps.
 
 pub mod error_map;
 pub mod fidelity_plot;
-pub mod summary;
-pub mod trajectory_plot;
-
-pub use summary::Summary;

@@ -104,12 +104,13 @@ pub fn check_logs(dir: &Path, robots: usize, log_period: f64, tick_period: f64) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::runner::{Fidelity, RunOptions, run_scene};
+    use omni_runner::run::run_scene;
+    use omni_runner::runner::{Fidelity, RunOptions};
 
     #[test]
     fn complete_logs_pass_and_a_cut_or_missing_row_is_named() {
         let dir = tempfile::tempdir().unwrap();
-        let scene = crate::scene::scene_family::ring_grid(3, 1.0);
+        let scene = omni_scene::scene_family::ring_grid(3, 1.0);
         let opts = RunOptions {
             fidelity: Fidelity::Kinematic,
             out_dir: dir.path().to_path_buf(),

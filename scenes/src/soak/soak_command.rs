@@ -4,10 +4,11 @@
 //! is noted in `soak.csv`; the verdict (memory flat, every run complete) in `soak.json`.
 
 use super::check_logs;
-use crate::files::write_atomically;
-use crate::runner::{Fidelity, RunOptions, run_scene};
-use crate::scene::Scene;
 use crate::sweep::sweep_plan::derived_seed;
+use omni_runner::files::write_atomically;
+use omni_runner::run::run_scene;
+use omni_runner::runner::{Fidelity, RunOptions};
+use omni_scene::Scene;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -32,7 +33,7 @@ pub struct SoakArgs {
     pub jobs: usize,
     /// Fidelity [default: the scene's].
     #[arg(long, value_enum)]
-    pub fidelity: Option<crate::cli::Fidelity>,
+    pub fidelity: Option<omni_scene::Fidelity>,
     /// Output folder: `soak.csv`, `soak.json`, and `job-<j>/` with each job's latest run.
     #[arg(long, default_value = "runs/soak")]
     pub out: PathBuf,
@@ -108,7 +109,7 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
             args.hours
         ));
     }
-    if let Err(why) = crate::scene::duration_in_steps(args.restart_every, base.step) {
+    if let Err(why) = omni_scene::duration_in_steps(args.restart_every, base.step) {
         return fail(format!("--restart-every: {why}"));
     }
     let total_s = args.hours * 3600.0;
@@ -117,9 +118,9 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     if runs > MAX_RUNS as f64 {
         return fail(format!(
             "--hours {} with --restart-every {} makes {} runs, more than {MAX_RUNS}: restart less often",
-            crate::scene::number(args.hours),
+            omni_scene::number(args.hours),
             args.restart_every,
-            crate::scene::number(runs)
+            omni_scene::number(runs)
         ));
     }
     let runs = runs as usize;
@@ -131,9 +132,9 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     if args.jobs == 0 {
         return fail("--jobs 0: give at least 1");
     }
-    let mut fidelity = args.fidelity.map_or(base.fidelity, Into::into);
+    let mut fidelity = args.fidelity.unwrap_or(base.fidelity);
     if fidelity == Fidelity::Full
-        && let Some(why) = crate::camera::view::out_of_view(&base)
+        && let Some(why) = omni_scene::camera_view::out_of_view(&base)
     {
         return fail(format!(
             "{}: {why}; soak it at --fidelity dynamic",

@@ -3,8 +3,8 @@
 //! memory is the point's own and a crash ends only that fidelity.
 
 use super::{StressPoint, StressRow, stress_row};
-use crate::files::write_atomically;
-use crate::runner::Fidelity;
+use omni_runner::files::write_atomically;
+use omni_runner::runner::Fidelity;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
@@ -13,7 +13,7 @@ use std::process::{Command, ExitCode};
 pub struct StressArgs {
     /// Fidelities to measure, in this order.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "kinematic,dynamic,full")]
-    pub fidelity: Vec<crate::cli::Fidelity>,
+    pub fidelity: Vec<omni_scene::Fidelity>,
     /// Robot counts to measure [default: 2, 5, 10, 20, 50, ... up to --max-robots, each
     /// fidelity until it falls below real time].
     #[arg(long, value_delimiter = ',')]
@@ -128,7 +128,7 @@ pub fn stress_main(args: StressArgs) -> ExitCode {
     };
     let mut rows: Vec<StressRow> = Vec::new();
     let mut limits = Vec::new();
-    for fidelity in args.fidelity.iter().map(|&f| Fidelity::from(f)) {
+    for fidelity in args.fidelity.iter().copied() {
         let mut at_real_time = None;
         let mut why_stopped = format!("reached the largest size asked ({})", sizes.last().unwrap_or(&0));
         for &robots in &sizes {

@@ -2,12 +2,12 @@
 //! threads, run with the agents and the physics timed.
 
 use super::StressRow;
-use crate::runner::dynamic_plant::PhysicsStepTime;
-use crate::runner::lab_camera::LabCamera;
-use crate::runner::lab_tracker::LabTracker;
-use crate::runner::tick_latency::TickLatency;
-use crate::runner::{Fidelity, build_app, run_to_end};
-use crate::scene::scene_family;
+use omni_runner::runner::dynamic_plant::PhysicsStepTime;
+use omni_runner::runner::lab_camera::LabCamera;
+use omni_runner::runner::lab_tracker::LabTracker;
+use omni_runner::runner::tick_latency::TickLatency;
+use omni_runner::runner::{Fidelity, build_app, run_to_end};
+use omni_scene::scene_family;
 use std::time::Instant;
 
 /// A size, fidelity and thread count to measure for some simulated seconds.

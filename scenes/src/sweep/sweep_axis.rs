@@ -1,6 +1,6 @@
 //! One swept field and its values: `field=v1,v2,...` or `field=lo:hi:count`.
 
-use crate::scene::scene_override::{OverrideError, parse_value};
+use omni_scene::scene_override::{OverrideError, parse_value};
 
 /// A field of the scene file and the values it takes, in order.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,7 +28,7 @@ impl SweepAxis {
         };
         let field = field.trim();
         // Reuse the `--set` checks of the path.
-        crate::scene::SceneOverride::parse(&format!("{field}=0"))?;
+        omni_scene::SceneOverride::parse(&format!("{field}=0"))?;
         let rhs = rhs.trim();
         let parts: Vec<&str> = rhs.split(':').collect();
         let values = if parts.len() == 3 && !rhs.starts_with('"') && !rhs.contains('[') {

@@ -5,9 +5,10 @@
 use super::sweep_plan::derived_seed;
 use super::sweep_row::results_csv;
 use super::{PlannedRun, Shard, SweepAxis, SweepPlan, SweepRow};
-use crate::files::write_atomically;
-use crate::runner::{Fidelity, RunOptions, run_scene};
-use crate::scene::Scene;
+use omni_runner::files::write_atomically;
+use omni_runner::run::run_scene;
+use omni_runner::runner::{Fidelity, RunOptions};
+use omni_scene::Scene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -35,7 +36,7 @@ pub struct SweepArgs {
     pub shard: Option<String>,
     /// Fidelity [default: the scene's].
     #[arg(long, value_enum)]
-    pub fidelity: Option<crate::cli::Fidelity>,
+    pub fidelity: Option<omni_scene::Fidelity>,
     /// Simulated seconds per run [default: the scene's].
     #[arg(long)]
     pub duration: Option<f64>,
@@ -90,7 +91,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         scene: args.scene.clone(),
         axes,
         runs: args.runs,
-        fidelity: args.fidelity.map(|f| Fidelity::from(f).name().to_string()),
+        fidelity: args.fidelity.map(|f| f.name().to_string()),
         duration: args.duration,
     };
     let all = plan.all_runs();
@@ -106,9 +107,9 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         {
             return fail(format_args!("--duration: {why}"));
         }
-        let fidelity = args.fidelity.map_or(scene.fidelity, Into::into);
+        let fidelity = args.fidelity.unwrap_or(scene.fidelity);
         if fidelity == Fidelity::Full
-            && let Some(why) = crate::camera::view::out_of_view(&scene)
+            && let Some(why) = omni_scene::camera_view::out_of_view(&scene)
         {
             return fail(format_args!("{}: {why}; sweep it at --fidelity dynamic", r.id));
         }
@@ -281,7 +282,8 @@ fn read_row(out: &Path, run: &PlannedRun) -> Option<SweepRow> {
 /// process comes first; every other process checks it holds the same plan.
 fn claim_folder(out: &Path, manifest: &str) -> Result<(), String> {
     let path = out.join("sweep.json");
-    crate::files::create_atomically(&path, manifest.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    omni_runner::files::create_atomically(&path, manifest.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let old = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     if old != manifest {
         return Err(format!(
@@ -305,7 +307,7 @@ impl RunClaim {
         let dir = out.join("runs").join(&run.id);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let path = dir.join("claim.lock");
-        let file = crate::files::lock_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let file = omni_runner::files::lock_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         match file.try_lock() {
             Ok(()) => {
                 // Whoever held the run before died in it (any host: a live holder would
@@ -328,7 +330,7 @@ impl RunClaim {
 /// processes finishing together the last to write has read every row the others wrote.
 fn write_results(out: &Path, fields: &[String], all: &[PlannedRun]) -> Vec<SweepRow> {
     let lock_path = out.join("results.lock");
-    let lock = crate::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
+    let lock = omni_runner::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
     if let Err(e) = &lock {
         eprintln!(
             "warning: {}: {e}; results.csv written without the lock",

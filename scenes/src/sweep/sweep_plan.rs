@@ -2,8 +2,8 @@
 //! seeds, and the slice of them one shard runs.
 
 use super::SweepAxis;
-use crate::runner::seed::SplitMix64;
-use crate::scene::SceneOverride;
+use omni_scene::SceneOverride;
+use omni_twin::seed::SplitMix64;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -27,7 +27,7 @@ fn axes_as_text<S: serde::Serializer>(axes: &[SweepAxis], s: S) -> Result<S::Ok,
     use serde::ser::SerializeSeq;
     let mut seq = s.serialize_seq(Some(axes.len()))?;
     for a in axes {
-        let values: Vec<String> = a.values.iter().map(crate::scene::scene_override::inline).collect();
+        let values: Vec<String> = a.values.iter().map(omni_scene::scene_override::inline).collect();
         seq.serialize_element(&(&a.field, values))?;
     }
     seq.end()

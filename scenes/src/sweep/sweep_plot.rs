@@ -2,7 +2,7 @@
 //! first swept field (or the repeat, without one), failed and unsafe runs in red.
 
 use super::SweepRow;
-use crate::output::trajectory_plot::{PlotError, ensure_font};
+use omni_runner::output::trajectory_plot::{PlotError, ensure_font};
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -1,8 +1,8 @@
 //! One results row per run of a sweep: its values, seed, outcome and safety figures.
 
 use super::PlannedRun;
-use crate::output::Summary;
-use crate::scene::scene_override::inline;
+use omni_runner::output::Summary;
+use omni_scene::scene_override::inline;
 use serde::{Deserialize, Serialize};
 
 /// The outcome of one run, as `results.csv` has it.

@@ -4,8 +4,9 @@
 
 use super::common;
 
-use omni_scenes::runner::{Fidelity, RunOptions, VideoSettings, run_scene};
-use omni_scenes::scene::Scene;
+use omni_runner::run::run_scene;
+use omni_runner::runner::{Fidelity, RunOptions, VideoSettings};
+use omni_scene::Scene;
 use std::path::Path;
 
 #[test]

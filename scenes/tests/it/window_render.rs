@@ -5,7 +5,7 @@
 
 use super::common;
 
-use omni_scenes::scene::Scene;
+use omni_scene::Scene;
 use std::path::Path;
 use std::process::{Child, Command};
 

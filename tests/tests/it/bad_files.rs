@@ -2,7 +2,7 @@
 //! documented error, naming the file, where and the fix. Paths in the messages are shown
 //! relative to the repository.
 
-use omni_scenes::Scene;
+use omni_scene::Scene;
 use omni_scenes::lab_log::calibration::CalibratedParams;
 use omni_scenes::lab_log::{read_any, robotino_log, twin_log};
 use omni_tests::repo_root;

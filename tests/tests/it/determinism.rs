@@ -27,10 +27,10 @@ fn same_scene_same_seed_gives_identical_logs() {
 
 #[test]
 fn full_fidelity_logs_are_identical_across_runs_and_opencv_thread_counts() {
-    use omni_scenes::runner::Fidelity;
+    use omni_runner::runner::Fidelity;
     let mut scene = thesis_scene("4.7-four-robot-square-lab");
     scene.duration = 10.0;
-    scene.network = omni_scenes::scene::SceneNetwork {
+    scene.network = omni_scene::SceneNetwork {
         delay: 0.05,
         jitter: 0.03,
         loss: 0.05,

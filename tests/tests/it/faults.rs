@@ -2,8 +2,9 @@
 //! SSL simulator's "Realistic" faults, camera blackouts, a robot whose drives die, each
 //! fault showing in the logs, and determinism under faults.
 
-use omni_scenes::scene::SceneOverride;
-use omni_scenes::{Scene, runner::Fidelity};
+use omni_runner::runner::Fidelity;
+use omni_scene::Scene;
+use omni_scene::SceneOverride;
 use omni_tests::{RunArtifacts, repo_root, run_with};
 
 /// A thesis scene with faults given as `[[faults]]` tables written inline.

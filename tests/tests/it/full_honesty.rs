@@ -5,8 +5,8 @@
 //! the robots end where they believe the target is, 18 cm from where it really is.
 
 use omni_controllers::{Agent, Pose2};
-use omni_scenes::runner::robot::{Controller, RobotIndex};
-use omni_scenes::runner::{Fidelity, build_app, run_to_end, true_states};
+use omni_runner::runner::robot::{Controller, RobotIndex};
+use omni_runner::runner::{Fidelity, build_app, run_to_end, true_states};
 use omni_tests::thesis_scene;
 
 const OFFSET: [f64; 2] = [0.15, 0.1];

@@ -1,8 +1,8 @@
 //! The robots' log says which camera pose each tick used and when its frame was exposed,
 //! so a user can see the pipeline's age of information as a robot would.
 
-use omni_scenes::runner::Fidelity;
-use omni_scenes::scene::SceneNetwork;
+use omni_runner::runner::Fidelity;
+use omni_scene::SceneNetwork;
 use omni_tests::{run_with, thesis_scene};
 
 /// (tick time, exposure time) of every row that received a camera pose; checks that every

@@ -4,8 +4,8 @@
 //! 5 cm) with the camera at 4 Hz and 30 Hz, and the network ideal or at 50 ms delay with
 //! 5 % loss.
 
-use omni_scenes::runner::Fidelity;
-use omni_scenes::scene::SceneNetwork;
+use omni_runner::runner::Fidelity;
+use omni_scene::SceneNetwork;
 use omni_tests::{run_with, thesis_scene};
 
 const LAB_SCENES: [&str; 4] = [
@@ -109,8 +109,8 @@ fn every_lab_scene_is_tested() {
 /// and the ring spreads with no contact.
 #[test]
 fn fifty_patterned_robots_are_told_apart_by_the_camera() {
-    let scene = omni_scenes::scene::scene_family::camera_grid(50, 8.0).unwrap();
-    assert_eq!(scene.markers, omni_scenes::scene::MarkerLayout::Pattern);
+    let scene = omni_scene::scene_family::camera_grid(50, 8.0).unwrap();
+    assert_eq!(scene.markers, omni_scene::MarkerLayout::Pattern);
     let run = run_with(&scene, Fidelity::Full, false);
     let s = &run.summary;
     let tracker = &s["tracker"];

@@ -2,9 +2,9 @@
 //! measured; and our own robot log, written by the closed-loop twin, compared against the
 //! same twin and against one with a different floor.
 
+use omni_runner::runner::Fidelity;
 use omni_scenes::lab_log::compare_command::{compare, compare_run, load_profile};
 use omni_scenes::lab_log::read_any;
-use omni_scenes::runner::Fidelity;
 use omni_tests::{repo_root, run_with, thesis_scene};
 
 #[test]

@@ -5,7 +5,7 @@
 //! with a message, never a panic. `OMNI_FUZZ_EXECS` sets the executions per loader
 //! (default 3000; `make fuzz` runs 10^6 each).
 
-use omni_scenes::Scene;
+use omni_scene::Scene;
 use omni_scenes::lab_log::calibration::CalibratedParams;
 use omni_scenes::lab_log::{robotino_log, twin_log};
 use omni_tests::repo_root;
@@ -67,16 +67,16 @@ const EXTREMES: &[&str] = &[
     "86400.01",
 ];
 
-/// SplitMix64: the fuzzer's own stream, so a failure is replayed from its seed.
-struct Rng(u64);
+/// The fuzzer's own stream (the twin's SplitMix64), so a failure is replayed from its seed.
+struct Rng(omni_twin::seed::SplitMix64);
 
 impl Rng {
+    fn new(seed: u64) -> Self {
+        Self(omni_twin::seed::SplitMix64::new(seed))
+    }
+
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
 
     fn below(&mut self, n: usize) -> usize {
@@ -166,7 +166,7 @@ fn execs() -> usize {
 fn fuzz(name: &str, seeds: &[Vec<u8>], load: impl Fn(&str) -> Result<(), String> + std::panic::RefUnwindSafe) {
     // A loader's own panics are what this looks for; keep their messages out of the log.
     std::panic::set_hook(Box::new(|_| {}));
-    let mut rng = Rng(0x0f22_0000 ^ name.len() as u64);
+    let mut rng = Rng::new(0x0f22_0000 ^ name.len() as u64);
     let (mut ok, mut refused) = (0usize, 0usize);
     for k in 0..execs() {
         let input = mutate(&seeds[k % seeds.len()], &mut rng);
@@ -227,9 +227,9 @@ fn scene_loader_never_panics() {
             .map(|r| r.pose.position())
             .chain(s.obstacles.iter().map(|o| o.position));
         for p in far.chain(s.target.iter().map(|t| t.position)) {
-            assert!(p.x.abs() <= omni_scenes::scene::MAX_COORDINATE && p.y.abs() <= omni_scenes::scene::MAX_COORDINATE);
+            assert!(p.x.abs() <= omni_scene::MAX_COORDINATE && p.y.abs() <= omni_scene::MAX_COORDINATE);
         }
-        assert!(s.duration > 0.0 && s.duration <= omni_scenes::scene::MAX_DURATION && s.steps() >= 1);
+        assert!(s.duration > 0.0 && s.duration <= omni_scene::MAX_DURATION && s.steps() >= 1);
         Ok(())
     });
 }

@@ -2,9 +2,9 @@
 //! they listen to), and controllers and wheels run on several threads; the run is exactly
 //! that of handing everyone everything on one thread.
 
-use omni_scenes::runner::agents::Network;
-use omni_scenes::runner::{Fidelity, build_app, run_to_end, true_states};
-use omni_scenes::scene::scene_family::ring_grid;
+use omni_runner::runner::agents::Network;
+use omni_runner::runner::{Fidelity, build_app, run_to_end, true_states};
+use omni_scene::scene_family::ring_grid;
 
 fn final_states(n: usize, fidelity: Fidelity, sparse: bool) -> Vec<(f64, f64, f64)> {
     let scene = ring_grid(n, 3.0);
@@ -41,7 +41,7 @@ fn final_states_on(threads: usize, n: usize, seconds: f64, fidelity: Fidelity) -
 
 #[test]
 fn two_threads_give_the_same_run_as_one() {
-    use omni_scenes::runner::{agents::PARALLEL_TICKS, kinematic_plant::PARALLEL_PLANTS};
+    use omni_runner::runner::{agents::PARALLEL_TICKS, kinematic_plant::PARALLEL_PLANTS};
     use omni_twin::world::PARALLEL_ROBOTS;
     // Sizes above the thresholds for parallel controller ticks, plants and wheel steps.
     for (fidelity, n, seconds) in [

@@ -2,8 +2,8 @@
 //! first line of each file says `# expect: line=N field=F message=M` (`field=none` when the
 //! error names no field, e.g. a TOML syntax error).
 
-use omni_scenes::Scene;
-use omni_scenes::scene::SceneError;
+use omni_scene::Scene;
+use omni_scene::SceneError;
 use omni_tests::repo_root;
 
 struct Expectation {

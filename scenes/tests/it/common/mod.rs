@@ -1,8 +1,8 @@
 //! Checks shared by the rendering tests.
 #![allow(dead_code)]
 
-use omni_scenes::render::top_view::ViewMapping;
-use omni_scenes::scene::Scene;
+use omni_runner::render::top_view::ViewMapping;
+use omni_scene::Scene;
 use std::path::Path;
 
 /// Asserts that each robot's colour is drawn around its true pose at time `t` (s) of the
@@ -39,7 +39,7 @@ pub fn robots_drawn_where_they_are(scene: &Scene, dir: &Path, t: f64, w: u32, h:
 /// Asserts that each robot's pattern dots are drawn in their colours around where its true
 /// pose at time `t` (s) puts them, in `dir/last_frame.png` (`w x h` px).
 pub fn pattern_dots_drawn_where_they_are(scene: &Scene, dir: &Path, t: f64, w: u32, h: u32) {
-    use omni_scenes::scene::marker_layout::{pattern_dots, robot_codes};
+    use omni_scene::marker_layout::{pattern_dots, robot_codes};
     let img = image::open(dir.join("last_frame.png")).unwrap().to_rgb8();
     let rows = poses_at(dir, t);
     assert_eq!(rows.len(), scene.robots.len());

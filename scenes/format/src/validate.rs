@@ -1,0 +1,829 @@
+//! From TOML text to a [`Scene`]: syntax, types, ranges, geometry and formation checks,
+//! each failure located at file, line, column and field.
+
+use super::error::{SceneError, line_column};
+use super::profile::RobotHardware;
+use super::schema::*;
+use super::span_index::SpanIndex;
+use super::{Obstacle, RobotStart, Scene, SceneFormation, Target};
+use omni_controllers::agent_config::{FormationConfig, TargetParams};
+use omni_controllers::formation::{FormationGraph, FormationShape, GraphError, Link, ShapeError};
+use omni_controllers::mission::{InitMovePlan, MissionPlan, SearchRescuePlan};
+use omni_controllers::nsb::AvoidanceParams;
+use omni_controllers::observer::ObserverGains;
+use omni_controllers::{AgentConfig, Pose2, Vec2};
+use std::path::Path;
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a Path,
+    index: SpanIndex,
+}
+
+impl Ctx<'_> {
+    fn at(&self, offset: usize, field: Option<String>, message: impl Into<String>) -> SceneError {
+        let (line, column) = line_column(self.text, offset);
+        SceneError::Invalid {
+            file: self.file.to_path_buf(),
+            line,
+            column,
+            field,
+            message: message.into(),
+        }
+    }
+
+    fn err(&self, field: &str, message: impl Into<String>) -> SceneError {
+        let offset = self.index.span_of(field).map_or(0, |s| s.start);
+        self.at(offset, Some(field.to_string()), message)
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be greater than 0, found {}", number(v))))
+        }
+    }
+
+    /// A speed (m/s): positive and at most [`MAX_SPEED`].
+    fn speed(&self, field: &str, v: f64) -> Result<f64, SceneError> {
+        let v = self.positive(field, v)?;
+        if v > MAX_SPEED {
+            return Err(self.err(
+                field,
+                format!(
+                    "{} m/s is faster than any lab robot; at most {MAX_SPEED} m/s",
+                    number(v)
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A point of the floor: each coordinate within [`MAX_COORDINATE`] of the origin.
+    fn point(&self, field: &str, p: &[f64]) -> Result<(), SceneError> {
+        match p.iter().find(|c| c.abs() > MAX_COORDINATE) {
+            Some(c) => Err(self.err(
+                field,
+                format!(
+                    "coordinate {} is more than {MAX_COORDINATE} m from the origin: a lab's floor is smaller (metres, not millimetres?)",
+                    number(*c)
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// `ratio = value / step` must be a whole number of steps.
+    fn multiple_of_step(&self, field: &str, value: f64, step: f64) -> Result<u64, SceneError> {
+        let n = (value / step).round();
+        if n >= 1.0 && ((value / step) - n).abs() < 1e-6 {
+            Ok(n as u64)
+        } else {
+            Err(self.err(
+                field,
+                format!("{value} s is not a whole number of world steps ({step} s); pick a multiple"),
+            ))
+        }
+    }
+
+    fn avoidance(&self, field: &str, a: &AvoidanceSpec) -> Result<AvoidanceParams, SceneError> {
+        self.positive(&format!("{field}.distance"), a.distance)?;
+        self.positive(&format!("{field}.gain"), a.gain)?;
+        if a.sensing_factor < 1.0 {
+            return Err(self.err(
+                &format!("{field}.sensing_factor"),
+                "must be at least 1 (a multiple of the distance)",
+            ));
+        }
+        Ok(AvoidanceParams {
+            distance: a.distance,
+            gain: a.gain,
+            sensing_factor: a.sensing_factor,
+        })
+    }
+
+    fn need<T: Copy>(&self, field: &str, v: Option<T>, kind: &str) -> Result<T, SceneError> {
+        v.ok_or_else(|| {
+            self.err(
+                "mission",
+                format!("missing field `{field}`, needed by a `{kind}` mission"),
+            )
+        })
+    }
+}
+
+/// How far from the origin a position may be (m): beyond it distances squared and the
+/// plots' scales lose the millimetres a run is judged by.
+pub const MAX_COORDINATE: f64 = 1000.0;
+
+/// The highest speed limit a scene may give (m/s): ten times a fast lab robot's.
+pub const MAX_SPEED: f64 = 10.0;
+
+/// The longest run a scene may ask for (s): a simulated day, about 40 GB of logs for 100
+/// robots at the default log period. Longer studies are soaks or sweeps of shorter runs.
+pub const MAX_DURATION: f64 = 86_400.0;
+
+/// A number for a message: plain when short, `1e300` rather than 301 digits.
+pub fn number(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e7 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The finest physics rate allowed (Hz): 100 physics steps a millisecond of a lab robot.
+pub const MAX_PHYSICS_RATE: f64 = 100_000.0;
+
+/// The coarsest physics rate allowed (Hz); see `twin/tests/it/contacts.rs`.
+pub const MIN_PHYSICS_RATE: f64 = 500.0;
+
+pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    let syntax = |e: toml::de::Error| {
+        let (line, column) = line_column(text, e.span().map_or(0, |s| s.start));
+        let mut message = e.message().trim_end().to_string();
+        // toml says "duplicate key" and points at it: name it.
+        if message.starts_with("duplicate key")
+            && let Some(key) = e
+                .span()
+                .and_then(|s| text.get(s))
+                .map(str::trim)
+                .filter(|k| !k.is_empty())
+            && !message.contains(key)
+        {
+            message = format!("duplicate key `{key}`: give each key once in its table");
+        }
+        SceneError::Invalid {
+            file: file.to_path_buf(),
+            line,
+            column,
+            field: None,
+            message,
+        }
+    };
+    let doc = toml::de::DeTable::parse(text).map_err(syntax)?;
+    let ctx = Ctx {
+        text,
+        file,
+        index: SpanIndex::build(doc.get_ref()),
+    };
+    if let Some((field, span)) = &ctx.index.non_finite {
+        return Err(ctx.at(
+            span.start,
+            Some(field.clone()),
+            "must be a finite number, not inf or nan",
+        ));
+    }
+    if let Some((field, span, v)) = &ctx.index.too_large {
+        return Err(ctx.at(
+            span.start,
+            Some(field.clone()),
+            format!(
+                "{} is beyond +-{:e}: no number in a lab scene is that large",
+                number(*v),
+                super::span_index::MAX_MAGNITUDE
+            ),
+        ));
+    }
+    let raw: SceneFile = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start);
+        let field = ctx.index.field_at(offset).map(str::to_string);
+        ctx.at(offset, field, e.message().to_string())
+    })?;
+    build(&ctx, raw)
+}
+
+fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
+    if let Err(why) = check_name(&raw.name) {
+        return Err(ctx.err("name", why));
+    }
+    let duration = ctx.positive("duration", raw.duration)?;
+    let step = ctx.positive("world.step", raw.world.step)?;
+    if step > 0.1 {
+        return Err(ctx.err("world.step", "must be at most 0.1 s"));
+    }
+    if step < 1.0 / raw.world.physics_rate.max(MIN_PHYSICS_RATE) {
+        return Err(ctx.err(
+            "world.step",
+            format!(
+                "{} s is shorter than one physics step (1/{} Hz): the world step must be a whole number of physics steps",
+                number(step),
+                raw.world.physics_rate.max(MIN_PHYSICS_RATE)
+            ),
+        ));
+    }
+    let duration = super::duration_in_steps(duration, step).map_err(|m| ctx.err("duration", m))?;
+    let speed_limit = ctx.speed("world.speed_limit", raw.world.speed_limit)?;
+    ctx.positive("world.log_period", raw.world.log_period)?;
+    let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
+    let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
+    let shaft_override = raw
+        .robot
+        .max_shaft_speed
+        .map(|w| ctx.positive("robot.max_shaft_speed", w))
+        .transpose()?;
+    let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
+        .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
+    let physics_rate = ctx.positive("world.physics_rate", raw.world.physics_rate)?;
+    if physics_rate > MAX_PHYSICS_RATE {
+        return Err(ctx.err(
+            "world.physics_rate",
+            format!("must be at most {MAX_PHYSICS_RATE} Hz, found {}", number(physics_rate)),
+        ));
+    }
+    if physics_rate < MIN_PHYSICS_RATE {
+        return Err(ctx.err(
+            "world.physics_rate",
+            format!("must be at least {MIN_PHYSICS_RATE} Hz: coarser steps let traction push chassis into contacts"),
+        ));
+    }
+    let physics_every = ctx
+        .multiple_of_step("world.physics_rate", step, 1.0 / physics_rate)
+        .map_err(|_| {
+            ctx.err(
+                "world.physics_rate",
+                format!("the world step {step} s must be a whole number of physics steps"),
+            )
+        })?;
+    let arena = match raw.world.arena {
+        Some(a) if !(a[2] > a[0] && a[3] > a[1]) => {
+            return Err(ctx.err("world.arena", "must be [x_min, y_min, x_max, y_max] with max > min"));
+        }
+        other => other,
+    };
+
+    let c = &raw.controller;
+    let rate = ctx.positive("controller.rate", c.rate)?;
+    let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step).map_err(|_| {
+        let slower = 1.0 / (step * ((1.0 / rate) / step).ceil().max(1.0));
+        let faster = 1.0 / (step * ((1.0 / rate) / step).floor().max(1.0));
+        let pick = if format!("{slower:.2}") == format!("{faster:.2}") {
+            format!("{slower:.2} Hz")
+        } else {
+            format!("{slower:.2} Hz or {faster:.2} Hz")
+        };
+        ctx.err(
+            "controller.rate",
+            format!(
+                "{} Hz has a period of {:.4} s, not a whole number of world steps ({step} s); pick a rate such as {pick}",
+                number(rate),
+                1.0 / rate,
+            ),
+        )
+    })?;
+
+    if c.heading_gain < 0.0 {
+        return Err(ctx.err("controller.heading_gain", "must be 0 or more"));
+    }
+    for (f, k) in [
+        ("controller.observer.k_pos", c.observer.k_pos),
+        ("controller.observer.k_heading", c.observer.k_heading),
+    ] {
+        if !(k > 0.0 && k <= rate * (1.0 + 1e-9)) {
+            return Err(ctx.err(
+                f,
+                format!("must be in (0, rate = {rate}] so that the corrector weight k/rate is in (0, 1]"),
+            ));
+        }
+    }
+    let command_limit = ctx.speed("controller.speed_limit", c.speed_limit.unwrap_or(speed_limit))?;
+    let obstacle = c
+        .obstacle
+        .as_ref()
+        .map(|a| ctx.avoidance("controller.obstacle", a))
+        .transpose()?;
+    let collision = c
+        .collision
+        .as_ref()
+        .map(|a| ctx.avoidance("controller.collision", a))
+        .transpose()?;
+
+    // Robots, obstacles and target, and where they start relative to each other.
+    if raw.robots.is_empty() {
+        return Err(ctx.err("robots", "a scene needs at least one [[robots]] entry"));
+    }
+    for (i, r) in raw.robots.iter().enumerate() {
+        ctx.point(&format!("robots[{}].start", i + 1), &r.start)?;
+    }
+    for (i, o) in raw.obstacles.iter().enumerate() {
+        ctx.point(&format!("obstacles[{}].position", i + 1), &o.position)?;
+    }
+    if let Some(t) = &raw.target {
+        ctx.point("target.position", &t.position)?;
+    }
+    if let Some(a) = &raw.world.arena {
+        ctx.point("world.arena", a)?;
+    }
+    let robots: Vec<RobotStart> = raw
+        .robots
+        .iter()
+        .map(|r| RobotStart {
+            pose: Pose2::new(r.start[0], r.start[1], r.heading),
+            colour: r.colour,
+        })
+        .collect();
+    if raw.robot.markers == super::MarkerLayout::Pattern {
+        let codes = super::marker_layout::robot_codes(&robots.iter().map(|r| r.colour).collect::<Vec<_>>());
+        let most = super::marker_layout::pattern_layout().codes();
+        for (i, r) in robots.iter().enumerate() {
+            let field = format!("robots[{}].colour", i + 1);
+            if r.colour == Colour::Yellow || super::marker_layout::PATTERN_DOT_COLOURS.contains(&r.colour) {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "{} marks headings or pattern dots: with `markers = \"pattern\"` give robots blue or red",
+                        r.colour.name()
+                    ),
+                ));
+            }
+            if codes[i] as u64 >= most {
+                return Err(ctx.err(
+                    &field,
+                    format!(
+                        "is the {}th {} robot: patterns number {most} robots per colour",
+                        codes[i] + 1,
+                        r.colour.name()
+                    ),
+                ));
+            }
+        }
+    }
+    if raw.fidelity == crate::Fidelity::Full {
+        let colours: Vec<Colour> = robots.iter().map(|r| r.colour).collect();
+        if let Err((i, why)) = super::marker_layout::robots_told_apart(&colours, raw.robot.markers) {
+            return Err(ctx.err(
+                &format!("robots[{}].colour", i + 1),
+                format!("{why} (fidelity = \"full\")"),
+            ));
+        }
+    }
+    let mut obstacles = Vec::new();
+    for (i, o) in raw.obstacles.iter().enumerate() {
+        let radius = ctx.positive(&format!("obstacles[{}].radius", i + 1), o.radius)?;
+        obstacles.push(Obstacle {
+            position: Vec2::from(o.position),
+            radius,
+            colour: o.colour,
+        });
+    }
+    let footprint = profile.footprint_radius;
+    if let Some(a) = arena {
+        for (j, r) in robots.iter().enumerate() {
+            let (x, y) = (r.pose.x, r.pose.y);
+            if x - footprint < a[0] || x + footprint > a[2] || y - footprint < a[1] || y + footprint > a[3] {
+                return Err(ctx.err(
+                    &format!("robots[{}].start", j + 1),
+                    format!(
+                        "robot {} does not fit inside world.arena {a:?}; move it or enlarge the arena",
+                        j + 1
+                    ),
+                ));
+            }
+        }
+    }
+    let starts: Vec<Vec2> = robots.iter().map(|r| r.pose.position()).collect();
+    // The first robot (in file order) that starts inside an earlier one.
+    let overlap = pairs_closer_than(&starts, 2.0 * footprint)
+        .into_iter()
+        .min_by_key(|c| (c.1, c.0));
+    for (j, r) in robots.iter().enumerate() {
+        if let Some((i, _, d)) = overlap.filter(|o| o.1 == j) {
+            return Err(ctx.err(
+                &format!("robots[{}].start", j + 1),
+                format!(
+                    "robot {} starts inside robot {} (centres {d:.3} m apart, the chassis need {:.3} m); move it",
+                    j + 1,
+                    i + 1,
+                    2.0 * footprint
+                ),
+            ));
+        }
+        for (k, o) in obstacles.iter().enumerate() {
+            let d = (r.pose.position() - o.position).norm();
+            if d < o.radius + footprint {
+                return Err(ctx.err(
+                    &format!("robots[{}].start", j + 1),
+                    format!(
+                        "robot {} starts inside obstacle {} (centres {d:.3} m apart, need {:.3} m); move the robot or the obstacle",
+                        j + 1,
+                        k + 1,
+                        o.radius + footprint
+                    ),
+                ));
+            }
+        }
+    }
+    let target = match &raw.target {
+        Some(t) => Some(Target {
+            position: Vec2::from(t.position),
+            tolerance: ctx.positive("target.tolerance", t.tolerance)?,
+            colour: t.colour,
+        }),
+        None => None,
+    };
+    let goto = match &c.goto {
+        Some(g) => {
+            let Some(t) = &target else {
+                return Err(ctx.err("controller.goto", "a go-to task needs a [target] section"));
+            };
+            Some(TargetParams {
+                position: [t.position.x, t.position.y],
+                gain: ctx.positive("controller.goto.gain", g.gain)?,
+                speed_limit: ctx.speed("controller.goto.speed_limit", g.speed_limit)?,
+            })
+        }
+        None => None,
+    };
+
+    let formation = raw
+        .formation
+        .as_ref()
+        .map(|f| formation(ctx, f, robots.len(), collision))
+        .transpose()?;
+    let dynamic_collision_distance = match raw.dynamic.as_ref().and_then(|d| d.collision_distance) {
+        Some(d) => {
+            let d = ctx.positive("dynamic.collision_distance", d)?;
+            if collision.is_none() {
+                return Err(ctx.err(
+                    "dynamic.collision_distance",
+                    "the controller has no collision task to change",
+                ));
+            }
+            // The formations must stay reachable with the larger distance too.
+            if let Some((f, _)) = &formation {
+                for (name, shape) in &f.shapes {
+                    let close = pairs_closer_than(shape.positions(), d);
+                    let closest = close.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+                    if closest < d {
+                        return Err(ctx.err(
+                            "dynamic.collision_distance",
+                            format!("shape `{name}` puts robots {closest:.3} m apart, closer than {d}"),
+                        ));
+                    }
+                }
+            }
+            Some(d)
+        }
+        None => None,
+    };
+    let mission = mission(
+        ctx,
+        raw.mission.as_ref(),
+        formation.as_ref(),
+        target.as_ref(),
+        robots.len(),
+    )?;
+
+    let shared_formation = formation.as_ref().map(|(sf, spec)| {
+        std::sync::Arc::new(FormationConfig {
+            graph: sf.graph.clone(),
+            shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
+            mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
+            leader_feedback: spec.leader_feedback,
+        })
+    });
+    let faults = super::fault::validate(&raw.faults, robots.len(), |f, m| ctx.err(f, m))?;
+    let agents = (0..robots.len())
+        .map(|i| AgentConfig {
+            robot: i,
+            period: agent_every as f64 * step,
+            geometry: profile.geometry,
+            servo: profile.servo.clone(),
+            max_shaft_speed: profile.max_shaft_speed,
+            speed_limit: command_limit,
+            heading_gain: c.heading_gain,
+            observer: ObserverGains {
+                k_pos: c.observer.k_pos,
+                k_heading: c.observer.k_heading,
+            },
+            obstacle,
+            collision,
+            target: goto,
+            formation: shared_formation.clone(),
+            mission,
+            leader: 0,
+        })
+        .collect::<Vec<_>>();
+    for a in &agents {
+        a.validate().map_err(|e| ctx.err("controller", e.to_string()))?;
+    }
+    Ok(Scene {
+        file: ctx.file.to_path_buf(),
+        markers: raw.robot.markers,
+        name: raw.name,
+        description: raw.description,
+        duration,
+        seed: raw.seed,
+        step,
+        log_every,
+        agent_every,
+        speed_limit,
+        profile,
+        physics_substeps: physics_every,
+        arena,
+        robots,
+        obstacles,
+        target,
+        agents,
+        formation: formation.map(|f| f.0),
+        obstacle_distance: obstacle.map(|o| o.distance).or(match &mission {
+            MissionPlan::SearchRescue(p) => p.group_obstacle.map(|g| g.distance),
+            _ => None,
+        }),
+        collision_distance: collision.map(|o| o.distance),
+        mission,
+        dynamic_collision_distance,
+        fidelity: raw.fidelity,
+        camera: camera(ctx, &raw.camera, scene_dir)?,
+        network: network(ctx, &raw.network)?,
+        faults,
+    })
+}
+
+/// The characters a scene name may hold: it names the default output folder
+/// `runs/<name>`, so it must be one safe path component on every system.
+pub const NAME_CHARACTERS: &str = "letters a-z and A-Z, digits, `-`, `_` and `.` (not first)";
+
+/// The longest scene name (characters).
+pub const MAX_NAME_LENGTH: usize = 100;
+
+/// Whether `name` can be a folder of its own under `runs/`: ASCII letters, digits, `-`,
+/// `_` and `.`, not starting with `.` (no `..`, no hidden folder), at most
+/// [`MAX_NAME_LENGTH`] characters.
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty".into());
+    }
+    let bad = name
+        .chars()
+        .find(|c| !(c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.')));
+    if let Some(c) = bad {
+        return Err(format!(
+            "{c:?} cannot be in a name: it names the output folder runs/<name>; use {NAME_CHARACTERS}"
+        ));
+    }
+    if name.starts_with('.') {
+        return Err(format!(
+            "must not start with `.` (`{name}` would be a hidden or parent folder); use {NAME_CHARACTERS}"
+        ));
+    }
+    if name.len() > MAX_NAME_LENGTH {
+        return Err(format!("is {} characters long; at most {MAX_NAME_LENGTH}", name.len()));
+    }
+    Ok(())
+}
+
+fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, SceneError> {
+    if !(c.rate > 0.0 && c.rate <= 120.0) {
+        return Err(ctx.err(
+            "camera.rate",
+            format!("must be in (0, 120] frames per second, found {}", c.rate),
+        ));
+    }
+    if !(c.phase >= 0.0 && c.phase < 1.0 / c.rate) {
+        return Err(ctx.err(
+            "camera.phase",
+            format!("must be in [0, 1/rate) = [0, {:.4}) s, found {}", 1.0 / c.rate, c.phase),
+        ));
+    }
+    let calibration = match &c.calibration {
+        None => omni_twin::camera_calibration::CameraCalibration::default_lab(),
+        Some(p) => omni_twin::camera_calibration::CameraCalibration::load(&dir.join(p))
+            .map_err(|e| ctx.err("camera.calibration", e.to_string()))?,
+    };
+    let local = dir.join(&c.degrade);
+    let named = if omni_twin::degradation_preset::preset(&c.degrade).is_some() || !local.exists() {
+        c.degrade.clone()
+    } else {
+        local.display().to_string()
+    };
+    let degradations = omni_twin::degradation::Degradations::named_or_file(&named)
+        .map_err(|e| ctx.err("camera.degrade", e.to_string()))?;
+    Ok(super::SceneCamera {
+        rate: c.rate,
+        phase: c.phase,
+        calibration,
+        degradations,
+        fast_tracker: c.tracker == TrackerSpec::Fast,
+    })
+}
+
+fn network(ctx: &Ctx, n: &NetworkSpec) -> Result<super::SceneNetwork, SceneError> {
+    let check = |field: &str, v: f64, ok: bool, range: &str| {
+        if ok && v.is_finite() {
+            Ok(())
+        } else {
+            Err(ctx.err(field, format!("must be in {range}, found {v}")))
+        }
+    };
+    check("network.delay", n.delay, (0.0..=2.0).contains(&n.delay), "[0, 2] s")?;
+    check("network.jitter", n.jitter, (0.0..=1.0).contains(&n.jitter), "[0, 1] s")?;
+    check("network.loss", n.loss, (0.0..1.0).contains(&n.loss), "[0, 1)")?;
+    Ok(super::SceneNetwork {
+        delay: n.delay,
+        jitter: n.jitter,
+        loss: n.loss,
+    })
+}
+
+struct FormationMode {
+    mission_velocity: MissionVelocitySpec,
+    leader_feedback: bool,
+}
+
+/// Every pair `(a, b, distance)`, `a < b`, of points closer than `distance`; sorted by x
+/// first, so that large groups are checked in O(n log n) when few pairs are close.
+fn pairs_closer_than(p: &[Vec2], distance: f64) -> Vec<(usize, usize, f64)> {
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_unstable_by(|&a, &b| p[a].x.total_cmp(&p[b].x));
+    let mut close = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if p[j].x - p[i].x >= distance {
+                break;
+            }
+            let d = (p[i] - p[j]).norm();
+            if d < distance {
+                close.push((i.min(j), i.max(j), d));
+            }
+        }
+    }
+    close
+}
+
+fn formation(
+    ctx: &Ctx,
+    f: &FormationSpec,
+    robots: usize,
+    collision: Option<AvoidanceParams>,
+) -> Result<(SceneFormation, FormationMode), SceneError> {
+    let pairs: Vec<[usize; 2]> = match (&f.links, f.topology) {
+        (Some(l), None) => l.clone(),
+        (None, Some(Topology::Ring)) => (0..robots).map(|i| [i + 1, (i + 1) % robots + 1]).collect(),
+        (None, Some(Topology::Complete)) => (1..=robots)
+            .flat_map(|i| (i + 1..=robots).map(move |j| [i, j]))
+            .collect(),
+        _ => return Err(ctx.err("formation", "give exactly one of `links` or `topology`")),
+    };
+    if pairs.is_empty() && robots > 1 {
+        return Err(ctx.err("formation.links", "a formation of several robots needs links"));
+    }
+    let gains = match &f.gains {
+        Some(g) if g.len() != pairs.len() => {
+            return Err(ctx.err(
+                "formation.gains",
+                format!("has {} entries for {} links", g.len(), pairs.len()),
+            ));
+        }
+        Some(g) => g.clone(),
+        None => vec![1.0; pairs.len()],
+    };
+    let mut links = Vec::with_capacity(pairs.len());
+    for (k, p) in pairs.iter().enumerate() {
+        if p[0] == 0 || p[1] == 0 {
+            return Err(ctx.err(&format!("formation.links[{}]", k + 1), "robots are numbered from 1"));
+        }
+        links.push(Link {
+            tail: p[0] - 1,
+            head: p[1] - 1,
+            gain: gains[k],
+        });
+    }
+    let graph = FormationGraph::new(robots, links).map_err(|e| {
+        let field = match &e {
+            GraphError::UnknownRobot { link, .. } | GraphError::SelfLoop { link } => {
+                format!("formation.links[{}]", link + 1)
+            }
+            GraphError::Duplicate { second, .. } => format!("formation.links[{}]", second + 1),
+            GraphError::BadGain { link } => format!("formation.gains[{}]", link + 1),
+            GraphError::Disconnected { .. } => "formation.links".to_string(),
+        };
+        ctx.err(&field, e.to_string())
+    })?;
+    if f.shapes.is_empty() {
+        return Err(ctx.err("formation", "needs at least one [[formation.shapes]]"));
+    }
+    let mut shapes: Vec<(String, FormationShape)> = Vec::new();
+    for (i, s) in f.shapes.iter().enumerate() {
+        let base = format!("formation.shapes[{}]", i + 1);
+        if shapes.iter().any(|(n, _)| *n == s.name) {
+            return Err(ctx.err(
+                &format!("{base}.name"),
+                format!("shape name `{}` is used twice", s.name),
+            ));
+        }
+        let to_vec = |v: &Vec<[f64; 2]>| v.iter().map(|p| Vec2::from(*p)).collect::<Vec<_>>();
+        let shape = match (&s.positions, &s.offsets) {
+            (Some(p), None) => {
+                FormationShape::from_positions(&graph, &to_vec(p)).map_err(|e| (format!("{base}.positions"), e))
+            }
+            (None, Some(o)) => FormationShape::from_link_offsets(&graph, &to_vec(o)).map_err(|e| match e {
+                ShapeError::Infeasible { link, .. } => (format!("{base}.offsets[{}]", link + 1), e),
+                other => (format!("{base}.offsets"), other),
+            }),
+            _ => return Err(ctx.err(&base, "give exactly one of `positions` or `offsets`")),
+        }
+        .map_err(|(field, e)| ctx.err(&field, e.to_string()))?;
+        // Thesis 5.2.1 assumes the formation respects d_c; otherwise it can never be reached.
+        if let Some(cp) = collision {
+            let close = pairs_closer_than(shape.positions(), cp.distance);
+            if let Some(&(a, b, d)) = close.iter().min_by_key(|c| (c.0, c.1)) {
+                return Err(ctx.err(
+                    &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),
+                    format!(
+                        "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
+                        a + 1,
+                        b + 1,
+                        cp.distance
+                    ),
+                ));
+            }
+        }
+        shapes.push((s.name.clone(), shape));
+    }
+    let mode = FormationMode {
+        mission_velocity: f.mission_velocity,
+        leader_feedback: f.leader_feedback,
+    };
+    Ok((SceneFormation { graph, shapes }, mode))
+}
+
+fn mission(
+    ctx: &Ctx,
+    m: Option<&MissionSpec>,
+    formation: Option<&(SceneFormation, FormationMode)>,
+    target: Option<&Target>,
+    _robots: usize,
+) -> Result<MissionPlan, SceneError> {
+    let Some(m) = m else { return Ok(MissionPlan::Hold) };
+    let kind_name = match m.kind {
+        MissionKind::Hold => return Ok(MissionPlan::Hold),
+        MissionKind::InitMove => "init-move",
+        MissionKind::SearchAndRescue => "search-and-rescue",
+    };
+    let Some((f, _)) = formation else {
+        return Err(ctx.err("mission.kind", format!("a `{kind_name}` mission needs a [formation]")));
+    };
+    let Some(target) = target else {
+        return Err(ctx.err("mission.kind", format!("a `{kind_name}` mission needs a [target]")));
+    };
+    let gain = ctx.positive("mission.gain", ctx.need("gain", m.gain, kind_name)?)?;
+    let speed_limit = ctx.speed(
+        "mission.speed_limit",
+        ctx.need("speed_limit", m.speed_limit, kind_name)?,
+    )?;
+    let formation_tolerance = ctx.positive(
+        "mission.formation_tolerance",
+        ctx.need("formation_tolerance", m.formation_tolerance, kind_name)?,
+    )?;
+    let t = [target.position.x, target.position.y];
+    Ok(match m.kind {
+        MissionKind::InitMove => MissionPlan::InitMove(InitMovePlan {
+            target: t,
+            gain,
+            speed_limit,
+            formation_tolerance,
+        }),
+        _ => {
+            let names = m.formations.as_ref().ok_or_else(|| {
+                ctx.err(
+                    "mission",
+                    "missing field `formations` (travel, search, enclose shape names)",
+                )
+            })?;
+            let mut formations = [0; 3];
+            for (i, n) in names.iter().enumerate() {
+                formations[i] = f.shapes.iter().position(|s| s.0 == *n).ok_or_else(|| {
+                    let known: Vec<&str> = f.shapes.iter().map(|s| s.0.as_str()).collect();
+                    ctx.err(
+                        &format!("mission.formations[{}]", i + 1),
+                        format!("no shape named `{n}`; shapes are {known:?}"),
+                    )
+                })?;
+            }
+            MissionPlan::SearchRescue(SearchRescuePlan {
+                search_area: ctx.need("search_area", m.search_area, kind_name)?,
+                search_end: ctx.need("search_end", m.search_end, kind_name)?,
+                target: t,
+                gain,
+                speed_limit,
+                formation_tolerance,
+                arrive_tolerance: ctx.positive(
+                    "mission.arrive_tolerance",
+                    ctx.need("arrive_tolerance", m.arrive_tolerance, kind_name)?,
+                )?,
+                detection_radius: ctx.positive(
+                    "mission.detection_radius",
+                    ctx.need("detection_radius", m.detection_radius, kind_name)?,
+                )?,
+                group_obstacle: m
+                    .group_obstacle
+                    .as_ref()
+                    .map(|a| ctx.avoidance("mission.group_obstacle", a))
+                    .transpose()?,
+                formations,
+            })
+        }
+    })
+}

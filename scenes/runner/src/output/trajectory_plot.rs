@@ -1,0 +1,269 @@
+//! `trajectories.png`: the thesis-style figure of a run, drawn with plotters.
+//!
+//! Paths are dashed, solid where an avoidance task was active (thesis figures 3.7, 5.8);
+//! obstacles are filled discs with their `d_o` circles; final positions are the robots'
+//! footprints, joined by the final formation's links; starts are crosses.
+
+use super::summary::Summary;
+use crate::runner::recorder::TrackPoint;
+use omni_scene::{Colour, Scene};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// The figure could not be drawn or saved.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct PlotError(pub String);
+
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+/// Registers the bundled DejaVu Sans once (no system fonts needed).
+pub fn ensure_font() -> Result<(), PlotError> {
+    FONT.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../../assets/DejaVuSans.ttf"),
+        )
+        .map_err(|_| "the bundled font could not be loaded".to_string())
+    })
+    .clone()
+    .map_err(PlotError)
+}
+
+/// Screen colour of a marker colour (yellow darkened to show on white).
+pub fn rgb(c: Colour) -> RGBColor {
+    match c {
+        Colour::Blue => RGBColor(31, 119, 180),
+        Colour::Red => RGBColor(214, 39, 40),
+        Colour::Green => RGBColor(44, 160, 44),
+        Colour::Cyan => RGBColor(23, 170, 190),
+        Colour::Yellow => RGBColor(190, 150, 0),
+        Colour::Magenta => RGBColor(190, 40, 190),
+    }
+}
+
+/// A closed polygon approximating the circle of radius `r` (m) around `c`.
+pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|i| i as f64 * std::f64::consts::TAU / 72.0)
+        .map(|a| (c.0 + r * a.cos(), c.1 + r * a.sin()))
+        .collect()
+}
+
+/// The points of `track` at least `min_step` (m) apart, always keeping both ends.
+fn thin(track: &[TrackPoint], min_step: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(track.len());
+    for (i, p) in track.iter().enumerate() {
+        let far = out.last().is_none_or(|q| (p.x - q.0).hypot(p.y - q.1) >= min_step);
+        if far || i + 1 == track.len() {
+            out.push((p.x, p.y));
+        }
+    }
+    out
+}
+
+/// The widest area a figure draws (m): past it plotters' axis ticks take minutes and the
+/// robots are less than a pixel.
+pub const MAX_DRAWN_SPAN: f64 = 1e5;
+
+/// Draws the figure of a run into `path`.
+pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Summary) -> Result<(), PlotError> {
+    ensure_font()?;
+    let e = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
+    let d_o = scene.obstacle_distance.unwrap_or(0.0);
+    let foot = scene.profile.footprint_radius;
+
+    // Bounds over everything drawn, then widened so that one metre is as long in x as in y.
+    let mut lo = (f64::INFINITY, f64::INFINITY);
+    let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut grow = |x: f64, y: f64, r: f64| {
+        lo = (lo.0.min(x - r), lo.1.min(y - r));
+        hi = (hi.0.max(x + r), hi.1.max(y + r));
+    };
+    tracks.iter().flatten().for_each(|p| grow(p.x, p.y, foot));
+    scene
+        .obstacles
+        .iter()
+        .for_each(|o| grow(o.position.x, o.position.y, o.radius.max(d_o)));
+    if let Some(t) = &scene.target {
+        grow(t.position.x, t.position.y, 0.1);
+    }
+    if let Some(a) = scene.arena {
+        grow(a[0], a[1], 0.0);
+        grow(a[2], a[3], 0.0);
+    }
+    let span = (hi.0 - lo.0).max(hi.1 - lo.1);
+    if !(span.is_finite() && span <= MAX_DRAWN_SPAN) {
+        return Err(PlotError(format!(
+            "{}: the run spans {} m, more than the {MAX_DRAWN_SPAN} m a plot of millimetre tracks can show; the logs are written (run with --no-plot to skip the figure)",
+            path.display(),
+            omni_scene::number(span)
+        )));
+    }
+    let pad = 0.06 * span.max(0.5);
+    let (mut x0, mut x1, mut y0, mut y1) = (lo.0 - pad, hi.0 + pad, lo.1 - pad, hi.1 + pad);
+    let (plot_w, plot_h_max) = (1300.0, 1100.0);
+    let mut plot_h = plot_w * (y1 - y0) / (x1 - x0);
+    if plot_h > plot_h_max {
+        let want = (y1 - y0) * plot_w / plot_h_max;
+        let c = 0.5 * (x0 + x1);
+        (x0, x1) = (c - want / 2.0, c + want / 2.0);
+        plot_h = plot_h_max;
+    } else if plot_h < 350.0 {
+        let want = (x1 - x0) * 350.0 / plot_w;
+        let c = 0.5 * (y0 + y1);
+        (y0, y1) = (c - want / 2.0, c + want / 2.0);
+        plot_h = 350.0;
+    }
+    let (w, h) = (plot_w as u32 + 120, plot_h as u32 + 170);
+
+    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let (main, footer) = root.split_vertically(h - 40);
+    let title = format!(
+        "{}: {} fidelity, {:.1} s",
+        scene.name, summary.fidelity, summary.duration_s
+    );
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, ("sans-serif", 26))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+
+    if let Some(a) = scene.arena {
+        let walls = [(a[0], a[1]), (a[2], a[1]), (a[2], a[3]), (a[0], a[3]), (a[0], a[1])];
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                walls,
+                RGBColor(60, 60, 60).stroke_width(4),
+            )))
+            .map_err(|x| e(&x))?;
+    }
+    for o in &scene.obstacles {
+        let c = (o.position.x, o.position.y);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(c, o.radius),
+                RGBColor(90, 90, 90).filled(),
+            )))
+            .map_err(|x| e(&x))?;
+        if d_o > 0.0 {
+            chart
+                .draw_series(DashedLineSeries::new(circle(c, d_o), 6, 5, RED.stroke_width(2)))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    // Final formation links.
+    if let Some(f) = &scene.formation {
+        for l in f.graph.links() {
+            let (a, b) = (
+                tracks.get(l.tail).and_then(|t| t.last()),
+                tracks.get(l.head).and_then(|t| t.last()),
+            );
+            if let (Some(a), Some(b)) = (a, b) {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(a.x, a.y), (b.x, b.y)],
+                        RGBColor(160, 160, 160).stroke_width(2),
+                    ))
+                    .map_err(|x| e(&x))?;
+            }
+        }
+    }
+
+    // Thick polylines of many sub-pixel segments draw ragged; keep points ~2 px apart.
+    let min_step = 2.0 * (x1 - x0) / plot_w;
+    for (i, track) in tracks.iter().enumerate() {
+        let colour = rgb(scene.robots[i].colour);
+        // Split into runs of equal avoidance state; each run shares its end point with the next.
+        let mut start = 0;
+        while start + 1 < track.len() {
+            let avoiding = track[start + 1].avoiding;
+            let mut end = start + 1;
+            while end + 1 < track.len() && track[end + 1].avoiding == avoiding {
+                end += 1;
+            }
+            let pts = thin(&track[start..=end], min_step);
+            if avoiding {
+                chart
+                    .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
+                    .map_err(|x| e(&x))?;
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 7, 5, colour.stroke_width(2)))
+                    .map_err(|x| e(&x))?;
+            }
+            start = end;
+        }
+        if let (Some(first), Some(last)) = (track.first(), track.last()) {
+            chart
+                .draw_series(std::iter::once(Cross::new(
+                    (first.x, first.y),
+                    6,
+                    colour.stroke_width(2),
+                )))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(Circle::new((last.x, last.y), 5, colour.filled())))
+                .map_err(|x| e(&x))?
+                .label(format!("robot {}", i + 1))
+                .legend(move |(x, y)| Rectangle::new([(x + 2, y - 6), (x + 18, y + 6)], colour.filled()));
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    circle((last.x, last.y), foot),
+                    colour.stroke_width(2),
+                )))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    if let Some(t) = &scene.target {
+        let c = (t.position.x, t.position.y);
+        chart
+            .draw_series(std::iter::once(Cross::new(c, 10, rgb(t.colour).stroke_width(3))))
+            .map_err(|x| e(&x))?
+            .label("target")
+            .legend(move |(x, y)| Cross::new((x + 10, y), 6, rgb(t.colour).stroke_width(3)));
+    }
+
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+
+    let mut notes = vec!["dashed: path, solid: avoidance active, x: start, circle: final footprint".to_string()];
+    if let Some(f) = &summary.final_formation {
+        notes.push(format!("formation '{}' error {:.4} m", f.shape, f.error_m));
+    }
+    if let Some(r) = &summary.min_robot_distance {
+        notes.push(format!("closest robots {:.3} m", r.distance_m));
+    }
+    if let Some(o) = &summary.min_obstacle_distance {
+        notes.push(format!("closest to obstacle {:.3} m (d_o {:.2})", o.distance_m, d_o));
+    }
+    footer
+        .draw_text(
+            &notes.join("   |   "),
+            &("sans-serif", 16).into_font().color(&BLACK),
+            (20, 10),
+        )
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}

@@ -1,0 +1,102 @@
+//! `--render offscreen`: bevy's 2-D renderer draws the run into an image target (on Mesa's
+//! software Vulkan when there is no GPU); frames are read back with bevy's screenshot and
+//! written as `last_frame.png` and an animated `video.gif`. With the `window` feature the
+//! same view is shown in a window (`--render window`).
+
+pub mod top_view;
+
+#[cfg(feature = "window")]
+pub mod window;
+
+use crate::runner::VideoSettings;
+use bevy::prelude::*;
+use bevy::render::view::window::screenshot::{Screenshot, ScreenshotCaptured};
+use bevy::window::ExitCondition;
+use omni_scene::Scene;
+use std::sync::{Arc, Mutex};
+use top_view::{ViewMapping, ViewState, ViewTarget};
+
+/// A frame read back: its number and its RGBA8 pixels.
+pub type NumberedFrame = (u64, Vec<u8>);
+
+/// Frames read back so far, shared with the screenshot observers.
+#[derive(Resource, Clone, Default)]
+pub struct CapturedFrames(pub Arc<Mutex<Vec<NumberedFrame>>>);
+
+/// Ask for the frame of this update.
+#[derive(Resource, Default)]
+pub struct CaptureRequest {
+    /// Frames requested so far.
+    pub requested: u64,
+    /// Capture at the end of this update.
+    pub now: bool,
+}
+
+/// The plugins of an app that renders: bevy's defaults without a window (and without
+/// winit's event loop, which needs a display, when the `window` feature compiles it in).
+pub fn base_plugins() -> impl PluginGroup {
+    let plugins = DefaultPlugins.set(WindowPlugin {
+        primary_window: None,
+        exit_condition: ExitCondition::DontExit,
+        close_when_requested: false,
+        ..default()
+    });
+    #[cfg(feature = "window")]
+    let plugins = plugins.disable::<bevy::winit::WinitPlugin>();
+    plugins
+}
+
+/// Draws the run and captures frames on request.
+pub struct OffscreenPlugin {
+    /// The scene drawn.
+    pub scene: Scene,
+    /// Frame size.
+    pub settings: VideoSettings,
+}
+
+impl Plugin for OffscreenPlugin {
+    fn build(&self, app: &mut App) {
+        let [w, h] = self.settings.size;
+        let handle = {
+            let world = app.world_mut();
+            let mut images = world.resource_mut::<Assets<Image>>();
+            let mut target =
+                Image::new_target_texture(w, h, bevy::render::render_resource::TextureFormat::Rgba8UnormSrgb, None);
+            target.texture_descriptor.usage |= bevy::render::render_resource::TextureUsages::COPY_SRC;
+            images.add(target)
+        };
+        let h2 = handle.clone();
+        app.insert_resource(ViewMapping::fit(&self.scene, w, h))
+            .insert_resource(ViewState::new(&self.scene))
+            .insert_resource(ViewTarget(handle))
+            .init_resource::<CapturedFrames>()
+            .init_resource::<CaptureRequest>()
+            .add_systems(Startup, move |mut commands: Commands| {
+                top_view::setup(&mut commands, Some(h2.clone()), w, h)
+            })
+            .add_systems(Update, top_view::draw)
+            .add_systems(Last, capture);
+    }
+}
+
+fn capture(
+    mut commands: Commands,
+    target: Res<ViewTarget>,
+    frames: Res<CapturedFrames>,
+    mut request: ResMut<CaptureRequest>,
+) {
+    if !request.now {
+        return;
+    }
+    request.now = false;
+    let n = request.requested;
+    request.requested += 1;
+    let store = frames.0.clone();
+    commands
+        .spawn(Screenshot::image(target.0.clone()))
+        .observe(move |captured: On<ScreenshotCaptured>| {
+            if let Some(data) = captured.image.data.clone() {
+                store.lock().expect("frame store").push((n, data));
+            }
+        });
+}

@@ -1,0 +1,167 @@
+//! Running a scene to its end: headless, rendered off-screen or shown in a window, its
+//! logs, summary, figure and video written. The top of the runner: it chooses the app
+//! (plain, rendering, windowed) and drives it; the plugins below know nothing of that.
+
+use crate::runner::dynamic_plant::DynamicLogs;
+use crate::runner::recorder::Recorder;
+use crate::runner::{
+    Fidelity, RunError, RunOptions, RunReport, build_app, fault_injector, finish_run, lab_tracker, run_to_end,
+};
+#[cfg(feature = "render")]
+use crate::runner::{VideoSettings, clock::SimClock, populate};
+use bevy::prelude::*;
+#[cfg(feature = "render")]
+use bevy::time::TimeUpdateStrategy;
+use omni_scene::Scene;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// [`build_app`] with bevy's renderer drawing the run into an image (`render` feature).
+#[cfg(feature = "render")]
+pub fn build_render_app(
+    scene: &Scene,
+    fidelity: Fidelity,
+    recorder: Option<Recorder>,
+    video: VideoSettings,
+) -> Result<App, RunError> {
+    let mut app = App::new();
+    app.add_plugins(crate::render::base_plugins())
+        .add_plugins(crate::render::OffscreenPlugin {
+            scene: scene.clone(),
+            settings: video,
+        });
+    populate(app, scene, fidelity, recorder)
+}
+
+/// Advances a rendering `app` to its end, `every` world steps per update, capturing the
+/// frame of each update; returns the frames (RGBA8) in order.
+#[cfg(feature = "render")]
+pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) -> Vec<Vec<u8>> {
+    use crate::render::{CaptureRequest, CapturedFrames};
+    // Two updates without stepping first: the camera is spawned and its target prepared
+    // on the GPU, so the first frame captured shows t = 0 rather than an empty texture.
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    app.update();
+    app.update();
+    let mut first = true;
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick > clock.end {
+            break;
+        }
+        // The first frame is the start; each later one follows `every` world steps.
+        let n = if first {
+            0
+        } else {
+            every.min(clock.end + 1 - clock.tick) as u32
+        };
+        first = false;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.world_mut().resource_mut::<CaptureRequest>().now = true;
+        app.update();
+        progress(clock.tick as f64 / (clock.end + 1) as f64);
+    }
+    // Read-back trails the render by an update or two.
+    let wanted = app.world().resource::<CaptureRequest>().requested as usize;
+    app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+    for _ in 0..10 {
+        if app.world().resource::<CapturedFrames>().0.lock().expect("frames").len() >= wanted {
+            break;
+        }
+        app.update();
+    }
+    let mut frames = std::mem::take(&mut *app.world().resource::<CapturedFrames>().0.lock().expect("frames"));
+    frames.sort_by_key(|f| f.0);
+    frames.into_iter().map(|f| f.1).collect()
+}
+
+/// Runs `scene` at `opts.fidelity` and writes `poses.csv`, `agents.csv`,
+/// `summary.json` and (optionally) `trajectories.png` into `opts.out_dir`.
+pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+    let dir = &opts.out_dir;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Io { path, source }
+    };
+    if let Some(why) = scene.inert_fault(opts.fidelity) {
+        return Err(RunError::InertFault(why));
+    }
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    crate::files::remove_orphaned_partials(dir);
+    let adjusted;
+    let scene = if opts.fidelity != Fidelity::Kinematic {
+        adjusted = scene.for_dynamic();
+        &adjusted
+    } else {
+        scene
+    };
+    let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
+    let mut app = match opts.video {
+        #[cfg(feature = "window")]
+        _ if opts.window => crate::render::window::build_window_app(scene, opts.fidelity, Some(recorder))?,
+        #[cfg(not(feature = "window"))]
+        _ if opts.window => {
+            return Err(RunError::Render(
+                "this omnitwin has no window support: build with `--features window`".into(),
+            ));
+        }
+        None => build_app(scene, opts.fidelity, Some(recorder))?,
+        #[cfg(feature = "render")]
+        Some(v) => build_render_app(scene, opts.fidelity, Some(recorder), v)?,
+        #[cfg(not(feature = "render"))]
+        Some(_) => {
+            return Err(RunError::Render(
+                "this omnitwin was built without it: build with `--features render`".into(),
+            ));
+        }
+    };
+    if opts.fidelity != Fidelity::Kinematic {
+        app.insert_resource(DynamicLogs::create(dir, scene.log_every).map_err(io(dir))?);
+    }
+    if let Some(mut t) = app.world_mut().get_resource_mut::<lab_tracker::LabTracker>() {
+        t.open_log(dir).map_err(io(dir))?;
+    }
+    if let Some(mut f) = app.world_mut().get_resource_mut::<fault_injector::FaultInjector>() {
+        f.open_log(dir).map_err(io(dir))?;
+    }
+    #[cfg(feature = "window")]
+    if opts.window {
+        return crate::render::window::run_in_window(app, scene, opts);
+    }
+
+    let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {percent}% ({elapsed} elapsed, ~{eta} left)")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("{} ({:.0} s simulated)", scene.name, scene.duration));
+    let started = Instant::now();
+    let mut shown = false;
+    let progress = |f: f64| {
+        if opts.progress && !shown && started.elapsed() > Duration::from_secs(1) {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.set_position((f * 1000.0) as u64);
+    };
+    #[cfg(feature = "render")]
+    let frames = match opts.video {
+        Some(v) => Some(run_rendered(
+            &mut app,
+            ((v.every / scene.step).round() as u64).max(1),
+            progress,
+        )),
+        None => {
+            run_to_end(&mut app, progress);
+            None
+        }
+    };
+    #[cfg(not(feature = "render"))]
+    run_to_end(&mut app, progress);
+    let wall = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    #[cfg(not(feature = "render"))]
+    let frames = None;
+    finish_run(app.world_mut(), scene, opts, wall, frames)
+}

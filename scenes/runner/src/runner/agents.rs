@@ -1,0 +1,224 @@
+//! The robots' controllers: each ticks on its own schedule with what it has received.
+
+use super::clock::{SimClock, SimSet};
+use super::lab_network::{AgentOutbox, NeighbourInbox};
+use super::neighbour_grid::{NeighbourGrid, SPARSE_ABOVE};
+use super::robot::{BaseCommand, CameraInbox, Controller};
+use super::tick_latency::TickLatency;
+use bevy::prelude::*;
+use omni_controllers::{AgentInput, AgentMessage, AgentRecord, Vec2};
+
+/// The ideal network: the latest broadcast of every robot, delivered instantly. Receivers
+/// extrapolate each message to their own time with the sender's commanded velocity.
+#[derive(Resource, Debug)]
+pub struct Network {
+    /// Latest message per robot.
+    pub latest: Vec<AgentMessage>,
+    /// Above this many robots each is handed only the broadcasts of its neighbourhood and
+    /// of those it listens to ([`SPARSE_ABOVE`]; `usize::MAX` hands everyone everything).
+    pub sparse_above: usize,
+    /// The largest sensing range of the group (m), which sizes the neighbourhoods.
+    pub reach: f64,
+}
+
+impl Default for Network {
+    fn default() -> Self {
+        Self {
+            latest: Vec::new(),
+            sparse_above: SPARSE_ABOVE,
+            reach: 0.0,
+        }
+    }
+}
+
+/// What the robots know of the world: obstacle centres and a target (ideal here).
+#[derive(Resource, Debug, Default)]
+pub struct WorldKnowledge {
+    /// Obstacle centres (m).
+    pub obstacles: Vec<Vec2>,
+    /// Tracked target (m), if the robots see one.
+    pub target: Option<Vec2>,
+}
+
+/// Agent records of the current step with the exposure time (s) of the camera pose each
+/// tick used, for the recorder.
+#[derive(Resource, Debug, Default)]
+pub struct AgentRecords(pub Vec<(AgentRecord, Option<f64>)>);
+
+/// Present when something (the recorder) takes this step's [`AgentRecords`]; without it
+/// the controllers keep no records.
+#[derive(Resource, Debug, Default)]
+pub struct RecordAgents;
+
+/// Above this many robots due in one step, controllers tick on rayon's threads. Each tick
+/// reads only its own robot and this step's shared messages, and the results are gathered
+/// in query order, so the run does not depend on the thread count (tested).
+pub const PARALLEL_TICKS: usize = 4096;
+
+type DueRobot<'w> = (
+    Mut<'w, Controller>,
+    Mut<'w, CameraInbox>,
+    Mut<'w, BaseCommand>,
+    Option<&'w NeighbourInbox>,
+);
+
+/// What one tick hands back to be gathered in order (its record stays in the
+/// controller's `last`).
+struct TickResult {
+    exposed_at: Option<f64>,
+    message: AgentMessage,
+    /// Wall time of `Agent::tick` (ns), when a probe is listening.
+    nanos: Option<u64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn tick_agents(
+    clock: Res<SimClock>,
+    knowledge: Res<WorldKnowledge>,
+    mut network: ResMut<Network>,
+    mut records: ResMut<AgentRecords>,
+    mut robots: Query<
+        (
+            &mut Controller,
+            &mut CameraInbox,
+            &mut BaseCommand,
+            Option<&NeighbourInbox>,
+        ),
+        Without<super::robot::Removed>,
+    >,
+    outbox: Option<ResMut<AgentOutbox>>,
+    probe: Option<ResMut<TickLatency>>,
+    schedule: Option<Res<super::robot::ControlSchedule>>,
+    recorder: Option<Res<RecordAgents>>,
+    mut scratch: Local<(Vec<AgentMessage>, NeighbourHandout, Vec<TickResult>)>,
+) {
+    let (sent, handout, results) = &mut *scratch;
+    let t = clock.time();
+    // The recorder drains this step's records after Control; without one they are not
+    // kept at all (they would pile up for the whole run).
+    records.0.clear();
+    let keep_records = recorder.is_some();
+    let timed = probe.is_some();
+    if schedule.as_ref().is_some_and(|s| !s.any_due(clock.tick)) {
+        return;
+    }
+    // One period and phase for all (kinematic and dynamic scenes): no controller is asked.
+    let all = schedule.as_ref().is_some_and(|s| s.all_due(clock.tick));
+    let mut due: Vec<DueRobot> = robots.iter_mut().filter(|r| all || r.0.due(clock.tick)).collect();
+    let sparse = network.latest.len() > network.sparse_above;
+    if sparse && !due.is_empty() {
+        // Cells of the sensing range plus a tick's travel, so the 3x3 block around a
+        // robot holds everyone it can sense.
+        handout.grid.rebuild(&network.latest, t, network.reach + 0.25);
+    }
+    let (latest, handout) = (&network.latest, &*handout);
+    // Everyone ticking now hears the same messages; this step's broadcasts go out after
+    // all have ticked, so the order of ticks does not matter.
+    let tick_one = |buffers: &mut (Vec<usize>, Vec<AgentMessage>), r: &mut DueRobot| {
+        let (controller, inbox, command, heard) = r;
+        let received = inbox.0.take();
+        let neighbours: &[AgentMessage] = match heard {
+            // At `full` fidelity each robot hears its own share of the lossy network.
+            Some(h) => &h.0,
+            None if sparse => handout.pick(&controller.agent, latest, buffers),
+            None => latest,
+        };
+        let input = AgentInput {
+            time: t,
+            camera: received.map(|r| r.pose),
+            neighbours,
+            obstacles: &knowledge.obstacles,
+            target: knowledge.target,
+        };
+        let started = timed.then(std::time::Instant::now);
+        let out = controller.agent.tick(&input);
+        let nanos = started.map(|s| s.elapsed().as_nanos() as u64);
+        **command = BaseCommand {
+            velocity: [out.velocity.x, out.velocity.y],
+            yaw_rate: out.yaw_rate,
+            wheel_speeds: out.wheel_speeds,
+            servo_commands: out.servo_commands,
+        };
+        controller.last = Some(out.record);
+        TickResult {
+            exposed_at: received.map(|r| r.exposed_at),
+            message: out.message,
+            nanos,
+        }
+    };
+    if due.len() > PARALLEL_TICKS {
+        use rayon::prelude::*;
+        due.par_iter_mut()
+            .with_min_len(16)
+            .map_init(Default::default, tick_one)
+            .collect_into_vec(results);
+    } else {
+        let mut buffers = Default::default();
+        results.clear();
+        results.extend(due.iter_mut().map(|r| tick_one(&mut buffers, r)));
+    }
+    let mut probe = probe;
+    sent.clear();
+    for (r, robot) in results.drain(..).zip(&due) {
+        if keep_records && let Some(record) = robot.0.last {
+            records.0.push((record, r.exposed_at));
+        }
+        sent.push(r.message);
+        if let (Some(p), Some(n)) = (probe.as_mut(), r.nanos) {
+            p.record(n);
+        }
+    }
+    if let Some(mut outbox) = outbox {
+        outbox.0.append(sent);
+        return;
+    }
+    for m in sent.drain(..) {
+        if let Some(slot) = network.latest.get_mut(m.robot) {
+            *slot = m;
+        }
+    }
+}
+
+/// This step's grid over the broadcasts, shared by every robot that ticks in it.
+#[derive(Default)]
+struct NeighbourHandout {
+    grid: NeighbourGrid,
+}
+
+impl NeighbourHandout {
+    /// The broadcasts `agent` needs out of `latest` (one per robot, in robot order), built
+    /// in `buffers` (indices, messages).
+    fn pick<'a>(
+        &self,
+        agent: &omni_controllers::Agent,
+        latest: &'a [AgentMessage],
+        buffers: &'a mut (Vec<usize>, Vec<AgentMessage>),
+    ) -> &'a [AgentMessage] {
+        let Some(ids) = agent.listens_to() else {
+            return latest;
+        };
+        let (near, picked) = buffers;
+        near.clear();
+        if agent.sensing_range() > 0.0 {
+            self.grid.near(Vec2::from(agent.last_message().position), near);
+        }
+        near.extend(ids.iter().copied().filter(|&i| i < latest.len()));
+        near.sort_unstable();
+        near.dedup();
+        picked.clear();
+        picked.extend(near.iter().map(|&i| latest[i]));
+        picked
+    }
+}
+
+/// Runs every robot's unchanged controller.
+pub struct AgentsPlugin;
+
+impl Plugin for AgentsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Network>()
+            .init_resource::<WorldKnowledge>()
+            .init_resource::<AgentRecords>()
+            .add_systems(FixedUpdate, tick_agents.in_set(SimSet::Control));
+    }
+}

@@ -1,0 +1,91 @@
+//! Safety metrics over the whole run: closest robot pair and closest robot-obstacle approach.
+
+pub use super::approach::{Approach, closer};
+use super::clock::{SimClock, SimSet};
+use super::close_pairs::ClosePairs;
+use super::robot::{RobotIndex, TrueState};
+use bevy::prelude::*;
+use omni_controllers::Vec2;
+
+/// Closest approaches so far, measured on the true poses every step.
+#[derive(Resource, Debug, Default)]
+pub struct SafetyMetrics {
+    /// Obstacle centres (m).
+    pub obstacles: Vec<Vec2>,
+    /// Closest pair of robots.
+    pub robots: Option<Approach>,
+    /// Closest robot to an obstacle centre.
+    pub obstacle: Option<Approach>,
+}
+
+/// Above this many robots the closest pair is found from a list of close pairs
+/// ([`ClosePairs`]), not by comparing all pairs.
+const BRUTE_FORCE_ROBOTS: usize = 64;
+
+/// Scratch kept between steps: positions by robot index, the close pairs of a large
+/// group, and a small group's positions in query order.
+type MeasureScratch = (Vec<Option<Vec2>>, ClosePairs, Vec<(usize, Vec2)>);
+
+fn measure(
+    clock: Res<SimClock>,
+    mut metrics: ResMut<SafetyMetrics>,
+    robots: Query<(&RobotIndex, &TrueState), Without<super::robot::Removed>>,
+    mut scratch: Local<MeasureScratch>,
+) {
+    let t = clock.time();
+    let m = &mut *metrics;
+    let (by_robot, pairs, placed) = &mut *scratch;
+    let mut present = 0;
+    by_robot.iter_mut().for_each(|p| *p = None);
+    for (i, s) in &robots {
+        present += 1;
+        if by_robot.len() <= i.0 {
+            by_robot.resize(i.0 + 1, None);
+        }
+        by_robot[i.0] = Some(Vec2::new(s.0.x, s.0.y));
+    }
+    if !m.obstacles.is_empty() {
+        for (ia, pa) in by_robot.iter().enumerate().filter_map(|(i, p)| p.map(|p| (i, p))) {
+            for (k, o) in m.obstacles.iter().enumerate() {
+                closer(
+                    &mut m.obstacle,
+                    Approach {
+                        distance: (pa - o).norm(),
+                        time: t,
+                        a: ia,
+                        b: k,
+                    },
+                );
+            }
+        }
+    }
+    if present > BRUTE_FORCE_ROBOTS {
+        pairs.update(by_robot, present, t, &mut m.robots);
+        return;
+    }
+    // A small group is compared pair by pair in query order.
+    placed.clear();
+    placed.extend(robots.iter().map(|(i, s)| (i.0, Vec2::new(s.0.x, s.0.y))));
+    for (k, &(ia, pa)) in placed.iter().enumerate() {
+        for &(ib, pb) in &placed[k + 1..] {
+            closer(
+                &mut m.robots,
+                Approach {
+                    distance: (pa - pb).norm(),
+                    time: t,
+                    a: ia.min(ib),
+                    b: ia.max(ib),
+                },
+            );
+        }
+    }
+}
+
+/// Tracks closest approaches.
+pub struct MetricsPlugin;
+
+impl Plugin for MetricsPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(FixedUpdate, measure.in_set(SimSet::Record));
+    }
+}

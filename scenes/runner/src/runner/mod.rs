@@ -1,0 +1,548 @@
+//! The headless bevy runner: one plugin per subsystem, a fixed step advanced by the runner.
+
+pub mod agents;
+pub mod approach;
+pub mod clock;
+pub mod close_pairs;
+pub mod csv_writer;
+pub mod dynamic_plant;
+pub mod dynamic_world;
+pub mod fault_injector;
+pub mod ideal_sensing;
+pub mod kinematic_plant;
+pub mod lab_camera;
+pub mod lab_network;
+pub mod lab_tracker;
+pub mod metrics;
+pub mod neighbour_grid;
+pub mod recorder;
+pub mod robot;
+pub mod tick_latency;
+
+use crate::output::summary::*;
+use crate::output::trajectory_plot::{self, PlotError};
+use agents::{AgentsPlugin, Network, WorldKnowledge};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use clock::{ClockPlugin, SimClock};
+use dynamic_plant::{DynamicLogs, DynamicPlantPlugin, DynamicWorld};
+use ideal_sensing::IdealSensingPlugin;
+use kinematic_plant::{KinematicPlant, KinematicPlantPlugin};
+use metrics::{MetricsPlugin, SafetyMetrics};
+use omni_controllers::mission::{MissionPlan, MissionState};
+use omni_controllers::{Agent, Vec2};
+use omni_scene::Scene;
+use omni_twin::TwinWorld;
+use omni_twin::seed::SplitMix64;
+use omni_twin::world::{ContactEvent, ContactPhase, Party};
+use omni_twin::{KinematicBase, PlanarState};
+use recorder::{Recorder, RecorderPlugin};
+use robot::{BaseCommand, CameraInbox, Controller, RobotIndex, TrueState};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The output folder or a file in it could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The scene's controller configuration was refused.
+    #[error("robot {robot}: {message}")]
+    Agent {
+        /// Robot (from 1).
+        robot: usize,
+        /// Why.
+        message: String,
+    },
+    /// The figure could not be drawn.
+    #[error("trajectories.png: {0}")]
+    Plot(#[from] PlotError),
+    /// Off-screen rendering is not available.
+    #[error("off-screen rendering: {0}")]
+    Render(String),
+    /// A fault of the scene acts on a part this fidelity does not simulate.
+    #[error("{0}")]
+    InertFault(String),
+    /// The lab camera's tracker cannot be set up for the scene (full fidelity).
+    #[error("the lab tracker: {0}")]
+    Tracker(String),
+}
+
+/// How to run a scene.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Fidelity level.
+    pub fidelity: Fidelity,
+    /// Folder for the logs, summary and figure (created if missing).
+    pub out_dir: PathBuf,
+    /// Show a progress bar once the run has taken a second.
+    pub progress: bool,
+    /// Draw `trajectories.png`.
+    pub plot: bool,
+    /// Render the run off-screen into `video.gif` and `last_frame.png` (needs the
+    /// `render` feature).
+    pub video: Option<VideoSettings>,
+    /// Show the run in a window as it runs, in real time (needs the `window` feature and a
+    /// display); `last_frame.png` is the window's last frame.
+    pub window: bool,
+}
+
+/// What `--render offscreen` writes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VideoSettings {
+    /// Frame size (px).
+    pub size: [u32; 2],
+    /// Simulated time between frames (s).
+    pub every: f64,
+}
+
+impl Default for VideoSettings {
+    fn default() -> Self {
+        Self {
+            size: [800, 640],
+            every: 0.1,
+        }
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// The summary, as written to `summary.json`.
+    pub summary: Summary,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Each robot's path at the log period, for figures.
+    pub tracks: Vec<Vec<recorder::TrackPoint>>,
+}
+
+pub use omni_scene::Fidelity;
+
+/// The `kinematic` fidelity: ideal sensing and `x' = u` plants.
+pub struct KinematicFidelityPlugin;
+
+impl Plugin for KinematicFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((IdealSensingPlugin, KinematicPlantPlugin));
+    }
+}
+
+/// The `dynamic` fidelity: ideal sensing and the rapier world.
+pub struct DynamicFidelityPlugin;
+
+impl Plugin for DynamicFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((IdealSensingPlugin, DynamicPlantPlugin));
+    }
+}
+
+/// The `full` fidelity: the rapier world, seen only through the camera and the tracker,
+/// with poses and broadcasts over the lab network.
+pub struct FullFidelityPlugin {
+    /// The scene (camera, network, what the camera sees).
+    pub scene: Scene,
+}
+
+impl Plugin for FullFidelityPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            lab_camera::LabCameraPlugin {
+                scene: self.scene.clone(),
+            },
+            lab_tracker::LabTrackerPlugin,
+            lab_network::LabNetworkPlugin,
+            DynamicPlantPlugin,
+        ))
+        .insert_resource(lab_network::LabNetwork::new(
+            self.scene.network,
+            self.scene.robots.len(),
+            self.scene.seed,
+        ));
+    }
+}
+
+/// Builds the headless app for `scene` at `fidelity`: clock, agents, plant, metrics and,
+/// if given, the recorder. Call [`App::update`] to advance; [`run_scene`] does it for you.
+pub fn build_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins);
+    populate(app, scene, fidelity, recorder)
+}
+
+pub(crate) fn populate(
+    mut app: App,
+    scene: &Scene,
+    fidelity: Fidelity,
+    recorder: Option<Recorder>,
+) -> Result<App, RunError> {
+    app.add_plugins((
+        ClockPlugin {
+            step: scene.step,
+            steps: scene.steps(),
+        },
+        AgentsPlugin,
+        MetricsPlugin,
+        fault_injector::FaultPlugin { scene: scene.clone() },
+    ));
+    match fidelity {
+        Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
+        Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
+        Fidelity::Full => {
+            let tracker = lab_tracker::LabTracker::new(scene).map_err(RunError::Tracker)?;
+            app.insert_resource(tracker)
+                .add_plugins(FullFidelityPlugin { scene: scene.clone() })
+        }
+    };
+    if let Some(r) = recorder {
+        app.insert_resource(r).add_plugins(RecorderPlugin);
+    }
+    app.world_mut()
+        .resource_mut::<Time<Virtual>>()
+        .set_max_delta(Duration::from_secs(3600));
+    let obstacles: Vec<Vec2> = scene.obstacles.iter().map(|o| o.position).collect();
+    app.insert_resource(WorldKnowledge {
+        obstacles: obstacles.clone(),
+        target: None,
+    });
+    app.insert_resource(SafetyMetrics {
+        obstacles,
+        ..Default::default()
+    });
+    let mut dynamic = (fidelity != Fidelity::Kinematic).then(|| {
+        let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
+        for o in &scene.obstacles {
+            world.add_obstacle(o.position.x, o.position.y, o.radius);
+        }
+        if let Some(a) = scene.arena {
+            world.add_walls([a[0], a[1]], [a[2], a[3]]);
+        }
+        world
+    });
+    // Each servo's own curve, drawn once per robot from the seed (profile `variation`).
+    let mut servo_spread = SplitMix64::new(scene.seed ^ 0x5E7_05E7);
+    let variation = match &scene.profile.physical.actuator {
+        omni_twin::profile::ActuatorParams::Servo(s) => s.variation,
+        omni_twin::profile::ActuatorParams::DcMotor(_) => 0.0,
+    };
+    let mut messages = Vec::with_capacity(scene.robots.len());
+    let mut controller_phase = SplitMix64::new(scene.seed ^ 0x0070_6861_7365);
+    for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
+        let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
+            robot: i + 1,
+            message: e.to_string(),
+        })?;
+        messages.push(agent.last_message());
+        let p = start.pose;
+        let mut robot = app.world_mut().spawn((
+            RobotIndex(i),
+            TrueState(PlanarState {
+                x: p.x,
+                y: p.y,
+                psi: p.psi,
+                ..Default::default()
+            }),
+            Controller {
+                agent,
+                every: scene.agent_every,
+                // At `full` fidelity each robot's clock has its own phase, as in the lab.
+                phase: if fidelity == Fidelity::Full {
+                    controller_phase.next_u64() % scene.agent_every
+                } else {
+                    0
+                },
+                last: None,
+            },
+            CameraInbox::default(),
+            BaseCommand::default(),
+        ));
+        match dynamic.as_mut() {
+            Some(world) => {
+                let gains = std::array::from_fn(|_| 1.0 + variation * servo_spread.uniform(-1.0, 1.0));
+                world.add_robot(&scene.profile.physical, p.x, p.y, p.psi, gains);
+            }
+            None => {
+                robot.insert(KinematicPlant(KinematicBase::new(p.x, p.y, p.psi, scene.speed_limit)));
+            }
+        }
+    }
+    if let Some(world) = dynamic {
+        app.insert_resource(DynamicWorld {
+            world,
+            substeps: scene.physics_substeps,
+            speed_commanded: scene.profile.speed_commanded,
+            floor_mu: scene.profile.physical.floor.mu,
+            contacts: Vec::new(),
+        });
+    }
+    if fidelity == Fidelity::Full {
+        let mut q = app.world_mut().query_filtered::<Entity, With<RobotIndex>>();
+        let robots: Vec<Entity> = q.iter(app.world()).collect();
+        for e in robots {
+            app.world_mut().entity_mut(e).insert((
+                lab_network::NeighbourInbox(messages.clone()),
+                lab_network::PoseStamp::default(),
+            ));
+        }
+    }
+    let mut schedule = robot::ControlSchedule::default();
+    let mut q = app.world_mut().query::<&Controller>();
+    for c in q.iter(app.world()) {
+        schedule.add(c.every, c.phase);
+    }
+    app.insert_resource(schedule);
+    // Robots announce themselves before the first tick.
+    let reach = q.iter(app.world()).map(|c| c.agent.sensing_range()).fold(0.0, f64::max);
+    app.insert_resource(Network {
+        latest: messages,
+        reach,
+        ..Default::default()
+    });
+    app.finish();
+    app.cleanup();
+    Ok(app)
+}
+
+/// Advances `app` until its clock has done its last (recording) pass, calling `progress`
+/// with the fraction done after each update.
+pub fn run_to_end(app: &mut App, mut progress: impl FnMut(f64)) {
+    let chunk = 100u64;
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick > clock.end {
+            break;
+        }
+        let n = chunk.min(clock.end + 1 - clock.tick) as u32;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.update();
+        progress(clock.tick as f64 / (clock.end + 1) as f64);
+    }
+}
+
+/// Advances `app` until its clock reaches `tick` (or its end).
+pub fn run_until(app: &mut App, tick: u64) {
+    loop {
+        let clock = *app.world().resource::<SimClock>();
+        if clock.tick >= tick.min(clock.end + 1) {
+            break;
+        }
+        let n = (tick.min(clock.end + 1) - clock.tick).min(100) as u32;
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+        app.update();
+    }
+}
+
+/// Closes the logs of a finished run in `world` and writes its summary, video and plot.
+pub(crate) fn finish_run(
+    world: &mut World,
+    scene: &Scene,
+    opts: &RunOptions,
+    wall: f64,
+    frames: Option<Vec<Vec<u8>>>,
+) -> Result<RunReport, RunError> {
+    let dir = &opts.out_dir;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| RunError::Io { path, source }
+    };
+    let mut files = Vec::new();
+    let mut recorder = world.remove_resource::<Recorder>().expect("recorder installed");
+    world.remove_resource::<agents::RecordAgents>();
+    recorder.finish().map_err(io(dir))?;
+    files.push(dir.join("poses.csv"));
+    files.push(dir.join("agents.csv"));
+    if let Some(mut logs) = world.remove_resource::<DynamicLogs>() {
+        let open = world.resource::<DynamicWorld>().world.open_contacts();
+        logs.finish(&open).map_err(io(dir))?;
+        files.push(dir.join("contacts.csv"));
+        files.push(dir.join("wheels.csv"));
+    }
+    if let Some(mut t) = world.get_resource_mut::<lab_tracker::LabTracker>() {
+        t.finish().map_err(io(dir))?;
+        files.push(dir.join("tracker.csv"));
+    }
+    let end = world.resource::<SimClock>().time();
+    if let Some(mut f) = world.get_resource_mut::<fault_injector::FaultInjector>() {
+        f.finish(end.min(scene.duration)).map_err(io(dir))?;
+        files.push(dir.join("faults.csv"));
+    }
+
+    let summary = summarise(scene, opts.fidelity, world, wall);
+    let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    let summary_path = dir.join("summary.json");
+    crate::files::write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
+    files.push(summary_path);
+
+    #[cfg(feature = "render")]
+    if let (Some(frames), Some(v)) = (frames, opts.video) {
+        let delay = (v.every * 1000.0).round() as u32;
+        let written = crate::output::video::write(dir, &frames, v.size[0], v.size[1], delay).map_err(io(dir))?;
+        if written.is_empty() {
+            return Err(RunError::Render("no frame came back from the renderer".into()));
+        }
+        files.extend(written);
+    }
+    #[cfg(not(feature = "render"))]
+    drop(frames);
+    if opts.plot {
+        let path = dir.join("trajectories.png");
+        trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
+        files.push(path);
+    }
+    remove_stale_run_files(dir, &files).map_err(io(dir))?;
+    Ok(RunReport {
+        summary,
+        files,
+        tracks: std::mem::take(&mut recorder.tracks),
+    })
+}
+
+/// Every file a run may write into its folder. A run removes those of them it did not
+/// write this time, so that a folder holds one run (a `--no-plot` kinematic run over a
+/// dynamic one leaves no `wheels.csv` or `trajectories.png` of the older run); other
+/// files in the folder are the user's and are left alone.
+pub const RUN_FILES: [&str; 10] = [
+    "poses.csv",
+    "agents.csv",
+    "contacts.csv",
+    "wheels.csv",
+    "tracker.csv",
+    "faults.csv",
+    "summary.json",
+    "trajectories.png",
+    "video.gif",
+    "last_frame.png",
+];
+
+fn remove_stale_run_files(dir: &Path, written: &[PathBuf]) -> std::io::Result<()> {
+    for name in RUN_FILES {
+        let path = dir.join(name);
+        if !written.contains(&path) {
+            match std::fs::remove_file(&path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+                _ => {}
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The true states of all robots, in robot order.
+pub fn true_states(world: &mut World) -> Vec<PlanarState> {
+    let mut q = world.query::<(&RobotIndex, &TrueState)>();
+    let mut rows: Vec<_> = q.iter(world).map(|(i, s)| (i.0, s.0)).collect();
+    rows.sort_by_key(|r| r.0);
+    rows.into_iter().map(|r| r.1).collect()
+}
+
+/// The true positions of all robots, in robot order.
+pub fn true_positions(world: &mut World) -> Vec<Vec2> {
+    let mut q = world.query::<(&RobotIndex, &TrueState)>();
+    let mut rows: Vec<_> = q.iter(world).map(|(i, s)| (i.0, Vec2::new(s.0.x, s.0.y))).collect();
+    rows.sort_by_key(|r| r.0);
+    rows.into_iter().map(|r| r.1).collect()
+}
+
+fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) -> Summary {
+    let positions = true_positions(world);
+    let metrics = world.resource::<SafetyMetrics>();
+    let approach = |a: &metrics::Approach, safety: Option<f64>| ClosestApproach {
+        distance_m: a.distance,
+        time_s: a.time,
+        between: [a.a + 1, a.b + 1],
+        safety_distance_m: safety,
+        margin_m: safety.map(|s| a.distance - s),
+    };
+    let min_robot_distance = metrics.robots.as_ref().map(|a| approach(a, scene.collision_distance));
+    let min_obstacle_distance = metrics.obstacle.as_ref().map(|a| approach(a, scene.obstacle_distance));
+
+    let final_formation = scene
+        .formation
+        .as_ref()
+        .zip(scene.final_shape())
+        .map(|(f, (name, shape))| FormationOutcome {
+            shape: name.clone(),
+            error_m: shape.error(&f.graph, &positions),
+        });
+    let mut q = world.query::<(&RobotIndex, &Controller)>();
+    let leader = q.iter(world).find(|(i, _)| i.0 == 0).map(|(_, c)| c);
+    let history = leader
+        .and_then(|c| c.agent.mission())
+        .map(|m| m.machine().history().to_vec())
+        .unwrap_or_else(|| vec![(MissionState::Run, 0.0)]);
+    let mission_states = history
+        .iter()
+        .map(|(s, t)| StateEntry {
+            state: s.name().to_string(),
+            entered_s: *t,
+        })
+        .collect();
+
+    let target = scene.target.as_ref().map(|t| {
+        let (from, p) = match scene.mission {
+            MissionPlan::SearchRescue(_) => (
+                "formation centroid",
+                positions.iter().sum::<Vec2>() / positions.len().max(1) as f64,
+            ),
+            _ => ("robot 1", positions[0]),
+        };
+        let d = (p - t.position).norm();
+        TargetOutcome {
+            position: [t.position.x, t.position.y],
+            measured_from: from.to_string(),
+            final_distance_m: d,
+            tolerance_m: t.tolerance,
+            reached: d <= t.tolerance,
+        }
+    });
+    Summary {
+        scene: scene.name.clone(),
+        file: scene.file.display().to_string(),
+        fidelity: fidelity.name().into(),
+        contacts: world
+            .get_resource::<DynamicWorld>()
+            .map(|d| contact_summary(&d.contacts)),
+        tracker: world.get_resource::<lab_tracker::LabTracker>().map(|t| {
+            let c = world.resource::<lab_camera::LabCamera>();
+            t.stats(c.exposed, c.dropped)
+        }),
+        network: world.get_resource::<lab_network::LabNetwork>().map(|n| n.stats),
+        seed: scene.seed,
+        duration_s: scene.duration,
+        step_s: scene.step,
+        robots: scene.robots.len(),
+        min_robot_distance,
+        min_obstacle_distance,
+        final_formation,
+        mission_states,
+        target,
+        performance: Performance {
+            wall_time_s: wall,
+            real_time_factor: scene.duration / wall.max(1e-9),
+        },
+    }
+}
+
+/// Counts of contacts that started, by kind, and the first one.
+fn contact_summary(events: &[ContactEvent]) -> ContactSummary {
+    let started = || events.iter().filter(|e| e.phase == ContactPhase::Started);
+    let count = |f: fn(Party) -> bool| started().filter(|e| f(e.b)).count();
+    ContactSummary {
+        robot_robot: count(|p| matches!(p, Party::Robot(_))),
+        robot_obstacle: count(|p| matches!(p, Party::Obstacle(_))),
+        robot_wall: count(|p| matches!(p, Party::Wall)),
+        first: started().next().map(|e| {
+            format!(
+                "{} touched {} at {:.3} s",
+                dynamic_plant::party_name(e.a),
+                dynamic_plant::party_name(e.b),
+                e.time
+            )
+        }),
+    }
+}

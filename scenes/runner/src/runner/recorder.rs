@@ -1,0 +1,172 @@
+//! The run's logs: `poses.csv` (truth every log period) and `agents.csv` (every tick).
+
+use super::agents::{AgentRecords, RecordAgents};
+use super::clock::{SimClock, SimSet};
+use super::csv_writer::CsvWriter;
+use super::robot::{Controller, RobotIndex, TrueState};
+use bevy::prelude::*;
+use omni_controllers::AgentRecord;
+use std::io;
+use std::path::Path;
+
+/// Header of `poses.csv`.
+pub const POSES_HEADER: &str = "t,robot,x,y,psi";
+
+/// Header of `agents.csv`. Robots, obstacles and `collision_with` count from 1; 0 means none.
+/// `camera_exposed` is when the frame of the received camera pose was exposed (s).
+pub const AGENTS_HEADER: &str = "t,robot,camera,camera_x,camera_y,camera_psi,camera_exposed,est_x,est_y,est_psi,neighbours,\
+mission_state,formation,mission_vx,mission_vy,lowest_vx,lowest_vy,obstacle_active,collision_with,\
+group_obstacle_active,vx,vy,r,w1,w2,w3,servo1,servo2,servo3";
+
+/// One sample of a robot's path for the plot.
+#[derive(Clone, Copy, Debug)]
+pub struct TrackPoint {
+    /// x (m).
+    pub x: f64,
+    /// y (m).
+    pub y: f64,
+    /// An avoidance task shaped the robot's last command.
+    pub avoiding: bool,
+}
+
+/// Open log files and the paths kept for plotting.
+#[derive(Resource, Debug)]
+pub struct Recorder {
+    poses: Option<CsvWriter>,
+    agents: Option<CsvWriter>,
+    log_every: u64,
+    /// Each robot's path at the log period.
+    pub tracks: Vec<Vec<TrackPoint>>,
+    /// The first write error, reported at the end of the run.
+    pub error: Option<io::Error>,
+}
+
+impl Recorder {
+    /// Opens `poses.csv` and `agents.csv` in `dir`.
+    pub fn create(dir: &Path, robots: usize, log_every: u64) -> io::Result<Self> {
+        Ok(Self {
+            poses: Some(CsvWriter::create(&dir.join("poses.csv"), POSES_HEADER)?),
+            agents: Some(CsvWriter::create(&dir.join("agents.csv"), AGENTS_HEADER)?),
+            log_every,
+            tracks: vec![Vec::new(); robots],
+            error: None,
+        })
+    }
+
+    /// Flushes both files under their final names.
+    pub fn finish(&mut self) -> io::Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        for w in [self.poses.take(), self.agents.take()].into_iter().flatten() {
+            w.finish()?;
+        }
+        Ok(())
+    }
+}
+
+fn write_agent(w: &mut CsvWriter, r: &AgentRecord, exposed_at: Option<f64>) -> io::Result<()> {
+    w.f(r.time);
+    w.u(r.robot as u64 + 1);
+    match r.camera {
+        Some(c) => {
+            w.u(1);
+            w.f(c.x);
+            w.f(c.y);
+            w.f(c.psi);
+            match exposed_at {
+                Some(e) => w.f(e),
+                None => w.empty(),
+            }
+        }
+        None => {
+            w.u(0);
+            for _ in 0..4 {
+                w.empty();
+            }
+        }
+    }
+    for v in [r.estimate.x, r.estimate.y, r.estimate.psi] {
+        w.f(v);
+    }
+    w.u(r.neighbours_heard as u64);
+    w.s(r.mission_state.name());
+    w.u(r.formation as u64 + 1);
+    for v in [
+        r.mission_velocity[0],
+        r.mission_velocity[1],
+        r.lowest_velocity[0],
+        r.lowest_velocity[1],
+    ] {
+        w.f(v);
+    }
+    w.u(r.obstacle_active.map_or(0, |o| o as u64 + 1));
+    w.u(r.collision_with.map_or(0, |o| o as u64 + 1));
+    w.u(r.group_obstacle_active as u64);
+    for v in [r.velocity[0], r.velocity[1], r.yaw_rate] {
+        w.f(v);
+    }
+    for v in r.wheel_speeds.iter().chain(&r.servo_commands) {
+        w.f(*v);
+    }
+    w.end()
+}
+
+fn record(
+    clock: Res<SimClock>,
+    mut recorder: ResMut<Recorder>,
+    mut records: ResMut<AgentRecords>,
+    robots: Query<(&RobotIndex, &TrueState, Option<&Controller>)>,
+) {
+    let rec = &mut *recorder;
+    let result = (|| -> io::Result<()> {
+        if let Some(w) = rec.agents.as_mut() {
+            records.0.sort_by_key(|r| r.0.robot);
+            for (r, exposed_at) in records.0.drain(..) {
+                write_agent(w, &r, exposed_at)?;
+            }
+        }
+        if !clock.tick.is_multiple_of(rec.log_every) {
+            return Ok(());
+        }
+        let t = clock.time();
+        let mut rows: Vec<_> = robots.iter().collect();
+        rows.sort_by_key(|r| r.0);
+        for (index, truth, controller) in rows {
+            if let Some(w) = rec.poses.as_mut() {
+                w.f(t);
+                w.u(index.0 as u64 + 1);
+                w.f(truth.0.x);
+                w.f(truth.0.y);
+                w.f(truth.0.psi);
+                w.end()?;
+            }
+            let avoiding = controller
+                .and_then(|c| c.last)
+                .is_some_and(|r| r.obstacle_active.is_some() || r.collision_with.is_some() || r.group_obstacle_active);
+            if let Some(track) = rec.tracks.get_mut(index.0) {
+                track.push(TrackPoint {
+                    x: truth.0.x,
+                    y: truth.0.y,
+                    avoiding,
+                });
+            }
+        }
+        Ok(())
+    })();
+    if let Err(e) = result
+        && rec.error.is_none()
+    {
+        rec.error = Some(e);
+    }
+}
+
+/// Writes the logs every step.
+pub struct RecorderPlugin;
+
+impl Plugin for RecorderPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<RecordAgents>()
+            .add_systems(FixedUpdate, record.in_set(SimSet::Record));
+    }
+}
