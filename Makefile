@@ -68,18 +68,25 @@ bench: setup
 	cargo bench --bench full_loop
 	cargo bench --workspace $(FEATURES) --bench offscreen_render
 
-# Refits the shipped parameter file from the Robotino logs in ../shared (issue 6's split:
-# the gray runs whose direction is a multiple of 30 degrees, and the identification log)
-# and checks that docs/calibration/robotino-gray-surface.json is what the code gives
-# today. About 40 s after the release build.
-ROBOTINO ?= ../shared/data/robotino
+# Refits the shipped parameter file from the Robotino logs (the gray runs whose direction is
+# a multiple of 30 degrees, and the identification log) and checks that
+# docs/calibration/robotino-gray-surface.json is what the code gives today. The logs come
+# from ROBOTINO when it is given, else from the archive vendored in tests/data/robotino
+# (3 MB, unpacked into runs/robotino). About 40 s after the release build.
+ROBOTINO ?=
+ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
 calibration-check: setup
 	cargo build --release -p omni-scenes
 	@mkdir -p runs
-	train=$$(for f in $(ROBOTINO)/gray_surface/*.csv; do \
+	@dir="$(ROBOTINO)"; \
+	if [ -z "$$dir" ]; then \
+	  dir=runs/robotino; rm -rf "$$dir"; mkdir -p "$$dir"; tar xJf $(ROBOTINO_ARCHIVE) -C "$$dir"; \
+	fi; \
+	train=$$(for f in "$$dir"/gray_surface/*.csv; do \
 	  awk -F';' -v f="$$f" 'NR==4 { d = atan2($$3, $$2) * 57.29577951308232; if (d < 0) d += 360; \
 	    if (int(d + 0.5) % 30 == 0) print f; exit }' "$$f"; done); \
+	echo "calibrating on $$(echo $$train | wc -w) gray runs of $$dir"; \
 	$(CARGO_TARGET_DIR)/release/omnitwin calibrate --profile robotino --out runs/calibration.json \
-	  $(ROBOTINO)/dc_motor_identification/data_for_identification_with_integral.csv $$train
+	  "$$dir"/dc_motor_identification/data_for_identification_with_integral.csv $$train
 	cmp runs/calibration.json docs/calibration/robotino-gray-surface.json
 	@echo "docs/calibration/robotino-gray-surface.json is what calibrate gives today"

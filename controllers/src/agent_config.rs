@@ -71,7 +71,12 @@ pub struct AgentConfig {
 #[derive(Clone, Debug, PartialEq)]
 pub enum AgentConfigError {
     /// A parameter is out of range: its name and the rule.
-    Parameter { name: &'static str, rule: &'static str },
+    Parameter {
+        /// The parameter.
+        name: &'static str,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
     /// The base geometry cannot be allocated.
     Allocation(AllocationError),
 }

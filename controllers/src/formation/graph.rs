@@ -18,15 +18,34 @@ pub struct Link {
 #[derive(Clone, Debug, PartialEq)]
 pub enum GraphError {
     /// A link names a robot that does not exist (link index, robot index 0-based).
-    UnknownRobot { link: usize, robot: usize },
+    UnknownRobot {
+        /// The link (0-based).
+        link: usize,
+        /// The robot it names (0-based).
+        robot: usize,
+    },
     /// A link joins a robot to itself.
-    SelfLoop { link: usize },
+    SelfLoop {
+        /// The link (0-based).
+        link: usize,
+    },
     /// The same pair appears twice (both link indices).
-    Duplicate { first: usize, second: usize },
+    Duplicate {
+        /// The first link of the pair (0-based).
+        first: usize,
+        /// The repeat (0-based).
+        second: usize,
+    },
     /// A gain is not a positive finite number.
-    BadGain { link: usize },
+    BadGain {
+        /// The link (0-based).
+        link: usize,
+    },
     /// The graph is not connected: the robots (0-based) not reachable from robot 0.
-    Disconnected { unreachable: Vec<usize> },
+    Disconnected {
+        /// The robots robot 0 cannot reach (0-based).
+        unreachable: Vec<usize>,
+    },
 }
 
 impl std::fmt::Display for GraphError {

@@ -13,12 +13,20 @@ pub const FEASIBILITY_TOLERANCE: f64 = 1e-6;
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapeError {
     /// The number of positions or offsets does not match the graph.
-    WrongCount { expected: usize, found: usize },
+    WrongCount {
+        /// Robots (positions) or links (offsets) of the graph.
+        expected: usize,
+        /// Entries given.
+        found: usize,
+    },
     /// The link offsets are not the differences of any positions (4.7): `link` (0-based)
     /// is off by `residual` m, and `suggested` is the nearest feasible offset.
     Infeasible {
+        /// The link (0-based).
         link: usize,
+        /// How far its offset is from any feasible one (m).
         residual: f64,
+        /// The nearest feasible offset (m).
         suggested: [f64; 2],
     },
 }
