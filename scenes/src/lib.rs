@@ -6,6 +6,7 @@ pub mod camera;
 pub mod cli;
 pub mod lab_log;
 pub mod output;
+pub mod process_memory;
 pub mod soak;
 pub mod stress;
 pub mod sweep;

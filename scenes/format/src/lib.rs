@@ -111,10 +111,6 @@ pub struct Scene {
     pub agents: Vec<AgentConfig>,
     /// Formation, if any.
     pub formation: Option<SceneFormation>,
-    /// `d_o` (m), if robots avoid obstacles.
-    pub obstacle_distance: Option<f64>,
-    /// `d_c` (m), if robots avoid each other.
-    pub collision_distance: Option<f64>,
     /// The mission.
     pub mission: MissionPlan,
     /// `d_c` (m) for the `dynamic` fidelity, if the scene changes it.
@@ -204,11 +200,27 @@ impl Scene {
         }
     }
 
+    /// `d_o` (m), if robots avoid obstacles: the obstacle task's distance, or the group
+    /// obstacle task's of a search-and-rescue mission. Read from the robots' controller
+    /// configuration, the one owner of the distances.
+    pub fn obstacle_distance(&self) -> Option<f64> {
+        let agent = self.agents.first()?;
+        agent.obstacle.map(|o| o.distance).or(match &agent.mission {
+            MissionPlan::SearchRescue(p) => p.group_obstacle.map(|g| g.distance),
+            _ => None,
+        })
+    }
+
+    /// `d_c` (m), if robots avoid each other (at `dynamic` fidelity, after
+    /// [`Scene::for_dynamic`], the `[dynamic]` one).
+    pub fn collision_distance(&self) -> Option<f64> {
+        self.agents.first()?.collision.map(|c| c.distance)
+    }
+
     /// The scene as run at `dynamic` fidelity: applies the `[dynamic]` changes.
     pub fn for_dynamic(&self) -> Scene {
         let mut s = self.clone();
         if let Some(d) = self.dynamic_collision_distance {
-            s.collision_distance = Some(d);
             for a in &mut s.agents {
                 if let Some(c) = a.collision.as_mut() {
                     c.distance = d;

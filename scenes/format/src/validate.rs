@@ -194,10 +194,18 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<Scene, SceneError> {
     build(&ctx, raw)
 }
 
-fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
-    if let Err(why) = check_name(&raw.name) {
-        return Err(ctx.err("name", why));
-    }
+/// The `[world]` section and `duration`: the run's length, the world and physics steps,
+/// the log period and the arena.
+struct WorldSection {
+    duration: f64,
+    step: f64,
+    speed_limit: f64,
+    log_every: u64,
+    physics_every: u64,
+    arena: Option<[f64; 4]>,
+}
+
+fn world(ctx: &Ctx, raw: &SceneFile) -> Result<WorldSection, SceneError> {
     let duration = ctx.positive("duration", raw.duration)?;
     let step = ctx.positive("world.step", raw.world.step)?;
     if step > 0.1 {
@@ -217,14 +225,6 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     let speed_limit = ctx.speed("world.speed_limit", raw.world.speed_limit)?;
     ctx.positive("world.log_period", raw.world.log_period)?;
     let log_every = ctx.multiple_of_step("world.log_period", raw.world.log_period, step)?;
-    let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
-    let shaft_override = raw
-        .robot
-        .max_shaft_speed
-        .map(|w| ctx.positive("robot.max_shaft_speed", w))
-        .transpose()?;
-    let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
-        .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
     let physics_rate = ctx.positive("world.physics_rate", raw.world.physics_rate)?;
     if physics_rate > MAX_PHYSICS_RATE {
         return Err(ctx.err(
@@ -252,8 +252,26 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         }
         other => other,
     };
+    Ok(WorldSection {
+        duration,
+        step,
+        speed_limit,
+        log_every,
+        physics_every,
+        arena,
+    })
+}
 
-    let c = &raw.controller;
+/// The `[controller]` section: the tick rate, the observer's gains, the command limit and
+/// the avoidance tasks.
+struct ControllerSection {
+    agent_every: u64,
+    command_limit: f64,
+    obstacle: Option<AvoidanceParams>,
+    collision: Option<AvoidanceParams>,
+}
+
+fn controller(ctx: &Ctx, c: &ControllerSpec, step: f64, speed_limit: f64) -> Result<ControllerSection, SceneError> {
     let rate = ctx.positive("controller.rate", c.rate)?;
     let agent_every = ctx.multiple_of_step("controller.rate", 1.0 / rate, step).map_err(|_| {
         let slower = 1.0 / (step * ((1.0 / rate) / step).ceil().max(1.0));
@@ -298,6 +316,41 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         .as_ref()
         .map(|a| ctx.avoidance("controller.collision", a))
         .transpose()?;
+    Ok(ControllerSection {
+        agent_every,
+        command_limit,
+        obstacle,
+        collision,
+    })
+}
+
+fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
+    if let Err(why) = check_name(&raw.name) {
+        return Err(ctx.err("name", why));
+    }
+    let WorldSection {
+        duration,
+        step,
+        speed_limit,
+        log_every,
+        physics_every,
+        arena,
+    } = world(ctx, &raw)?;
+    let scene_dir = ctx.file.parent().unwrap_or(Path::new("."));
+    let shaft_override = raw
+        .robot
+        .max_shaft_speed
+        .map(|w| ctx.positive("robot.max_shaft_speed", w))
+        .transpose()?;
+    let profile = RobotHardware::load(&raw.robot.profile, scene_dir, shaft_override)
+        .map_err(|e| e.into_scene_error(&raw.robot.profile, |f, m| ctx.err(f, m)))?;
+    let c = &raw.controller;
+    let ControllerSection {
+        agent_every,
+        command_limit,
+        obstacle,
+        collision,
+    } = controller(ctx, c, step, speed_limit)?;
 
     // Robots, obstacles and target, and where they start relative to each other.
     if raw.robots.is_empty() {
@@ -527,11 +580,6 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         target,
         agents,
         formation: formation.map(|f| f.0),
-        obstacle_distance: obstacle.map(|o| o.distance).or(match &mission {
-            MissionPlan::SearchRescue(p) => p.group_obstacle.map(|g| g.distance),
-            _ => None,
-        }),
-        collision_distance: collision.map(|o| o.distance),
         mission,
         dynamic_collision_distance,
         fidelity: raw.fidelity,

@@ -138,9 +138,10 @@ pub struct StageReport {
     pub cost: String,
 }
 
-/// Why a calibration or a parameter file cannot be used.
+/// Why a fit of the twin to lab logs, or a parameter file it wrote, cannot be used (the
+/// camera's calibration files have `omni_camera::CalibrationError`).
 #[derive(Debug, thiserror::Error)]
-pub enum CalibrationError {
+pub enum FitError {
     /// Nothing to fit on.
     #[error("no usable runs: give logs with a camera (traction) or motor identification logs (speed loop)")]
     NoRuns,
@@ -233,8 +234,8 @@ impl CalibratedParams {
     }
 
     /// Reads a parameter file.
-    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
-        let bad = |message: String| CalibrationError::File {
+    pub fn load(path: &Path) -> Result<Self, FitError> {
+        let bad = |message: String| FitError::File {
             file: path.display().to_string(),
             message,
         };
@@ -244,8 +245,8 @@ impl CalibratedParams {
 
     /// Parses a parameter file's text; `path` names it in errors. Every value must be a
     /// finite number of a field the fit sets (checked against a profile by `apply`).
-    pub fn parse(text: &str, path: &Path) -> Result<Self, CalibrationError> {
-        let bad = |message: String| CalibrationError::File {
+    pub fn parse(text: &str, path: &Path) -> Result<Self, FitError> {
+        let bad = |message: String| FitError::File {
             file: path.display().to_string(),
             message,
         };
@@ -347,7 +348,7 @@ fn fit(
     problem: Stage,
     iterations: u64,
     grid: usize,
-) -> Result<(RobotProfile, StageReport), CalibrationError> {
+) -> Result<(RobotProfile, StageReport), FitError> {
     let (base, bounds, n_runs) = (problem.base, problem.bounds, problem.runs.len());
     let mut probe = base.clone();
     let mut x0: Vec<f64> = bounds
@@ -384,11 +385,11 @@ fn fit(
     }
     let solver = NelderMead::new(simplex)
         .with_sd_tolerance(1e-7)
-        .map_err(|e| CalibrationError::Optimiser(e.to_string()))?;
+        .map_err(|e| FitError::Optimiser(e.to_string()))?;
     let result = Executor::new(problem, solver)
         .configure(|s| s.max_iters(iterations))
         .run()
-        .map_err(|e| CalibrationError::Optimiser(e.to_string()))?;
+        .map_err(|e| FitError::Optimiser(e.to_string()))?;
     let state = result.state();
     let best = state.get_best_param().cloned().unwrap_or(x0);
     let evaluations = state.get_func_counts().values().sum::<u64>() + grid_evaluations;
@@ -408,12 +409,12 @@ fn fit(
 
 /// Fits `profile` to `runs`: the speed loop on the runs without a camera, then traction and
 /// load on those with one.
-pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedParams, CalibrationError> {
+pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedParams, FitError> {
     if !matches!(profile.actuator, ActuatorParams::DcMotor(_)) {
-        return Err(CalibrationError::Unsupported(profile.name.clone()));
+        return Err(FitError::Unsupported(profile.name.clone()));
     }
     if let Some((run, why)) = runs.iter().find_map(|r| unidentifiable(r).map(|w| (r, w))) {
-        return Err(CalibrationError::Unidentifiable {
+        return Err(FitError::Unidentifiable {
             file: run.file.display().to_string(),
             why,
         });
@@ -429,7 +430,7 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         .map(|(_, r)| r.clone())
         .collect();
     if tracked.is_empty() && with_speeds.is_empty() {
-        return Err(CalibrationError::NoRuns);
+        return Err(FitError::NoRuns);
     }
     let mut p = profile.clone();
     let mut fit_reports = Vec::new();

@@ -13,7 +13,7 @@ const PATH_SPACING_S: f64 = 0.25;
 
 /// How a predicted trajectory matches the camera.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct TrackError {
+pub struct TrackDeviation {
     /// RMSE of the position error over the camera samples (m).
     pub ate_m: f64,
     /// Position error at the last camera sample (m).
@@ -60,7 +60,7 @@ fn path_length(points: impl Iterator<Item = (f64, [f64; 2])>) -> f64 {
 }
 
 /// The camera's own track: its length and heading drift (errors are zero).
-pub fn lab_track(run: &LabRun) -> TrackError {
+pub fn lab_track(run: &LabRun) -> TrackDeviation {
     let start = run.first_pose().map_or(0, |p| p.0);
     let cam = camera_samples(run, start);
     let distance_m = path_length(cam.iter().map(|(i, c)| (run.samples[*i].t, [c.x, c.y])));
@@ -68,7 +68,7 @@ pub fn lab_track(run: &LabRun) -> TrackError {
         (Some(a), Some(b)) => (wrap_angle(b.1.psi - a.1.psi).to_degrees(), course(&a.1, &b.1)),
         _ => (0.0, 0.0),
     };
-    TrackError {
+    TrackDeviation {
         distance_m,
         heading_drift_deg,
         course_deg,
@@ -77,7 +77,7 @@ pub fn lab_track(run: &LabRun) -> TrackError {
 }
 
 /// How `prediction` matches the camera in `run`.
-pub fn track_error(run: &LabRun, prediction: &Trajectory) -> TrackError {
+pub fn track_error(run: &LabRun, prediction: &Trajectory) -> TrackDeviation {
     let cam = camera_samples(run, prediction.start);
     let at = |i: usize| prediction.poses.get(i - prediction.start);
     let mut sum = 0.0;
@@ -102,7 +102,7 @@ pub fn track_error(run: &LabRun, prediction: &Trajectory) -> TrackError {
         (Some(a), Some(b)) => wrap_angle(b.psi - a.psi).to_degrees(),
         _ => 0.0,
     };
-    TrackError {
+    TrackDeviation {
         ate_m: if n > 0 { (sum / n as f64).sqrt() } else { 0.0 },
         final_error_m,
         distance_m,

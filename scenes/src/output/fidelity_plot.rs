@@ -1,6 +1,6 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
-use omni_runner::output::trajectory_plot::{PlotError, circle, ensure_font, rgb};
+use omni_runner::output::trajectory_plot::{PlotError, circle, ensure_font, floor_chart, rgb};
 use omni_runner::runner::recorder::TrackPoint;
 use omni_scene::Scene;
 use plotters::prelude::*;
@@ -21,7 +21,7 @@ pub fn draw(
         (x0, x1, y0, y1) = (x0.min(p.x), x1.max(p.x), y0.min(p.y), y1.max(p.y));
     }
     for o in &scene.obstacles {
-        let r = scene.obstacle_distance.unwrap_or(o.radius);
+        let r = scene.obstacle_distance().unwrap_or(o.radius);
         (x0, x1, y0, y1) = (
             x0.min(o.position.x - r),
             x1.max(o.position.x + r),
@@ -35,23 +35,8 @@ pub fn draw(
     let h = ((w as f64 - 120.0) * (y1 - y0) / (x1 - x0) + 120.0).clamp(450.0, 1300.0) as u32;
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{}: kinematic (dashed) vs dynamic (solid)", scene.name),
-            ("sans-serif", 26),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|x| e(&x))?;
+    let title = format!("{}: kinematic (dashed) vs dynamic (solid)", scene.name);
+    let mut chart = floor_chart(&root, title, x0..x1, y0..y1).map_err(|x| e(&x))?;
     for o in &scene.obstacles {
         let c = (o.position.x, o.position.y);
         chart
@@ -60,7 +45,7 @@ pub fn draw(
                 RGBColor(90, 90, 90).filled(),
             )))
             .map_err(|x| e(&x))?;
-        if let Some(d) = scene.obstacle_distance {
+        if let Some(d) = scene.obstacle_distance() {
             chart
                 .draw_series(DashedLineSeries::new(circle(c, d), 6, 5, RED.stroke_width(1)))
                 .map_err(|x| e(&x))?;

@@ -69,18 +69,6 @@ pub struct SoakVerdict {
     pub memory_flat: bool,
 }
 
-/// The process's resident memory now (MiB), from `/proc/self/status` (Linux).
-pub fn resident_mib(field: &str) -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with(field))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<f64>().ok()))
-        })
-        .map_or(0.0, |kib| kib / 1024.0)
-}
-
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
     eprintln!("error: {msg}");
     ExitCode::from(2)
@@ -181,7 +169,7 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
                     }
                     let seconds = run_seconds(run);
                     let one = soak_run(base, fidelity, run, seconds, &out.join(format!("job-{job}")));
-                    let rss = resident_mib("VmRSS:");
+                    let rss = crate::process_memory::memory_mib("VmRSS:").unwrap_or(0.0);
                     let mut p = progress.lock().expect("no job panics holding it");
                     p.done += 1;
                     p.simulated_s += seconds;
@@ -233,7 +221,9 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
         start_rss_mib: start_rss,
         end_rss_mib: end_rss,
         // The kernel updates its high-water mark lazily: a later sample can exceed it.
-        peak_rss_mib: resident_mib("VmHWM:").max(highest(&p.rss)),
+        peak_rss_mib: crate::process_memory::memory_mib("VmHWM:")
+            .unwrap_or(0.0)
+            .max(highest(&p.rss)),
         memory_flat: end_rss <= start_rss * 1.1 + 16.0,
     };
     let json = serde_json::to_string_pretty(&verdict).expect("the verdict serialises");

@@ -64,7 +64,7 @@ impl StressPoint {
                 wall_per_sim_s: wall / scene.duration,
                 real_time_factor: scene.duration / wall,
                 setup_s,
-                peak_memory_mib: peak_memory_mib(),
+                peak_memory_mib: crate::process_memory::memory_mib("VmHWM:"),
                 ticks: ticks.count(),
                 tick_median_us: ticks.quantile_us(0.5),
                 tick_p99_us: ticks.quantile_us(0.99),
@@ -74,12 +74,4 @@ impl StressPoint {
             })
         })
     }
-}
-
-/// The process's peak resident memory (MiB), from `/proc/self/status` (Linux only).
-pub fn peak_memory_mib() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
 }

@@ -50,43 +50,37 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(2)
 }
 
-/// Runs the sweep; exit 0, 1 when some runs failed, 2 for bad arguments.
-pub fn sweep_main(args: SweepArgs) -> ExitCode {
-    let axes = match args
+/// The plan `args` ask for, and the shard of it this process runs; an error says which
+/// argument is wrong and how.
+fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>), String> {
+    let axes = args
         .set
         .iter()
         .map(|a| SweepAxis::parse(a))
         .collect::<Result<Vec<_>, _>>()
-    {
-        Ok(a) => a,
-        Err(e) => return fail(e),
-    };
+        .map_err(|e| e.to_string())?;
     if args.runs == 0 || args.jobs == 0 {
-        return fail("--runs and --jobs must be at least 1");
+        return Err("--runs and --jobs must be at least 1".into());
     }
     let total = axes
         .iter()
         .try_fold(args.runs, |n, a: &SweepAxis| n.checked_mul(a.values.len()))
         .filter(|&n| n <= MAX_RUNS);
     if total.is_none() {
-        let sizes: Vec<String> = axes.iter().map(|a| format!("{} values", a.values.len())).collect();
-        return fail(format_args!(
-            "{}{} runs is more than {MAX_RUNS} runs: sweep fewer values or fewer --runs, or split the sweep",
-            sizes.iter().map(|s| format!("{s} x ")).collect::<String>(),
+        let sizes: String = axes.iter().map(|a| format!("{} values x ", a.values.len())).collect();
+        return Err(format!(
+            "{sizes}{} runs is more than {MAX_RUNS} runs: sweep fewer values or fewer --runs, or split the sweep",
             args.runs
         ));
     }
     let mut fields_seen = std::collections::BTreeSet::new();
     if let Some(a) = axes.iter().find(|a| !fields_seen.insert(a.field.as_str())) {
-        return fail(format_args!(
+        return Err(format!(
             "--set {}: the field is swept twice; give all its values in one --set",
             a.field
         ));
     }
-    let shard = match args.shard.as_deref().map(Shard::parse).transpose() {
-        Ok(s) => s,
-        Err(e) => return fail(e),
-    };
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     let plan = SweepPlan {
         scene: args.scene.clone(),
         axes,
@@ -94,30 +88,47 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         fidelity: args.fidelity.map(|f| f.name().to_string()),
         duration: args.duration,
     };
-    let all = plan.all_runs();
-    // Check every combination before running any: a bad value fails now, not in an hour.
-    let mut scenes: BTreeMap<usize, (Scene, Fidelity)> = BTreeMap::new();
+    Ok((plan, shard))
+}
+
+/// Every combination of values loaded and checked before any runs: a bad value fails now,
+/// not in an hour. The scene and fidelity of each point.
+fn checked_points(
+    plan: &SweepPlan,
+    all: &[PlannedRun],
+    fidelity: Option<Fidelity>,
+) -> Result<BTreeMap<usize, (Scene, Fidelity)>, String> {
+    let mut scenes = BTreeMap::new();
     for r in all.iter().filter(|r| r.repeat == 0) {
-        let mut scene = match Scene::load_with(&plan.scene, &r.overrides) {
-            Ok(s) => s,
-            Err(e) => return fail(e),
-        };
-        if let Some(d) = plan.duration
-            && let Err(why) = scene.set_duration(d)
-        {
-            return fail(format_args!("--duration: {why}"));
+        let mut scene = Scene::load_with(&plan.scene, &r.overrides).map_err(|e| e.to_string())?;
+        if let Some(d) = plan.duration {
+            scene.set_duration(d).map_err(|why| format!("--duration: {why}"))?;
         }
-        let fidelity = args.fidelity.unwrap_or(scene.fidelity);
+        let fidelity = fidelity.unwrap_or(scene.fidelity);
         if fidelity == Fidelity::Full
             && let Some(why) = omni_scene::camera_view::out_of_view(&scene)
         {
-            return fail(format_args!("{}: {why}; sweep it at --fidelity dynamic", r.id));
+            return Err(format!("{}: {why}; sweep it at --fidelity dynamic", r.id));
         }
         if let Some(why) = scene.inert_fault(fidelity) {
-            return fail(format_args!("{}: {why}", r.id));
+            return Err(format!("{}: {why}", r.id));
         }
         scenes.insert(r.point, (scene, fidelity));
     }
+    Ok(scenes)
+}
+
+/// Runs the sweep; exit 0, 1 when some runs failed, 2 for bad arguments.
+pub fn sweep_main(args: SweepArgs) -> ExitCode {
+    let (plan, shard) = match plan_from(&args) {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
+    let all = plan.all_runs();
+    let scenes = match checked_points(&plan, &all, args.fidelity) {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
     let manifest = serde_json::to_string_pretty(&plan).expect("plan serialises");
     if let Err(e) = std::fs::create_dir_all(args.out.join("runs")) {
         return fail(format_args!("{}: cannot create: {e}", args.out.display()));

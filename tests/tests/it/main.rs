@@ -13,5 +13,6 @@ mod lab_compare;
 mod layers;
 mod loader_fuzz;
 mod neighbour_query;
+mod pinned_logs;
 mod scene_errors;
 mod thesis_outcomes;

@@ -38,7 +38,7 @@ fn check(stem: &str) -> RunArtifacts {
         );
     }
     let closest = min_robot_distance(&run.poses);
-    if let Some(d_c) = scene.collision_distance {
+    if let Some(d_c) = scene.collision_distance() {
         assert!(
             closest >= d_c - TOLERANCE,
             "{stem}: robots came {closest:.4} m close, d_c = {d_c}"
@@ -49,7 +49,7 @@ fn check(stem: &str) -> RunArtifacts {
             "{stem}: the summary sees every step, poses.csv every 10 ms"
         );
     }
-    if let Some(d_o) = scene.obstacle_distance {
+    if let Some(d_o) = scene.obstacle_distance() {
         let obstacles: Vec<[f64; 2]> = scene.obstacles.iter().map(|o| [o.position.x, o.position.y]).collect();
         let closest = min_obstacle_distance(&run.poses, &obstacles);
         assert!(

@@ -53,6 +53,39 @@ pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A chart of the floor in metres on `area`: the caption, margins, axes `x (m)` and
+/// `y (m)` and a light grid that every figure of a run shares.
+pub fn floor_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: String,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> Result<FloorChart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 26))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x, y)
+        .map_err(|x| x.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| x.to_string())?;
+    Ok(chart)
+}
+
+/// The chart [`floor_chart`] draws on.
+pub type FloorChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
 /// The points of `track` at least `min_step` (m) apart, always keeping both ends.
 fn thin(track: &[TrackPoint], min_step: f64) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::with_capacity(track.len());
@@ -73,7 +106,7 @@ pub const MAX_DRAWN_SPAN: f64 = 1e5;
 pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Summary) -> Result<(), PlotError> {
     ensure_font()?;
     let e = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
-    let d_o = scene.obstacle_distance.unwrap_or(0.0);
+    let d_o = scene.obstacle_distance().unwrap_or(0.0);
     let foot = scene.profile.footprint_radius;
 
     // Bounds over everything drawn, then widened so that one metre is as long in x as in y.
@@ -127,21 +160,7 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
         "{}: {} fidelity, {:.1} s",
         scene.name, summary.fidelity, summary.duration_s
     );
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, ("sans-serif", 26))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|x| e(&x))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|x| e(&x))?;
+    let mut chart = floor_chart(&main, title, x0..x1, y0..y1).map_err(|x| e(&x))?;
 
     if let Some(a) = scene.arena {
         let walls = [(a[0], a[1]), (a[2], a[1]), (a[2], a[3]), (a[0], a[3]), (a[0], a[1])];

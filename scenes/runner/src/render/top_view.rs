@@ -30,7 +30,11 @@ impl ViewMapping {
             grow(r.pose.x, r.pose.y, 0.2);
         }
         for o in &scene.obstacles {
-            grow(o.position.x, o.position.y, scene.obstacle_distance.unwrap_or(o.radius));
+            grow(
+                o.position.x,
+                o.position.y,
+                scene.obstacle_distance().unwrap_or(o.radius),
+            );
         }
         if let Some(t) = &scene.target {
             grow(t.position.x, t.position.y, 0.1);
@@ -146,7 +150,7 @@ pub fn draw(
         for k in 0..4 {
             gizmos.circle_2d(c, map.len(o.radius) - k as f32 * 2.0, colour(o.colour));
         }
-        if let Some(d) = scene.obstacle_distance {
+        if let Some(d) = scene.obstacle_distance() {
             gizmos.circle_2d(c, map.len(d), Color::srgba_u8(200, 60, 60, 160));
         }
     }

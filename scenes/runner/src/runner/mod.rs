@@ -458,8 +458,11 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
         safety_distance_m: safety,
         margin_m: safety.map(|s| a.distance - s),
     };
-    let min_robot_distance = metrics.robots.as_ref().map(|a| approach(a, scene.collision_distance));
-    let min_obstacle_distance = metrics.obstacle.as_ref().map(|a| approach(a, scene.obstacle_distance));
+    let min_robot_distance = metrics.robots.as_ref().map(|a| approach(a, scene.collision_distance()));
+    let min_obstacle_distance = metrics
+        .obstacle
+        .as_ref()
+        .map(|a| approach(a, scene.obstacle_distance()));
 
     let final_formation = scene
         .formation

@@ -1,0 +1,90 @@
+//! Every shipped scene at every fidelity it can run at gives the logs pinned in
+//! `tests/data/pinned-logs.txt`, byte for byte (a 64-bit FNV-1a hash of each file). A
+//! restructure must leave them as they are; a change that means to change them rewrites
+//! the file with `OMNI_PIN_LOGS=1 cargo test ... pinned_logs` and says why in its commit.
+
+use omni_runner::run::run_scene;
+use omni_runner::runner::{Fidelity, RUN_FILES, RunOptions};
+use omni_scene::Scene;
+use omni_tests::repo_root;
+
+/// Simulated seconds of each pinned run: long enough for every plugin to act (camera
+/// frames, the network, contacts), short enough for the suite.
+const PINNED_SECONDS: f64 = 2.0;
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// One line per scene, fidelity and log: `<scene file> <fidelity> <log> <hash>`.
+fn hashes() -> String {
+    let mut files: Vec<_> = ["scenes/thesis", "scenes/examples"]
+        .iter()
+        .flat_map(|d| {
+            std::fs::read_dir(repo_root().join(d))
+                .unwrap()
+                .flatten()
+                .map(|e| e.path())
+        })
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut out = String::new();
+    for file in files {
+        let mut scene = Scene::load(&file).unwrap_or_else(|e| panic!("{e}"));
+        scene.set_duration(PINNED_SECONDS.min(scene.duration)).unwrap();
+        let rel = file.strip_prefix(repo_root()).unwrap().display().to_string();
+        for fidelity in [Fidelity::Kinematic, Fidelity::Dynamic, Fidelity::Full] {
+            if fidelity == Fidelity::Full && scene.fidelity != Fidelity::Full {
+                continue;
+            }
+            let dir = tempfile::tempdir().unwrap();
+            let opts = RunOptions {
+                fidelity,
+                out_dir: dir.path().to_path_buf(),
+                progress: false,
+                plot: false,
+                video: None,
+                window: false,
+            };
+            run_scene(&scene, &opts).unwrap_or_else(|e| panic!("{rel} {}: {e}", fidelity.name()));
+            // Every log a run writes; the summary holds wall times.
+            for log in RUN_FILES.iter().filter(|f| f.ends_with(".csv")) {
+                if let Ok(bytes) = std::fs::read(dir.path().join(log)) {
+                    out.push_str(&format!("{rel} {} {log} {:016x}\n", fidelity.name(), fnv1a(&bytes)));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_shipped_scene_gives_its_pinned_logs() {
+    let path = repo_root().join("tests/data/pinned-logs.txt");
+    let now = hashes();
+    if std::env::var_os("OMNI_PIN_LOGS").is_some() {
+        std::fs::write(&path, &now).unwrap();
+        return;
+    }
+    let pinned = std::fs::read_to_string(&path).expect("tests/data/pinned-logs.txt: pin with OMNI_PIN_LOGS=1");
+    let differ: Vec<String> = now
+        .lines()
+        .zip(pinned.lines())
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| format!("now    {a}\npinned {b}"))
+        .collect();
+    assert!(
+        differ.is_empty() && now.lines().count() == pinned.lines().count(),
+        "logs differ from the pinned ones:\n{}",
+        differ.join("\n")
+    );
+}
+
+#[test]
+fn the_hash_tells_one_byte_apart() {
+    assert_ne!(fnv1a(b"t,robot,x\n0,1,0.5\n"), fnv1a(b"t,robot,x\n0,1,0.6\n"));
+    assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+}
