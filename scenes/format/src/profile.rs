@@ -33,7 +33,13 @@ pub enum ProfileLoadError {
     Missing(PathBuf, std::io::Error),
     /// Read but invalid.
     Invalid(PathBuf, omni_twin::profile::ProfileError),
+    /// The scene's `robot.max_shaft_speed` leaves no usable servo table.
+    ShaftSpeed(String),
 }
+
+/// The range of `robot.max_shaft_speed` (rad/s): a hundredth of a turn a second to ten
+/// times the fastest small-robot motor, so that the rescaled servo table stays one.
+pub const SHAFT_SPEED_RANGE: std::ops::RangeInclusive<f64> = 0.01..=1000.0;
 
 impl RobotHardware {
     /// Loads a built-in profile by name or a profile file relative to `scene_dir`;
@@ -48,6 +54,14 @@ impl RobotHardware {
             }
         };
         if let Some(w) = max_shaft_speed {
+            if !SHAFT_SPEED_RANGE.contains(&w) {
+                return Err(ProfileLoadError::ShaftSpeed(format!(
+                    "must be in [{}, {}] rad/s, found {}",
+                    SHAFT_SPEED_RANGE.start(),
+                    SHAFT_SPEED_RANGE.end(),
+                    crate::number(w)
+                )));
+            }
             match &mut physical.actuator {
                 ActuatorParams::Servo(s) => {
                     let k = w / s.max_shaft_speed;
@@ -64,7 +78,7 @@ impl RobotHardware {
                 true,
             ),
         };
-        let servo = servo.expect("validated curve");
+        let servo = servo.map_err(|e| ProfileLoadError::ShaftSpeed(format!("leaves no usable servo table ({e:?})")))?;
         let w = &physical.wheels;
         Ok(Self {
             geometry: OmniGeometry {
@@ -94,6 +108,7 @@ impl ProfileLoadError {
                 ),
             ),
             Self::Invalid(file, e) => at("robot.profile", format!("{}: {e}", file.display())),
+            Self::ShaftSpeed(why) => at("robot.max_shaft_speed", why),
         }
     }
 }
@@ -108,6 +123,15 @@ mod tests {
         assert!((p.geometry.wheel_radius * p.max_shaft_speed - 0.085).abs() < 1e-3);
         assert_eq!(p.servo.dead_band(), 4.0);
         assert_eq!(p.servo.max_speed(), 4.8);
+    }
+
+    #[test]
+    fn a_shaft_speed_at_the_edge_of_a_float_is_refused_not_a_panic() {
+        // The fuzzer's 4e-324 once scaled the servo table into a non-monotonic one.
+        for w in [4e-324, 1e-9, 0.0, -1.0, 1e300] {
+            let e = RobotHardware::load("ntnu-omni", Path::new("."), Some(w)).unwrap_err();
+            assert!(matches!(e, ProfileLoadError::ShaftSpeed(_)), "{w}: {e:?}");
+        }
     }
 
     #[test]
