@@ -485,30 +485,15 @@ fn run(args: RunArgs) -> ExitCode {
     let window = args.render == RenderMode::Window;
     let out_dir = args.out.unwrap_or_else(|| PathBuf::from("runs").join(&scene.name));
     let fidelity = args.fidelity.unwrap_or(scene.fidelity);
-    if fidelity == omni_runner::runner::Fidelity::Full {
-        let asked = if args.fidelity.is_some() {
-            "--fidelity full".to_string()
+    // Full fidelity is a promise that the robots see only through the camera: a scene the
+    // camera cannot serve is refused, not run quietly with ideal sensing.
+    if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, fidelity) {
+        let asked = if args.fidelity == Some(omni_scene::Fidelity::Full) {
+            "--fidelity full: "
         } else {
-            format!("{}: fidelity = \"full\"", args.scene.display())
+            ""
         };
-        // Full fidelity is a promise that the robots see only through the camera: a scene
-        // the camera cannot serve is refused, not run quietly with ideal sensing.
-        if let Some(why) = omni_scene::camera_view::out_of_view(&scene) {
-            eprintln!("error: {asked}: {why}; move it into view, or run it at --fidelity dynamic");
-            return ExitCode::from(2);
-        }
-        let colours: Vec<omni_scene::Colour> = scene.robots.iter().map(|r| r.colour).collect();
-        if let Err((i, why)) = omni_scene::marker_layout::robots_told_apart(&colours, scene.markers) {
-            eprintln!(
-                "error: {asked}: {}: field `robots[{}].colour`: {why}",
-                args.scene.display(),
-                i + 1
-            );
-            return ExitCode::from(2);
-        }
-    }
-    if let Some(why) = scene.inert_fault(fidelity) {
-        eprintln!("error: {why}");
+        eprintln!("error: {asked}{why}");
         return ExitCode::from(2);
     }
     let bytes = scene.log_bytes();

@@ -38,8 +38,7 @@ pub struct ObjectDetection {
     pub v: f64,
     /// Area (px).
     pub area_px: f64,
-    /// Why it is not a robot: `object`, `no heading marker`, `heading marker without a
-    /// centre`, `pattern dot without a robot`.
+    /// Why it is not a robot: one of [`object_kind`]'s names.
     pub kind: String,
 }
 
@@ -50,4 +49,17 @@ pub struct Detections {
     pub robots: Vec<RobotDetection>,
     /// Everything else that was seen.
     pub objects: Vec<ObjectDetection>,
+}
+
+/// The `kind`s of an [`ObjectDetection`], as the tracker writes them.
+pub mod object_kind {
+    /// A blob of a colour that is no robot's.
+    pub const OBJECT: &str = "object";
+    /// A robot colour with no heading marker beside it (an obstacle or target of that
+    /// colour, or a robot whose heading marker was not seen).
+    pub const NO_HEADING_MARKER: &str = "no heading marker";
+    /// A heading marker with no robot's centre beside it.
+    pub const HEADING_WITHOUT_CENTRE: &str = "heading marker without a centre";
+    /// A pattern dot with no patterned robot beside it.
+    pub const DOT_WITHOUT_ROBOT: &str = "pattern dot without a robot";
 }

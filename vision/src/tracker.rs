@@ -4,7 +4,7 @@
 
 use crate::calibration::{Calibration, PlaneMapping};
 use crate::colour_range::ColourRange;
-use crate::detections::{Detections, ObjectDetection, RobotDetection};
+use crate::detections::{Detections, ObjectDetection, RobotDetection, object_kind};
 use crate::tracker_config::TrackerConfig;
 use opencv::core::{self, Mat, MatTraitConst, Point, Scalar, Vec3b, Vector};
 use opencv::imgproc;
@@ -278,7 +278,7 @@ impl Tracker {
                 u: b.u,
                 v: b.v,
                 area_px: b.area,
-                kind: "pattern dot without a robot".into(),
+                kind: object_kind::DOT_WITHOUT_ROBOT.into(),
             });
         }
         Ok(())
@@ -347,9 +347,9 @@ impl Tracker {
                             v: b.v,
                             area_px: b.area,
                             kind: if is_robot {
-                                "no heading marker".into()
+                                object_kind::NO_HEADING_MARKER.into()
                             } else {
-                                "object".into()
+                                object_kind::OBJECT.into()
                             },
                         })
                     }
@@ -368,7 +368,7 @@ impl Tracker {
                     u: b.u,
                     v: b.v,
                     area_px: b.area,
-                    kind: "heading marker without a centre".into(),
+                    kind: object_kind::HEADING_WITHOUT_CENTRE.into(),
                 });
             }
         }

@@ -81,3 +81,27 @@ pub fn out_of_view(scene: &Scene) -> Option<String> {
         )
     })
 }
+
+/// Why `scene` cannot run at `fidelity`, if it cannot: at full fidelity the camera must see
+/// the whole scene and tell every robot apart (the robots see only through it), and at
+/// any fidelity no fault may act on a part it does not simulate. The one check that
+/// `run`, `sweep` and `soak` make before they start; the message names the file.
+pub fn cannot_run_at(scene: &Scene, fidelity: crate::Fidelity) -> Option<String> {
+    if fidelity == crate::Fidelity::Full {
+        if let Some(why) = out_of_view(scene) {
+            return Some(format!(
+                "{}: {why}; move it into view, or run it at --fidelity dynamic",
+                scene.file.display()
+            ));
+        }
+        let colours: Vec<crate::Colour> = scene.robots.iter().map(|r| r.colour).collect();
+        if let Err((i, why)) = crate::marker_layout::robots_told_apart(&colours, scene.markers) {
+            return Some(format!(
+                "{}: field `robots[{}].colour`: {why}",
+                scene.file.display(),
+                i + 1
+            ));
+        }
+    }
+    scene.inert_fault(fidelity)
+}

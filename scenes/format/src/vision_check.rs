@@ -252,7 +252,11 @@ pub fn check(
             })
             .count();
         discs += scene.discs.len();
-        for o in d.objects.iter().filter(|o| o.kind == "object") {
+        for o in d
+            .objects
+            .iter()
+            .filter(|o| o.kind == omni_vision::detections::object_kind::OBJECT)
+        {
             if scene
                 .discs
                 .iter()

@@ -1,6 +1,7 @@
 //! `omnitwin track`: the tracker over PNG frames, one JSON line per frame. A frame that
 //! cannot be read or tracked gets a line with its `error`; the others still run.
 
+use omni_vision::detections::object_kind;
 use omni_vision::{Calibration, PixelFormat, Tracker, TrackerConfig};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -69,7 +70,7 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
         let line = match result {
             Ok(d) => {
                 for o in &d.objects {
-                    if o.kind == "heading marker without a centre" || o.kind == "no heading marker" {
+                    if o.kind == object_kind::HEADING_WITHOUT_CENTRE || o.kind == object_kind::NO_HEADING_MARKER {
                         *unpaired.entry(o.kind.clone()).or_default() += 1;
                     }
                 }
@@ -89,7 +90,7 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
         return fail(format!("{}: {e}", out.display()));
     }
     for (kind, n) in &unpaired {
-        let why = if kind == "no heading marker" {
+        let why = if kind == object_kind::NO_HEADING_MARKER {
             "blobs of a robot colour with no heading marker beside them: objects of that colour (an obstacle, a target), or robots whose heading marker was not seen; they are listed as objects"
         } else {
             "heading markers with no robot's centre beside them: a robot colour missing from `robot_colours`, or a centre marker cut off by the image edge"

@@ -44,8 +44,8 @@ impl LogError {
     }
 }
 
-/// Checks a header row: the format's separator (`sep`, named `sep_name` in the message,
-/// the format `format`), and each column named once. `line` is its line (from 1).
+/// Checks a header row: the format's separator `sep` (the format named `format` in the
+/// message), and each column named once. `line` is its line (from 1).
 pub fn check_header(
     path: &Path,
     line: usize,
@@ -80,6 +80,36 @@ pub fn check_header(
                 "appears twice in the header (fields {} and {}): each column once",
                 first + 1,
                 i + 1
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The longest gap between two samples of a log (s): lab logs sample every few tens of
+/// milliseconds; a longer gap is a corrupt timestamp, which would stretch the replay.
+pub const MAX_SAMPLE_GAP_S: f64 = 5.0;
+
+/// Checks a sample's time `t` (s) against the one before, `last`, in column `t` of
+/// `line`: in order, and at most [`MAX_SAMPLE_GAP_S`] later (`hint` ends that message).
+pub fn check_sample_time(path: &Path, line: usize, last: Option<f64>, t: f64, hint: &str) -> Result<(), LogError> {
+    let Some(last) = last else { return Ok(()) };
+    if t < last {
+        return Err(LogError::at(
+            path,
+            line,
+            Some("t"),
+            "time goes backwards: rows must be in time order",
+        ));
+    }
+    if t - last > MAX_SAMPLE_GAP_S {
+        return Err(LogError::at(
+            path,
+            line,
+            Some("t"),
+            format!(
+                "{:.3} s after the row before, more than {MAX_SAMPLE_GAP_S} s: a corrupt timestamp?{hint}",
+                t - last
             ),
         ));
     }

@@ -93,10 +93,6 @@ const COLUMNS: &[(&str, &str, bool, f64)] = &[
 /// The largest motor speed a log may hold (rad/s, motor side): five times the Robotino's.
 pub const MAX_MOTOR_SPEED: f64 = 1000.0;
 
-/// The longest gap between two samples (s): the study logs every 30 ms, at most 0.35 s
-/// apart; a longer gap is a corrupt timestamp, which would stretch the replay.
-pub const MAX_SAMPLE_GAP_S: f64 = 5.0;
-
 /// The longest log (s): an hour, fifty times the study's longest.
 pub const MAX_LOG_SPAN_S: f64 = 3600.0;
 
@@ -180,6 +176,17 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
     let cam = group(&["xpos", "ypos", "ang"]);
     let t_col = col("t").expect("required");
 
+    // Each field's largest magnitude and unit, by its place in the row (read once, not
+    // looked up by name for every number of every row).
+    let limits: Vec<(f64, &str)> = names
+        .iter()
+        .map(|n| {
+            COLUMNS
+                .iter()
+                .find(|c| c.0 == *n)
+                .map_or((f64::MAX, ""), |c| (c.3, c.1))
+        })
+        .collect();
     let mut samples: Vec<LabSample> = Vec::with_capacity(lines.len() - 3);
     let mut t0 = None;
     let mut last_pose: Option<[f64; 3]> = None;
@@ -208,15 +215,14 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
                 s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
                     LogError::at(path, number, Some(names[i]), format!("`{s}` is not a finite number"))
                 })?;
-            let limit = COLUMNS.iter().find(|c| c.0 == names[i]).map_or(f64::MAX, |c| c.3);
+            let (limit, unit) = limits[i];
             if v.abs() > limit {
                 return Err(LogError::at(
                     path,
                     number,
                     Some(names[i]),
                     format!(
-                        "`{s}` is beyond what a Robotino logs (at most {limit:e} {} in magnitude): a corrupt row?",
-                        COLUMNS.iter().find(|c| c.0 == names[i]).map_or("", |c| c.1)
+                        "`{s}` is beyond what a Robotino logs (at most {limit:e} {unit} in magnitude): a corrupt row?"
                     ),
                 ));
             }
@@ -226,24 +232,13 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
             |cols: &[usize]| -> Result<[f64; 3], LogError> { Ok([num(cols[0])?, num(cols[1])?, num(cols[2])?]) };
         let t_ms = num(t_col)?;
         let t = (t_ms - *t0.get_or_insert(t_ms)) / 1000.0;
-        if samples.last().is_some_and(|s| t < s.t) {
-            return Err(LogError::at(
-                path,
-                number,
-                Some("t"),
-                "time goes backwards: rows must be in time order",
-            ));
-        }
-        if let Some(gap) = samples.last().map(|s| t - s.t).filter(|&g| g > MAX_SAMPLE_GAP_S) {
-            return Err(LogError::at(
-                path,
-                number,
-                Some("t"),
-                format!(
-                    "{gap:.3} s after the row before, more than {MAX_SAMPLE_GAP_S} s: a corrupt timestamp? (the Robotino logs every 30 ms)"
-                ),
-            ));
-        }
+        super::log_error::check_sample_time(
+            path,
+            number,
+            samples.last().map(|s| s.t),
+            t,
+            " (the Robotino logs every 30 ms)",
+        )?;
         if t > MAX_LOG_SPAN_S {
             return Err(LogError::at(
                 path,

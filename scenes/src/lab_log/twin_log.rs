@@ -83,28 +83,7 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
         }
         let t = num(0)?;
         let t = t - *t0.get_or_insert(t);
-        if let Some(last) = samples.last().map(|s: &LabSample| s.t) {
-            if t < last {
-                return Err(LogError::at(
-                    path,
-                    number,
-                    Some("t"),
-                    "time goes backwards: rows must be in time order",
-                ));
-            }
-            if t - last > super::robotino_log::MAX_SAMPLE_GAP_S {
-                return Err(LogError::at(
-                    path,
-                    number,
-                    Some("t"),
-                    format!(
-                        "{:.3} s after robot {robot}'s row before, more than {} s: a corrupt timestamp?",
-                        t - last,
-                        super::robotino_log::MAX_SAMPLE_GAP_S
-                    ),
-                ));
-            }
-        }
+        super::log_error::check_sample_time(path, number, samples.last().map(|s: &LabSample| s.t), t, "")?;
         let camera = if num(2)? == 1.0 {
             Some(Pose2::new(num(3)?, num(4)?, num(5)?))
         } else {

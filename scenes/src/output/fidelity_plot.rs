@@ -1,6 +1,6 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
-use omni_runner::output::trajectory_plot::{PlotError, circle, ensure_font, floor_chart, rgb};
+use omni_runner::output::trajectory_plot::{PlotError, draw_obstacles, ensure_font, floor_chart, rgb};
 use omni_runner::runner::recorder::TrackPoint;
 use omni_scene::Scene;
 use plotters::prelude::*;
@@ -37,20 +37,7 @@ pub fn draw(
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let title = format!("{}: kinematic (dashed) vs dynamic (solid)", scene.name);
     let mut chart = floor_chart(&root, title, x0..x1, y0..y1).map_err(|x| e(&x))?;
-    for o in &scene.obstacles {
-        let c = (o.position.x, o.position.y);
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                circle(c, o.radius),
-                RGBColor(90, 90, 90).filled(),
-            )))
-            .map_err(|x| e(&x))?;
-        if let Some(d) = scene.obstacle_distance() {
-            chart
-                .draw_series(DashedLineSeries::new(circle(c, d), 6, 5, RED.stroke_width(1)))
-                .map_err(|x| e(&x))?;
-        }
-    }
+    draw_obstacles(&mut chart, scene, 1).map_err(|x| e(&x))?;
     for (i, (k, d)) in kinematic.iter().zip(dynamic).enumerate() {
         let colour = rgb(scene.robots[i].colour);
         let pts = |t: &[TrackPoint]| t.iter().step_by(2).map(|p| (p.x, p.y)).collect::<Vec<_>>();

@@ -121,13 +121,8 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
         return fail("--jobs 0: give at least 1");
     }
     let mut fidelity = args.fidelity.unwrap_or(base.fidelity);
-    if fidelity == Fidelity::Full
-        && let Some(why) = omni_scene::camera_view::out_of_view(&base)
-    {
-        return fail(format!(
-            "{}: {why}; soak it at --fidelity dynamic",
-            args.scene.display()
-        ));
+    if let Some(why) = omni_scene::camera_view::cannot_run_at(&base, fidelity) {
+        return fail(why);
     }
     if fidelity == Fidelity::Full && base.robots.is_empty() {
         fidelity = Fidelity::Dynamic;

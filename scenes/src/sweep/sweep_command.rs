@@ -105,12 +105,7 @@ fn checked_points(
             scene.set_duration(d).map_err(|why| format!("--duration: {why}"))?;
         }
         let fidelity = fidelity.unwrap_or(scene.fidelity);
-        if fidelity == Fidelity::Full
-            && let Some(why) = omni_scene::camera_view::out_of_view(&scene)
-        {
-            return Err(format!("{}: {why}; sweep it at --fidelity dynamic", r.id));
-        }
-        if let Some(why) = scene.inert_fault(fidelity) {
+        if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, fidelity) {
             return Err(format!("{}: {why}", r.id));
         }
         scenes.insert(r.point, (scene, fidelity));
@@ -180,57 +175,18 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     let started = Instant::now();
     let worker = || {
         while let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
-            // Claimed by a lock on its own file: another process (another shard, a second
-            // sweep into this folder) holding it runs it; the lock goes when its process
-            // ends, however it ends, so a killed sweep's runs are free for a rerun.
-            let claim = match RunClaim::take(&args.out, run) {
-                Ok(Some(c)) => c,
-                Ok(None) => {
-                    bar.inc(1);
-                    continue;
+            match claim_and_run(&args.out, run, &scenes, &failed_before) {
+                Ok(true) => {
+                    ran.fetch_add(1, Ordering::Relaxed);
+                    let mut last = csv_written.lock().unwrap_or_else(|p| p.into_inner());
+                    if last.elapsed() >= CSV_EVERY {
+                        write_results(&args.out, &fields, &all);
+                        *last = Instant::now();
+                    }
                 }
-                Err(e) => {
-                    bar.println(format!("error: {e}"));
-                    bar.inc(1);
-                    continue;
-                }
-            };
-            match read_row(&args.out, run) {
-                Some(row) if row.outcome != "failed" || !failed_before.contains(run.id.as_str()) => {
-                    // Done meanwhile by another process.
-                    drop(claim);
-                    bar.inc(1);
-                    continue;
-                }
-                _ => {}
+                Ok(false) => {}
+                Err(e) => bar.println(format!("error: {e}")),
             }
-            let (base, fidelity) = &scenes[&run.point];
-            let mut scene = base.clone();
-            scene.seed = derived_seed(base.seed, run.repeat);
-            let opts = RunOptions {
-                fidelity: *fidelity,
-                out_dir: args.out.join("runs").join(&run.id),
-                progress: false,
-                plot: false,
-                video: None,
-                window: false,
-            };
-            let row = match run_scene(&scene, &opts) {
-                Ok(report) => SweepRow::from_summary(run, &report.summary),
-                Err(e) => SweepRow::failed(run, scene.seed, e.to_string()),
-            };
-            let json = serde_json::to_string_pretty(&row).expect("row serialises");
-            if let Err(e) = write_atomically(&row_path(&args.out, run), json.as_bytes()) {
-                bar.println(format!("error: {}: {e}", row_path(&args.out, run).display()));
-            }
-            drop(claim);
-            ran.fetch_add(1, Ordering::Relaxed);
-            let mut last = csv_written.lock().unwrap_or_else(|p| p.into_inner());
-            if last.elapsed() >= CSV_EVERY {
-                write_results(&args.out, &fields, &all);
-                *last = Instant::now();
-            }
-            drop(last);
             bar.inc(1);
         }
     };
@@ -279,6 +235,44 @@ pub const MAX_RUNS: usize = 100_000;
 
 /// How often a running sweep refreshes `results.csv`; it is always written at the end.
 const CSV_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Runs `run` if this process can claim it and nobody has done it meanwhile; `Ok(true)`
+/// when it ran here. The claim is a lock on the run's own file: another process (another
+/// shard, a second sweep into this folder) holding it runs it, and the lock goes when its
+/// process ends, however it ends, so a killed sweep's runs are free for a rerun. A `failed`
+/// row is run again only if it was there when this process started.
+fn claim_and_run(
+    out: &Path,
+    run: &PlannedRun,
+    scenes: &BTreeMap<usize, (Scene, Fidelity)>,
+    failed_before: &std::collections::BTreeSet<&str>,
+) -> Result<bool, String> {
+    let Some(_claim) = RunClaim::take(out, run)? else {
+        return Ok(false);
+    };
+    if read_row(out, run).is_some_and(|row| row.outcome != "failed" || !failed_before.contains(run.id.as_str())) {
+        return Ok(false);
+    }
+    let (base, fidelity) = &scenes[&run.point];
+    let mut scene = base.clone();
+    scene.seed = derived_seed(base.seed, run.repeat);
+    let opts = RunOptions {
+        fidelity: *fidelity,
+        out_dir: out.join("runs").join(&run.id),
+        progress: false,
+        plot: false,
+        video: None,
+        window: false,
+    };
+    let row = match run_scene(&scene, &opts) {
+        Ok(report) => SweepRow::from_summary(run, &report.summary),
+        Err(e) => SweepRow::failed(run, scene.seed, e.to_string()),
+    };
+    let json = serde_json::to_string_pretty(&row).expect("row serialises");
+    let path = row_path(out, run);
+    write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(true)
+}
 
 fn row_path(out: &Path, run: &PlannedRun) -> PathBuf {
     out.join("runs").join(&run.id).join("row.json")

@@ -79,6 +79,26 @@ pub fn floor_chart<'a, 'b>(
     Ok(chart)
 }
 
+/// The scene's obstacles on a floor chart: filled discs, and dashed red `d_o` circles
+/// `d_o_stroke` px wide where the robots avoid obstacles.
+pub fn draw_obstacles(chart: &mut FloorChart, scene: &Scene, d_o_stroke: u32) -> Result<(), String> {
+    for o in &scene.obstacles {
+        let c = (o.position.x, o.position.y);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                circle(c, o.radius),
+                RGBColor(90, 90, 90).filled(),
+            )))
+            .map_err(|x| x.to_string())?;
+        if let Some(d) = scene.obstacle_distance() {
+            chart
+                .draw_series(DashedLineSeries::new(circle(c, d), 6, 5, RED.stroke_width(d_o_stroke)))
+                .map_err(|x| x.to_string())?;
+        }
+    }
+    Ok(())
+}
+
 /// The chart [`floor_chart`] draws on.
 pub type FloorChart<'a, 'b> = ChartContext<
     'a,
@@ -171,20 +191,7 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
             )))
             .map_err(|x| e(&x))?;
     }
-    for o in &scene.obstacles {
-        let c = (o.position.x, o.position.y);
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                circle(c, o.radius),
-                RGBColor(90, 90, 90).filled(),
-            )))
-            .map_err(|x| e(&x))?;
-        if d_o > 0.0 {
-            chart
-                .draw_series(DashedLineSeries::new(circle(c, d_o), 6, 5, RED.stroke_width(2)))
-                .map_err(|x| e(&x))?;
-        }
-    }
+    draw_obstacles(&mut chart, scene, 2).map_err(|x| e(&x))?;
     // Final formation links.
     if let Some(f) = &scene.formation {
         for l in f.graph.links() {

@@ -96,7 +96,7 @@ impl LabTracker {
             .map_err(|(i, why)| format!("{}: field `robots[{}].colour`: {why}", scene.file.display(), i + 1))?;
         let mut robots = BTreeMap::new();
         let patterned = scene.markers == omni_scene::MarkerLayout::Pattern;
-        let codes = omni_scene::marker_layout::robot_codes(&scene.robots.iter().map(|r| r.colour).collect::<Vec<_>>());
+        let codes = omni_scene::marker_layout::robot_codes(&colours);
         for (i, r) in scene.robots.iter().enumerate() {
             let code = patterned.then_some(codes[i]);
             robots.insert((r.colour.name().to_string(), code), i);
