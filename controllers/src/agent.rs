@@ -110,6 +110,16 @@ pub struct Agent {
     obstacle_tasks: Vec<(usize, f64, AvoidanceTask)>,
 }
 
+/// What the wheels are told and what the robot will do with it.
+struct Drive {
+    wheel_speeds: [f64; 3],
+    servo_commands: [f64; 3],
+    /// World velocity the saturated wheels give (m/s).
+    velocity: Vec2,
+    /// Yaw rate they give (rad/s).
+    yaw_rate: f64,
+}
+
 impl Agent {
     /// Starts an agent at pose `initial` (its belief before the first camera pose) at time `t0`.
     pub fn new(config: AgentConfig, initial: Pose2, t0: f64) -> Result<Self, AgentConfigError> {
@@ -201,11 +211,83 @@ impl Agent {
     /// Runs one tick.
     pub fn tick(&mut self, input: &AgentInput) -> AgentOutput {
         let t = input.time;
+        // Corrector-predictor observer (thesis 2.4): the camera pose corrects, the last
+        // command predicts.
         let estimate = self.observer.update(t, input.camera);
         let p = estimate.position();
+        let heard = self.listen(input, p);
+        let command = self.mission_command(t, p, input);
+        let (lowest, after_chain) = self.lowest_task_velocity(p, &command, input);
+        let lowest_task = FormationTask::new(p, lowest);
+        // Null-space behavioural control (thesis 3): obstacles (closest first), then the
+        // closest robot, above the formation.
+        self.sense_obstacles(p, input.obstacles);
+        let closest = self.closest_robot_task(p, input);
+        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
+        let mut n = 0;
+        for (_, _, task) in &self.obstacle_tasks {
+            higher[n] = task;
+            n += 1;
+        }
+        if let Some((_, task)) = &closest {
+            higher[n] = task;
+            n += 1;
+        }
+        let chain = resolve(&higher[..n], &lowest_task);
+        let obstacle_active = (0..self.obstacle_tasks.len())
+            .find(|&i| chain.is_active(i))
+            .map(|i| self.obstacle_tasks[i].0);
+        let collision_with = closest
+            .as_ref()
+            .filter(|_| chain.is_active(self.obstacle_tasks.len()))
+            .map(|c| c.0);
+        let drive = self.drive(estimate, chain.velocity + after_chain);
 
-        // What the others broadcast; only the leader keeps everyone's position (for the
-        // mission), the others look up the few they need, so memory stays O(N) per robot.
+        let message = AgentMessage {
+            robot: self.config.robot,
+            stamp: t,
+            position: [p.x, p.y],
+            velocity: [drive.velocity.x, drive.velocity.y],
+            mission: self.mission.as_ref().map(|_| MissionBroadcast {
+                state: command.state,
+                formation: command.formation,
+                velocity: command.velocity,
+            }),
+        };
+        self.last_message = message;
+        let record = AgentRecord {
+            time: t,
+            robot: self.config.robot,
+            camera: input.camera,
+            estimate,
+            neighbours_heard: heard,
+            mission_state: command.state,
+            formation: command.formation,
+            mission_velocity: command.velocity,
+            lowest_velocity: [lowest.x, lowest.y],
+            obstacle_active,
+            collision_with,
+            group_obstacle_active: command.group_obstacle_active,
+            velocity: [drive.velocity.x, drive.velocity.y],
+            yaw_rate: drive.yaw_rate,
+            wheel_speeds: drive.wheel_speeds,
+            servo_commands: drive.servo_commands,
+        };
+        AgentOutput {
+            wheel_speeds: drive.wheel_speeds,
+            servo_commands: drive.servo_commands,
+            velocity: drive.velocity,
+            yaw_rate: drive.yaw_rate,
+            message,
+            record,
+        }
+    }
+
+    /// The others' broadcasts: counts them, takes the leader's mission broadcast and (the
+    /// leader only, for the mission) notes everyone's position. Only the leader keeps
+    /// everyone's position; the others look up the few they need, so memory stays O(N)
+    /// per robot. Returns how many robots were heard.
+    fn listen(&mut self, input: &AgentInput, p: Vec2) -> usize {
         let (me, leader, robots) = (self.config.robot, self.config.leader, self.robots);
         let mut heard = 0;
         for m in input.neighbours.iter().filter(|m| m.robot != me && m.robot < robots) {
@@ -219,28 +301,37 @@ impl Agent {
         if !self.known.is_empty() {
             self.known.iter_mut().for_each(|k| *k = None);
             for m in input.neighbours.iter().filter(|m| m.robot < robots) {
-                self.known[m.robot] = Some(m.position_at(t));
+                self.known[m.robot] = Some(m.position_at(input.time));
             }
             self.known[me] = Some(p);
         }
-        let others = input
+        heard
+    }
+
+    /// The other robots' broadcasts (own and out-of-group ones ignored).
+    fn others<'a>(&self, input: &'a AgentInput) -> impl Iterator<Item = &'a AgentMessage> + Clone {
+        let (me, robots) = (self.config.robot, self.robots);
+        input
             .neighbours
             .iter()
-            .filter(move |m| m.robot != me && m.robot < robots);
+            .filter(move |m| m.robot != me && m.robot < robots)
+    }
+
+    /// The lowest task's velocity: formation feedback (thesis 4, with the mission velocity
+    /// in the chain or added after it) or the robot's own go-to-target; and what is added
+    /// after the chain.
+    fn lowest_task_velocity(&self, p: Vec2, command: &MissionBroadcastCommand, input: &AgentInput) -> (Vec2, Vec2) {
+        let cfg = &self.config;
+        let mv = Vec2::from(command.velocity);
+        let (me, t) = (cfg.robot, input.time);
         // Networks usually deliver one message per robot in robot order: try that slot first.
         let position_of = |j: usize| {
             let direct = input.neighbours.get(j).filter(|m| m.robot == j && j != me);
             direct
-                .or_else(|| others.clone().find(|m| m.robot == j))
+                .or_else(|| self.others(input).find(|m| m.robot == j))
                 .map(|m| m.position_at(t))
         };
-
-        let command = self.mission_command(t, p, input);
-        let cfg = &self.config;
-        let mv = Vec2::from(command.velocity);
-
-        // Lowest task: formation (+ mission velocity in the chain) or own go-to.
-        let (lowest, after_chain) = match &cfg.formation {
+        match &cfg.formation {
             Some(f) => {
                 let links = self.local_links.get(command.formation).map_or(&[][..], |l| &l[..]);
                 let u = if cfg.robot == cfg.leader && !f.leader_feedback {
@@ -264,54 +355,44 @@ impl Agent {
                 }
                 None => (Vec2::zeros(), Vec2::zeros()),
             },
-        };
-        let lowest_task = FormationTask::new(p, lowest);
+        }
+    }
 
-        // Higher tasks: obstacles (closest first), then the closest robot.
+    /// An avoidance task for each obstacle within sensing range, closest first (at most
+    /// [`MAX_OBSTACLE_TASKS`]).
+    fn sense_obstacles(&mut self, p: Vec2, obstacles: &[Vec2]) {
         self.obstacle_tasks.clear();
-        if let Some(op) = cfg.obstacle {
-            let range = op.distance * op.sensing_factor;
-            for (i, o) in input.obstacles.iter().enumerate() {
-                let d = (p - o).norm();
-                if d <= range {
-                    self.obstacle_tasks.push((i, d, AvoidanceTask::with_params(p, *o, &op)));
-                }
+        let Some(op) = self.config.obstacle else { return };
+        let range = op.distance * op.sensing_factor;
+        for (i, o) in obstacles.iter().enumerate() {
+            let d = (p - o).norm();
+            if d <= range {
+                self.obstacle_tasks.push((i, d, AvoidanceTask::with_params(p, *o, &op)));
             }
-            self.obstacle_tasks
-                .sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-            self.obstacle_tasks.truncate(MAX_OBSTACLE_TASKS);
         }
-        let closest = cfg.collision.and_then(|cp| {
-            others
-                .clone()
-                .map(|m| {
-                    let q = m.position_at(t);
-                    (m.robot, q, (p - q).norm())
-                })
-                .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)))
-                .map(|(j, q, _)| (j, AvoidanceTask::with_params(p, q, &cp)))
-        });
-        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
-        let mut n = 0;
-        for (_, _, task) in &self.obstacle_tasks {
-            higher[n] = task;
-            n += 1;
-        }
-        if let Some((_, task)) = &closest {
-            higher[n] = task;
-            n += 1;
-        }
-        let chain = resolve(&higher[..n], &lowest_task);
-        let obstacle_active = (0..self.obstacle_tasks.len())
-            .find(|&i| chain.is_active(i))
-            .map(|i| self.obstacle_tasks[i].0);
-        let collision_with = closest
-            .as_ref()
-            .filter(|_| chain.is_active(self.obstacle_tasks.len()))
-            .map(|c| c.0);
+        self.obstacle_tasks
+            .sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        self.obstacle_tasks.truncate(MAX_OBSTACLE_TASKS);
+    }
 
-        // Saturate, hold heading, allocate.
-        let wanted = saturate(chain.velocity + after_chain, cfg.speed_limit);
+    /// The collision-avoidance task against the closest other robot (by broadcast
+    /// position extrapolated to now), with that robot's index.
+    fn closest_robot_task(&self, p: Vec2, input: &AgentInput) -> Option<(usize, AvoidanceTask)> {
+        let cp = self.config.collision?;
+        self.others(input)
+            .map(|m| {
+                let q = m.position_at(input.time);
+                (m.robot, q, (p - q).norm())
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)))
+            .map(|(j, q, _)| (j, AvoidanceTask::with_params(p, q, &cp)))
+    }
+
+    /// The chain's velocity saturated, the heading held, the wheels allocated and
+    /// saturated (thesis 2.2); the observer learns what the wheels will really do.
+    fn drive(&mut self, estimate: Pose2, velocity: Vec2) -> Drive {
+        let cfg = &self.config;
+        let wanted = saturate(velocity, cfg.speed_limit);
         let yaw_rate = -cfg.heading_gain * wrap_angle(estimate.psi);
         let body = world_to_body(estimate.psi, wanted);
         let omega = self.allocation.wheel_speeds(BodyVelocity {
@@ -324,45 +405,11 @@ impl Agent {
         let achieved = self.allocation.body_velocity(omega);
         let velocity = body_to_world(estimate.psi, Vec2::new(achieved.vx, achieved.vy));
         self.observer.set_command(velocity, achieved.r);
-
-        let broadcast = MissionBroadcast {
-            state: command.state,
-            formation: command.formation,
-            velocity: command.velocity,
-        };
-        let message = AgentMessage {
-            robot: cfg.robot,
-            stamp: t,
-            position: [p.x, p.y],
-            velocity: [velocity.x, velocity.y],
-            mission: self.mission.as_ref().map(|_| broadcast),
-        };
-        self.last_message = message;
-        let record = AgentRecord {
-            time: t,
-            robot: cfg.robot,
-            camera: input.camera,
-            estimate,
-            neighbours_heard: heard,
-            mission_state: command.state,
-            formation: command.formation,
-            mission_velocity: command.velocity,
-            lowest_velocity: [lowest.x, lowest.y],
-            obstacle_active,
-            collision_with,
-            group_obstacle_active: command.group_obstacle_active,
-            velocity: [velocity.x, velocity.y],
-            yaw_rate: achieved.r,
-            wheel_speeds: omega,
-            servo_commands,
-        };
-        AgentOutput {
+        Drive {
             wheel_speeds: omega,
             servo_commands,
             velocity,
             yaw_rate: achieved.r,
-            message,
-            record,
         }
     }
 

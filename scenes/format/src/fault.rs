@@ -189,9 +189,71 @@ pub(super) fn validate<E>(
     err: impl Fn(&str, String) -> E,
 ) -> Result<Vec<Fault>, E> {
     let mut out = Vec::with_capacity(specs.len());
-    for (k, s) in specs.iter().enumerate() {
-        let at = |f: &str| format!("faults[{}].{f}", k + 1);
-        let used: Vec<(&str, bool)> = vec![
+    for (k, spec) in specs.iter().enumerate() {
+        let entry = Entry {
+            spec,
+            index: k,
+            robots,
+            err: &err,
+        };
+        entry.only_its_fields()?;
+        let kind = entry.kind()?;
+        let start = entry.number("start", spec.start, Some(0.0), 0.0, f64::MAX)?;
+        let end = match spec.end {
+            None => f64::INFINITY,
+            Some(e) if e.is_finite() && e > start => e,
+            Some(e) => return Err(entry.error("end", format!("must be after start ({start} s), found {e}"))),
+        };
+        out.push(Fault { kind, start, end });
+    }
+    Ok(out)
+}
+
+/// The fields each kind takes (besides `kind`, `start` and `end`), or `None` for an
+/// unknown kind.
+fn fields_of(kind: &str) -> Option<&'static [&'static str]> {
+    Some(match kind {
+        "frame-drops" => &["probability", "burst"],
+        "camera-blackout" => &[],
+        "lighting-drift" => &["gain"],
+        "missed-detections" | "network-loss" => &["probability"],
+        "tracker-ghosts" => &["probability", "offset"],
+        "colour-swap" | "network-partition" => &["robots"],
+        "position-noise" => &["sigma", "heading_sigma"],
+        "network-delay" => &["delay", "jitter"],
+        "servo-stuck" => &["robot", "wheel"],
+        "servo-dead" | "robot-removed" => &["robot"],
+        "low-friction" => &["area", "mu"],
+        _ => return None,
+    })
+}
+
+/// One `[[faults]]` entry being validated, with what its errors need.
+struct Entry<'a, E, F: Fn(&str, String) -> E> {
+    spec: &'a FaultSpec,
+    /// Its index (0-based; errors count from 1).
+    index: usize,
+    /// Robots of the scene.
+    robots: usize,
+    err: &'a F,
+}
+
+impl<E, F: Fn(&str, String) -> E> Entry<'_, E, F> {
+    /// The error at field `f` of this entry.
+    fn error(&self, f: &str, message: String) -> E {
+        (self.err)(&format!("faults[{}].{f}", self.index + 1), message)
+    }
+
+    /// A known kind, and no field that kind does not take.
+    fn only_its_fields(&self) -> Result<(), E> {
+        let s = self.spec;
+        let takes = fields_of(&s.kind).ok_or_else(|| {
+            self.error(
+                "kind",
+                format!("unknown fault `{}`: use one of {}", s.kind, KINDS.join(", ")),
+            )
+        })?;
+        let set = [
             ("probability", s.probability.is_some()),
             ("burst", s.burst.is_some()),
             ("robot", s.robot.is_some()),
@@ -206,162 +268,150 @@ pub(super) fn validate<E>(
             ("area", s.area.is_some()),
             ("mu", s.mu.is_some()),
         ];
-        let takes: &[&str] = match s.kind.as_str() {
-            "frame-drops" => &["probability", "burst"],
-            "camera-blackout" => &[],
-            "lighting-drift" => &["gain"],
-            "missed-detections" | "network-loss" => &["probability"],
-            "tracker-ghosts" => &["probability", "offset"],
-            "colour-swap" | "network-partition" => &["robots"],
-            "position-noise" => &["sigma", "heading_sigma"],
-            "network-delay" => &["delay", "jitter"],
-            "servo-stuck" => &["robot", "wheel"],
-            "servo-dead" | "robot-removed" => &["robot"],
-            "low-friction" => &["area", "mu"],
-            other => {
-                return Err(err(
-                    &at("kind"),
-                    format!("unknown fault `{other}`: use one of {}", KINDS.join(", ")),
-                ));
-            }
-        };
-        if let Some((f, _)) = used.iter().find(|(f, set)| *set && !takes.contains(f)) {
-            return Err(err(
-                &at(f),
-                format!("`{}` takes no `{f}`; it takes: {}", s.kind, or_none(takes)),
-            ));
+        match set.iter().find(|(f, set)| *set && !takes.contains(f)) {
+            Some((f, _)) => Err(self.error(f, format!("`{}` takes no `{f}`; it takes: {}", s.kind, or_none(takes)))),
+            None => Ok(()),
         }
-        let number = |f: &str, v: Option<f64>, default: Option<f64>, lo: f64, hi: f64| -> Result<f64, E> {
-            let v = v
-                .or(default)
-                .ok_or_else(|| err(&at(f), format!("`{}` needs `{f}`", s.kind)))?;
-            if v.is_finite() && (lo..=hi).contains(&v) {
-                Ok(v)
-            } else {
-                Err(err(&at(f), format!("must be in [{lo}, {hi}], found {v}")))
+    }
+
+    /// Number field `f` (or its `default`), finite and in `[lo, hi]`.
+    fn number(&self, f: &str, v: Option<f64>, default: Option<f64>, lo: f64, hi: f64) -> Result<f64, E> {
+        let v = v
+            .or(default)
+            .ok_or_else(|| self.error(f, format!("`{}` needs `{f}`", self.spec.kind)))?;
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.error(f, format!("must be in [{lo}, {hi}], found {v}")))
+        }
+    }
+
+    /// Robot `i` (from 1) of field `f`, as an index from 0.
+    fn robot(&self, i: usize, f: &str) -> Result<usize, E> {
+        if (1..=self.robots).contains(&i) {
+            Ok(i - 1)
+        } else {
+            let n = self.robots;
+            Err(self.error(f, format!("robot {i} does not exist: the scene has {n} (from 1)")))
+        }
+    }
+
+    /// The `robot` field.
+    fn one_robot(&self) -> Result<usize, E> {
+        let kind = &self.spec.kind;
+        let i = self
+            .spec
+            .robot
+            .ok_or_else(|| self.error("robot", format!("`{kind}` needs `robot`")))?;
+        self.robot(i, "robot")
+    }
+
+    /// The `robots` field: `n` distinct robots (any number but none when `n` is `None`).
+    fn group(&self, n: Option<usize>) -> Result<Vec<usize>, E> {
+        let kind = &self.spec.kind;
+        let r = self
+            .spec
+            .robots
+            .as_ref()
+            .ok_or_else(|| self.error("robots", format!("`{kind}` needs `robots`")))?;
+        if n.is_some_and(|n| r.len() != n) || r.is_empty() {
+            let wanted = n.map_or("some".into(), |n| n.to_string());
+            return Err(self.error("robots", format!("`{kind}` takes {wanted} robots, found {}", r.len())));
+        }
+        let mut out = Vec::new();
+        for &i in r {
+            let i = self.robot(i, "robots")?;
+            if out.contains(&i) {
+                return Err(self.error("robots", format!("robot {} is listed twice", i + 1)));
             }
-        };
-        let robot = |i: usize, f: &str| -> Result<usize, E> {
-            if (1..=robots).contains(&i) {
-                Ok(i - 1)
-            } else {
-                Err(err(
-                    &at(f),
-                    format!("robot {i} does not exist: the scene has {robots} (from 1)"),
-                ))
-            }
-        };
-        let group = |n: Option<usize>| -> Result<Vec<usize>, E> {
-            let r = s
-                .robots
-                .clone()
-                .ok_or_else(|| err(&at("robots"), format!("`{}` needs `robots`", s.kind)))?;
-            if n.is_some_and(|n| r.len() != n) || r.is_empty() {
-                return Err(err(
-                    &at("robots"),
-                    format!(
-                        "`{}` takes {} robots, found {}",
-                        s.kind,
-                        n.map_or("some".into(), |n| n.to_string()),
-                        r.len()
-                    ),
-                ));
-            }
-            let mut out = Vec::new();
-            for &i in &r {
-                let i = robot(i, "robots")?;
-                if out.contains(&i) {
-                    return Err(err(&at("robots"), format!("robot {} is listed twice", i + 1)));
-                }
-                out.push(i);
-            }
-            Ok(out)
-        };
-        let one_robot = || {
-            robot(
-                s.robot
-                    .ok_or_else(|| err(&at("robot"), format!("`{}` needs `robot`", s.kind)))?,
-                "robot",
-            )
-        };
-        let kind = match s.kind.as_str() {
+            out.push(i);
+        }
+        Ok(out)
+    }
+
+    /// The `wheel` field (from 1), if given, as an index from 0.
+    fn wheel(&self) -> Result<Option<usize>, E> {
+        match self.spec.wheel {
+            Some(w) if (1..=3).contains(&w) => Ok(Some(w - 1)),
+            Some(w) => Err(self.error("wheel", format!("wheel {w} does not exist: wheels are 1, 2, 3"))),
+            None => Ok(None),
+        }
+    }
+
+    /// The `area` field: `[x_min, y_min, x_max, y_max]` (m), finite, min below max.
+    fn area(&self) -> Result<[f64; 4], E> {
+        let a = self
+            .spec
+            .area
+            .ok_or_else(|| self.error("area", "`low-friction` needs `area`".into()))?;
+        if a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3] {
+            Ok(a)
+        } else {
+            let message = format!("must be [x_min, y_min, x_max, y_max] with min < max, found {a:?}");
+            Err(self.error("area", message))
+        }
+    }
+
+    /// The fault with its parameters checked (the kind is known: [`Self::only_its_fields`]).
+    fn kind(&self) -> Result<FaultKind, E> {
+        let s = self.spec;
+        let probability = || self.number("probability", s.probability, None, 0.0, 1.0);
+        Ok(match s.kind.as_str() {
             "frame-drops" => FaultKind::FrameDrops {
-                probability: number("probability", s.probability, None, 0.0, 1.0)?,
-                burst: number("burst", s.burst, Some(1.0), 1.0, 1e4)?,
+                probability: probability()?,
+                burst: self.number("burst", s.burst, Some(1.0), 1.0, 1e4)?,
             },
             "camera-blackout" => FaultKind::CameraBlackout,
             "lighting-drift" => FaultKind::LightingDrift {
-                gain: number("gain", s.gain, None, 0.01, 10.0)?,
+                gain: self.number("gain", s.gain, None, 0.01, 10.0)?,
             },
             "missed-detections" => FaultKind::MissedDetections {
-                probability: number("probability", s.probability, None, 0.0, 1.0)?,
+                probability: probability()?,
             },
             "tracker-ghosts" => FaultKind::TrackerGhosts {
-                probability: number("probability", s.probability, None, 0.0, 1.0)?,
-                offset: number("offset", s.offset, Some(0.3), 0.0, 100.0)?,
+                probability: probability()?,
+                offset: self.number("offset", s.offset, Some(0.3), 0.0, 100.0)?,
             },
             "colour-swap" => {
-                let g = group(Some(2))?;
+                let g = self.group(Some(2))?;
                 FaultKind::ColourSwap { robots: [g[0], g[1]] }
             }
             "position-noise" => FaultKind::PositionNoise {
-                sigma: number("sigma", s.sigma, None, 0.0, 10.0)?,
-                heading_sigma: number("heading_sigma", s.heading_sigma, Some(0.0), 0.0, 3.2)?,
+                sigma: self.number("sigma", s.sigma, None, 0.0, 10.0)?,
+                heading_sigma: self.number("heading_sigma", s.heading_sigma, Some(0.0), 0.0, 3.2)?,
             },
             "network-delay" => FaultKind::NetworkDelay {
-                delay: number("delay", s.delay, None, 0.0, 2.0)?,
-                jitter: number("jitter", s.jitter, Some(0.0), 0.0, 1.0)?,
+                delay: self.number("delay", s.delay, None, 0.0, 2.0)?,
+                jitter: self.number("jitter", s.jitter, Some(0.0), 0.0, 1.0)?,
             },
             "network-loss" => FaultKind::NetworkLoss {
-                probability: number("probability", s.probability, None, 0.0, 1.0)?,
+                probability: probability()?,
             },
-            "network-partition" => FaultKind::NetworkPartition { robots: group(None)? },
+            "network-partition" => FaultKind::NetworkPartition {
+                robots: self.group(None)?,
+            },
             "servo-stuck" => FaultKind::ServoStuck {
-                robot: one_robot()?,
-                wheel: match s.wheel {
-                    Some(w) if (1..=3).contains(&w) => Some(w - 1),
-                    Some(w) => {
-                        return Err(err(
-                            &at("wheel"),
-                            format!("wheel {w} does not exist: wheels are 1, 2, 3"),
-                        ));
-                    }
-                    None => None,
-                },
+                robot: self.one_robot()?,
+                wheel: self.wheel()?,
             },
-            "servo-dead" => FaultKind::ServoDead { robot: one_robot()? },
+            "servo-dead" => FaultKind::ServoDead {
+                robot: self.one_robot()?,
+            },
             "robot-removed" => {
                 if s.end.is_some() {
-                    return Err(err(&at("end"), "a removed robot does not come back: drop `end`".into()));
+                    return Err(self.error("end", "a removed robot does not come back: drop `end`".into()));
                 }
-                FaultKind::RobotRemoved { robot: one_robot()? }
-            }
-            "low-friction" => {
-                let a = s
-                    .area
-                    .ok_or_else(|| err(&at("area"), "`low-friction` needs `area`".into()))?;
-                if !(a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3]) {
-                    return Err(err(
-                        &at("area"),
-                        format!("must be [x_min, y_min, x_max, y_max] with min < max, found {a:?}"),
-                    ));
-                }
-                FaultKind::LowFriction {
-                    area: a,
-                    mu: number("mu", s.mu, None, 0.0, 2.0)?,
+                FaultKind::RobotRemoved {
+                    robot: self.one_robot()?,
                 }
             }
-            _ => unreachable!("kinds checked above"),
-        };
-        let start = number("start", s.start, Some(0.0), 0.0, f64::MAX)?;
-        let end = match s.end {
-            None => f64::INFINITY,
-            Some(e) if e.is_finite() && e > start => e,
-            Some(e) => return Err(err(&at("end"), format!("must be after start ({start} s), found {e}"))),
-        };
-        out.push(Fault { kind, start, end });
+            "low-friction" => FaultKind::LowFriction {
+                area: self.area()?,
+                mu: self.number("mu", s.mu, None, 0.0, 2.0)?,
+            },
+            other => return Err(self.error("kind", format!("unknown fault `{other}`"))),
+        })
     }
-    Ok(out)
 }
 
 fn or_none(f: &[&str]) -> String {

@@ -6,7 +6,9 @@ pub mod camera_view;
 pub mod error;
 pub mod fault;
 pub mod fidelity;
+mod field_check;
 pub mod marker_layout;
+mod placement;
 pub mod profile;
 pub mod scene_family;
 pub mod scene_override;
@@ -15,9 +17,8 @@ pub mod span_index;
 mod validate;
 pub mod vision_check;
 
-pub use validate::{
-    MAX_COORDINATE, MAX_DURATION, MAX_NAME_LENGTH, MIN_PHYSICS_RATE, NAME_CHARACTERS, check_name, number,
-};
+pub use field_check::{MAX_COORDINATE, MAX_DURATION, number};
+pub use validate::{MAX_NAME_LENGTH, MIN_PHYSICS_RATE, NAME_CHARACTERS, check_name};
 
 pub use error::SceneError;
 pub use fidelity::Fidelity;

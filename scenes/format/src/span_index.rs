@@ -15,7 +15,7 @@ pub struct SpanIndex {
 }
 
 /// The largest magnitude any number of a scene may have (positions are bounded tighter,
-/// at [`super::validate::MAX_COORDINATE`]): beyond it sums and squares of positions,
+/// at [`super::field_check::MAX_COORDINATE`]): beyond it sums and squares of positions,
 /// rates and gains lose their meaning long before a float overflows.
 pub const MAX_MAGNITUDE: f64 = 1e6;
 

@@ -2,136 +2,19 @@
 //! each failure located at file, line, column and field.
 
 use super::error::{SceneError, line_column};
+use super::field_check::{Ctx, number};
+use super::placement;
 use super::profile::RobotHardware;
 use super::schema::*;
 use super::span_index::SpanIndex;
-use super::{Obstacle, RobotStart, Scene, SceneFormation, Target};
+use super::{Scene, SceneFormation, Target};
 use omni_controllers::agent_config::{FormationConfig, TargetParams};
 use omni_controllers::formation::{FormationGraph, FormationShape, GraphError, Link, ShapeError};
 use omni_controllers::mission::{InitMovePlan, MissionPlan, SearchRescuePlan};
 use omni_controllers::nsb::AvoidanceParams;
 use omni_controllers::observer::ObserverGains;
-use omni_controllers::{AgentConfig, Pose2, Vec2};
+use omni_controllers::{AgentConfig, Vec2};
 use std::path::Path;
-
-struct Ctx<'a> {
-    text: &'a str,
-    file: &'a Path,
-    index: SpanIndex,
-}
-
-impl Ctx<'_> {
-    fn at(&self, offset: usize, field: Option<String>, message: impl Into<String>) -> SceneError {
-        let (line, column) = line_column(self.text, offset);
-        SceneError::Invalid {
-            file: self.file.to_path_buf(),
-            line,
-            column,
-            field,
-            message: message.into(),
-        }
-    }
-
-    fn err(&self, field: &str, message: impl Into<String>) -> SceneError {
-        let offset = self.index.span_of(field).map_or(0, |s| s.start);
-        self.at(offset, Some(field.to_string()), message)
-    }
-
-    fn positive(&self, field: &str, v: f64) -> Result<f64, SceneError> {
-        if v > 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(field, format!("must be greater than 0, found {}", number(v))))
-        }
-    }
-
-    /// A speed (m/s): positive and at most [`MAX_SPEED`].
-    fn speed(&self, field: &str, v: f64) -> Result<f64, SceneError> {
-        let v = self.positive(field, v)?;
-        if v > MAX_SPEED {
-            return Err(self.err(
-                field,
-                format!(
-                    "{} m/s is faster than any lab robot; at most {MAX_SPEED} m/s",
-                    number(v)
-                ),
-            ));
-        }
-        Ok(v)
-    }
-
-    /// A point of the floor: each coordinate within [`MAX_COORDINATE`] of the origin.
-    fn point(&self, field: &str, p: &[f64]) -> Result<(), SceneError> {
-        match p.iter().find(|c| c.abs() > MAX_COORDINATE) {
-            Some(c) => Err(self.err(
-                field,
-                format!(
-                    "coordinate {} is more than {MAX_COORDINATE} m from the origin: a lab's floor is smaller (metres, not millimetres?)",
-                    number(*c)
-                ),
-            )),
-            None => Ok(()),
-        }
-    }
-
-    /// `ratio = value / step` must be a whole number of steps.
-    fn multiple_of_step(&self, field: &str, value: f64, step: f64) -> Result<u64, SceneError> {
-        let n = (value / step).round();
-        if n >= 1.0 && ((value / step) - n).abs() < 1e-6 {
-            Ok(n as u64)
-        } else {
-            Err(self.err(
-                field,
-                format!("{value} s is not a whole number of world steps ({step} s); pick a multiple"),
-            ))
-        }
-    }
-
-    fn avoidance(&self, field: &str, a: &AvoidanceSpec) -> Result<AvoidanceParams, SceneError> {
-        self.positive(&format!("{field}.distance"), a.distance)?;
-        self.positive(&format!("{field}.gain"), a.gain)?;
-        if a.sensing_factor < 1.0 {
-            return Err(self.err(
-                &format!("{field}.sensing_factor"),
-                "must be at least 1 (a multiple of the distance)",
-            ));
-        }
-        Ok(AvoidanceParams {
-            distance: a.distance,
-            gain: a.gain,
-            sensing_factor: a.sensing_factor,
-        })
-    }
-
-    fn need<T: Copy>(&self, field: &str, v: Option<T>, kind: &str) -> Result<T, SceneError> {
-        v.ok_or_else(|| {
-            self.err(
-                "mission",
-                format!("missing field `{field}`, needed by a `{kind}` mission"),
-            )
-        })
-    }
-}
-
-/// How far from the origin a position may be (m): beyond it distances squared and the
-/// plots' scales lose the millimetres a run is judged by.
-pub const MAX_COORDINATE: f64 = 1000.0;
-
-/// The highest speed limit a scene may give (m/s): ten times a fast lab robot's.
-pub const MAX_SPEED: f64 = 10.0;
-
-/// The longest run a scene may ask for (s): a simulated day, about 40 GB of logs for 100
-/// robots at the default log period. Longer studies are soaks or sweeps of shorter runs.
-pub const MAX_DURATION: f64 = 86_400.0;
-
-/// A number for a message: plain when short, `1e300` rather than 301 digits.
-pub fn number(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1e7 || v.abs() < 1e-4) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
 
 /// The finest physics rate allowed (Hz): 100 physics steps a millisecond of a lab robot.
 pub const MAX_PHYSICS_RATE: f64 = 100_000.0;
@@ -356,170 +239,18 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     if raw.robots.is_empty() {
         return Err(ctx.err("robots", "a scene needs at least one [[robots]] entry"));
     }
-    for (i, r) in raw.robots.iter().enumerate() {
-        ctx.point(&format!("robots[{}].start", i + 1), &r.start)?;
-    }
-    for (i, o) in raw.obstacles.iter().enumerate() {
-        ctx.point(&format!("obstacles[{}].position", i + 1), &o.position)?;
-    }
-    if let Some(t) = &raw.target {
-        ctx.point("target.position", &t.position)?;
-    }
-    if let Some(a) = &raw.world.arena {
-        ctx.point("world.arena", a)?;
-    }
-    let robots: Vec<RobotStart> = raw
-        .robots
-        .iter()
-        .map(|r| RobotStart {
-            pose: Pose2::new(r.start[0], r.start[1], r.heading),
-            colour: r.colour,
-        })
-        .collect();
-    if raw.robot.markers == super::MarkerLayout::Pattern {
-        let codes = super::marker_layout::robot_codes(&robots.iter().map(|r| r.colour).collect::<Vec<_>>());
-        let most = super::marker_layout::pattern_layout().codes();
-        for (i, r) in robots.iter().enumerate() {
-            let field = format!("robots[{}].colour", i + 1);
-            if r.colour == Colour::Yellow || super::marker_layout::PATTERN_DOT_COLOURS.contains(&r.colour) {
-                return Err(ctx.err(
-                    &field,
-                    format!(
-                        "{} marks headings or pattern dots: with `markers = \"pattern\"` give robots blue or red",
-                        r.colour.name()
-                    ),
-                ));
-            }
-            if codes[i] as u64 >= most {
-                return Err(ctx.err(
-                    &field,
-                    format!(
-                        "is the {}th {} robot: patterns number {most} robots per colour",
-                        codes[i] + 1,
-                        r.colour.name()
-                    ),
-                ));
-            }
-        }
-    }
-    if raw.fidelity == crate::Fidelity::Full {
-        let colours: Vec<Colour> = robots.iter().map(|r| r.colour).collect();
-        if let Err((i, why)) = super::marker_layout::robots_told_apart(&colours, raw.robot.markers) {
-            return Err(ctx.err(
-                &format!("robots[{}].colour", i + 1),
-                format!("{why} (fidelity = \"full\")"),
-            ));
-        }
-    }
-    let mut obstacles = Vec::new();
-    for (i, o) in raw.obstacles.iter().enumerate() {
-        let radius = ctx.positive(&format!("obstacles[{}].radius", i + 1), o.radius)?;
-        obstacles.push(Obstacle {
-            position: Vec2::from(o.position),
-            radius,
-            colour: o.colour,
-        });
-    }
-    let footprint = profile.footprint_radius;
-    if let Some(a) = arena {
-        for (j, r) in robots.iter().enumerate() {
-            let (x, y) = (r.pose.x, r.pose.y);
-            if x - footprint < a[0] || x + footprint > a[2] || y - footprint < a[1] || y + footprint > a[3] {
-                return Err(ctx.err(
-                    &format!("robots[{}].start", j + 1),
-                    format!(
-                        "robot {} does not fit inside world.arena {a:?}; move it or enlarge the arena",
-                        j + 1
-                    ),
-                ));
-            }
-        }
-    }
-    let starts: Vec<Vec2> = robots.iter().map(|r| r.pose.position()).collect();
-    // The first robot (in file order) that starts inside an earlier one.
-    let overlap = pairs_closer_than(&starts, 2.0 * footprint)
-        .into_iter()
-        .min_by_key(|c| (c.1, c.0));
-    for (j, r) in robots.iter().enumerate() {
-        if let Some((i, _, d)) = overlap.filter(|o| o.1 == j) {
-            return Err(ctx.err(
-                &format!("robots[{}].start", j + 1),
-                format!(
-                    "robot {} starts inside robot {} (centres {d:.3} m apart, the chassis need {:.3} m); move it",
-                    j + 1,
-                    i + 1,
-                    2.0 * footprint
-                ),
-            ));
-        }
-        for (k, o) in obstacles.iter().enumerate() {
-            let d = (r.pose.position() - o.position).norm();
-            if d < o.radius + footprint {
-                return Err(ctx.err(
-                    &format!("robots[{}].start", j + 1),
-                    format!(
-                        "robot {} starts inside obstacle {} (centres {d:.3} m apart, need {:.3} m); move the robot or the obstacle",
-                        j + 1,
-                        k + 1,
-                        o.radius + footprint
-                    ),
-                ));
-            }
-        }
-    }
-    let target = match &raw.target {
-        Some(t) => Some(Target {
-            position: Vec2::from(t.position),
-            tolerance: ctx.positive("target.tolerance", t.tolerance)?,
-            colour: t.colour,
-        }),
-        None => None,
-    };
-    let goto = match &c.goto {
-        Some(g) => {
-            let Some(t) = &target else {
-                return Err(ctx.err("controller.goto", "a go-to task needs a [target] section"));
-            };
-            Some(TargetParams {
-                position: [t.position.x, t.position.y],
-                gain: ctx.positive("controller.goto.gain", g.gain)?,
-                speed_limit: ctx.speed("controller.goto.speed_limit", g.speed_limit)?,
-            })
-        }
-        None => None,
-    };
+    placement::positions_on_the_floor(ctx, &raw)?;
+    let robots = placement::robots(ctx, &raw)?;
+    let obstacles = placement::obstacles(ctx, &raw)?;
+    placement::starts_clear(ctx, &robots, &obstacles, arena, profile.footprint_radius)?;
+    let (target, goto) = target_and_goto(ctx, &raw)?;
 
     let formation = raw
         .formation
         .as_ref()
         .map(|f| formation(ctx, f, robots.len(), collision))
         .transpose()?;
-    let dynamic_collision_distance = match raw.dynamic.as_ref().and_then(|d| d.collision_distance) {
-        Some(d) => {
-            let d = ctx.positive("dynamic.collision_distance", d)?;
-            if collision.is_none() {
-                return Err(ctx.err(
-                    "dynamic.collision_distance",
-                    "the controller has no collision task to change",
-                ));
-            }
-            // The formations must stay reachable with the larger distance too.
-            if let Some((f, _)) = &formation {
-                for (name, shape) in &f.shapes {
-                    let close = pairs_closer_than(shape.positions(), d);
-                    let closest = close.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
-                    if closest < d {
-                        return Err(ctx.err(
-                            "dynamic.collision_distance",
-                            format!("shape `{name}` puts robots {closest:.3} m apart, closer than {d}"),
-                        ));
-                    }
-                }
-            }
-            Some(d)
-        }
-        None => None,
-    };
+    let dynamic_collision_distance = dynamic_collision_distance(ctx, &raw, collision, formation.as_ref())?;
     let mission = mission(
         ctx,
         raw.mission.as_ref(),
@@ -528,39 +259,15 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         robots.len(),
     )?;
 
-    let shared_formation = formation.as_ref().map(|(sf, spec)| {
-        std::sync::Arc::new(FormationConfig {
-            graph: sf.graph.clone(),
-            shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
-            mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
-            leader_feedback: spec.leader_feedback,
-        })
-    });
     let faults = super::fault::validate(&raw.faults, robots.len(), |f, m| ctx.err(f, m))?;
-    let agents = (0..robots.len())
-        .map(|i| AgentConfig {
-            robot: i,
-            period: agent_every as f64 * step,
-            geometry: profile.geometry,
-            servo: profile.servo.clone(),
-            max_shaft_speed: profile.max_shaft_speed,
-            speed_limit: command_limit,
-            heading_gain: c.heading_gain,
-            observer: ObserverGains {
-                k_pos: c.observer.k_pos,
-                k_heading: c.observer.k_heading,
-            },
-            obstacle,
-            collision,
-            target: goto,
-            formation: shared_formation.clone(),
-            mission,
-            leader: 0,
-        })
-        .collect::<Vec<_>>();
-    for a in &agents {
-        a.validate().map_err(|e| ctx.err("controller", e.to_string()))?;
+    let agents = AgentParts {
+        period: agent_every as f64 * step,
+        command_limit,
+        obstacle,
+        collision,
+        goto,
     }
+    .configs(ctx, &raw, &profile, formation.as_ref(), mission, robots.len())?;
     Ok(Scene {
         file: ctx.file.to_path_buf(),
         markers: raw.robot.markers,
@@ -587,6 +294,122 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         network: network(ctx, &raw.network)?,
         faults,
     })
+}
+
+/// The `[target]` and the controller's go-to task towards it (which needs one).
+fn target_and_goto(ctx: &Ctx, raw: &SceneFile) -> Result<(Option<Target>, Option<TargetParams>), SceneError> {
+    let c = &raw.controller;
+    let target = match &raw.target {
+        Some(t) => Some(Target {
+            position: Vec2::from(t.position),
+            tolerance: ctx.positive("target.tolerance", t.tolerance)?,
+            colour: t.colour,
+        }),
+        None => None,
+    };
+    let goto = match &c.goto {
+        Some(g) => {
+            let Some(t) = &target else {
+                return Err(ctx.err("controller.goto", "a go-to task needs a [target] section"));
+            };
+            Some(TargetParams {
+                position: [t.position.x, t.position.y],
+                gain: ctx.positive("controller.goto.gain", g.gain)?,
+                speed_limit: ctx.speed("controller.goto.speed_limit", g.speed_limit)?,
+            })
+        }
+        None => None,
+    };
+
+    Ok((target, goto))
+}
+
+/// `[dynamic] collision_distance`: positive, for a controller with a collision task, and
+/// leaving every formation shape reachable.
+fn dynamic_collision_distance(
+    ctx: &Ctx,
+    raw: &SceneFile,
+    collision: Option<AvoidanceParams>,
+    formation: Option<&(SceneFormation, FormationMode)>,
+) -> Result<Option<f64>, SceneError> {
+    let Some(d) = raw.dynamic.as_ref().and_then(|d| d.collision_distance) else {
+        return Ok(None);
+    };
+    let field = "dynamic.collision_distance";
+    let d = ctx.positive(field, d)?;
+    if collision.is_none() {
+        return Err(ctx.err(field, "the controller has no collision task to change"));
+    }
+    // The formations must stay reachable with the larger distance too.
+    for (name, shape) in formation.iter().flat_map(|(f, _)| &f.shapes) {
+        let close = placement::pairs_closer_than(shape.positions(), d);
+        let closest = close.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+        if closest < d {
+            return Err(ctx.err(
+                field,
+                format!("shape `{name}` puts robots {closest:.3} m apart, closer than {d}"),
+            ));
+        }
+    }
+    Ok(Some(d))
+}
+
+/// What every robot's controller configuration shares, validated.
+struct AgentParts {
+    /// Controller period (s).
+    period: f64,
+    command_limit: f64,
+    obstacle: Option<AvoidanceParams>,
+    collision: Option<AvoidanceParams>,
+    goto: Option<TargetParams>,
+}
+
+impl AgentParts {
+    /// One [`AgentConfig`] per robot (robot 1 leads), each checked by the controllers.
+    fn configs(
+        self,
+        ctx: &Ctx,
+        raw: &SceneFile,
+        profile: &RobotHardware,
+        formation: Option<&(SceneFormation, FormationMode)>,
+        mission: MissionPlan,
+        robots: usize,
+    ) -> Result<Vec<AgentConfig>, SceneError> {
+        let c = &raw.controller;
+        let shared_formation = formation.map(|(sf, spec)| {
+            std::sync::Arc::new(FormationConfig {
+                graph: sf.graph.clone(),
+                shapes: sf.shapes.iter().map(|s| s.1.clone()).collect(),
+                mission_velocity_in_chain: spec.mission_velocity == MissionVelocitySpec::InChain,
+                leader_feedback: spec.leader_feedback,
+            })
+        });
+        let agents: Vec<AgentConfig> = (0..robots)
+            .map(|i| AgentConfig {
+                robot: i,
+                period: self.period,
+                geometry: profile.geometry,
+                servo: profile.servo.clone(),
+                max_shaft_speed: profile.max_shaft_speed,
+                speed_limit: self.command_limit,
+                heading_gain: c.heading_gain,
+                observer: ObserverGains {
+                    k_pos: c.observer.k_pos,
+                    k_heading: c.observer.k_heading,
+                },
+                obstacle: self.obstacle,
+                collision: self.collision,
+                target: self.goto,
+                formation: shared_formation.clone(),
+                mission,
+                leader: 0,
+            })
+            .collect();
+        for a in &agents {
+            a.validate().map_err(|e| ctx.err("controller", e.to_string()))?;
+        }
+        Ok(agents)
+    }
 }
 
 /// The characters a scene name may hold: it names the default output folder
@@ -682,24 +505,6 @@ struct FormationMode {
 
 /// Every pair `(a, b, distance)`, `a < b`, of points closer than `distance`; sorted by x
 /// first, so that large groups are checked in O(n log n) when few pairs are close.
-fn pairs_closer_than(p: &[Vec2], distance: f64) -> Vec<(usize, usize, f64)> {
-    let mut order: Vec<usize> = (0..p.len()).collect();
-    order.sort_unstable_by(|&a, &b| p[a].x.total_cmp(&p[b].x));
-    let mut close = Vec::new();
-    for (k, &i) in order.iter().enumerate() {
-        for &j in &order[k + 1..] {
-            if p[j].x - p[i].x >= distance {
-                break;
-            }
-            let d = (p[i] - p[j]).norm();
-            if d < distance {
-                close.push((i.min(j), i.max(j), d));
-            }
-        }
-    }
-    close
-}
-
 fn formation(
     ctx: &Ctx,
     f: &FormationSpec,
@@ -775,7 +580,7 @@ fn formation(
         .map_err(|(field, e)| ctx.err(&field, e.to_string()))?;
         // Thesis 5.2.1 assumes the formation respects d_c; otherwise it can never be reached.
         if let Some(cp) = collision {
-            let close = pairs_closer_than(shape.positions(), cp.distance);
+            let close = placement::pairs_closer_than(shape.positions(), cp.distance);
             if let Some(&(a, b, d)) = close.iter().min_by_key(|c| (c.0, c.1)) {
                 return Err(ctx.err(
                     &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),

@@ -26,10 +26,7 @@ pub fn build_render_app(
 ) -> Result<App, RunError> {
     let mut app = App::new();
     app.add_plugins(crate::render::base_plugins())
-        .add_plugins(crate::render::OffscreenPlugin {
-            scene: scene.clone(),
-            settings: video,
-        });
+        .add_plugins(crate::render::OffscreenPlugin { settings: video });
     populate(app, scene, fidelity, recorder)
 }
 
@@ -126,7 +123,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     }
     #[cfg(feature = "window")]
     if opts.window {
-        return crate::render::window::run_in_window(app, scene, opts);
+        return crate::render::window::run_in_window(app, opts);
     }
 
     let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());

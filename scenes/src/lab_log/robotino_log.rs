@@ -116,180 +116,21 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
             "a Robotino log starts with three header lines (long names, units, short names)",
         ));
     }
-    let (units, names) = (fields(lines[1]), fields(lines[2]));
-    super::log_error::check_header(path, 3, lines[2], &names, ';', "a Robotino log")?;
-    let mut index = [None; COLUMNS.len()];
-    for (k, &(name, unit, required, _)) in COLUMNS.iter().enumerate() {
-        match names.iter().position(|n| *n == name) {
-            Some(i) => {
-                let got = units.get(i).copied().unwrap_or("");
-                if got != unit {
-                    return Err(LogError::at(
-                        path,
-                        2,
-                        Some(name),
-                        format!("unit is `{got}`, expected `{unit}`: convert the column or fix the unit row"),
-                    ));
-                }
-                index[k] = Some(i);
-            }
-            None if required => {
-                return Err(LogError::at(
-                    path,
-                    3,
-                    Some(name),
-                    "missing: the short-name row needs it (t and m1setvel..m3setvel at least)",
-                ));
-            }
-            None => {}
-        }
-    }
-    let col = |name: &str| index[COLUMNS.iter().position(|c| c.0 == name).expect("known column")];
-    let group = |names: &[&str]| -> Option<Vec<usize>> { names.iter().map(|n| col(n)).collect() };
-    // The optional columns come in groups of three; half a group is a broken file.
-    for g in [
-        ["xsetspeed", "ysetspeed", "setvel"],
-        ["m1pos", "m2pos", "m3pos"],
-        ["m1vel", "m2vel", "m3vel"],
-        ["xpos", "ypos", "ang"],
-    ] {
-        let present: Vec<&str> = g.iter().copied().filter(|n| col(n).is_some()).collect();
-        if let Some(missing) = g.iter().find(|n| col(n).is_none())
-            && !present.is_empty()
-        {
-            return Err(LogError::at(
-                path,
-                3,
-                Some(missing),
-                format!(
-                    "missing while {} are there: these columns come together ({})",
-                    present.join(", "),
-                    g.join(", ")
-                ),
-            ));
-        }
-    }
-    let set = group(&["m1setvel", "m2setvel", "m3setvel"]).expect("required");
-    let body = group(&["xsetspeed", "ysetspeed", "setvel"]);
-    let pos = group(&["m1pos", "m2pos", "m3pos"]);
-    let vel = group(&["m1vel", "m2vel", "m3vel"]);
-    let cam = group(&["xpos", "ypos", "ang"]);
-    let t_col = col("t").expect("required");
-
-    // Each field's largest magnitude and unit, by its place in the row (read once, not
-    // looked up by name for every number of every row).
-    let limits: Vec<(f64, &str)> = names
-        .iter()
-        .map(|n| {
-            COLUMNS
-                .iter()
-                .find(|c| c.0 == *n)
-                .map_or((f64::MAX, ""), |c| (c.3, c.1))
-        })
-        .collect();
+    let layout = Layout::read(path, lines[1], lines[2])?;
+    let mut decoder = RowDecoder {
+        scale,
+        t0: None,
+        last_pose: None,
+        pos0: None,
+    };
     let mut samples: Vec<LabSample> = Vec::with_capacity(lines.len() - 3);
-    let mut t0 = None;
-    let mut last_pose: Option<[f64; 3]> = None;
-    let mut pos0: Option<[f64; 3]> = None;
     for (n, line) in lines.iter().enumerate().skip(3) {
-        let number = n + 1;
         if line.trim().is_empty() {
             continue;
         }
-        let f = fields(line);
-        if f.len() < names.len() {
-            return Err(LogError::at(
-                path,
-                number,
-                names.get(f.len()).copied(),
-                format!(
-                    "{} of {} fields: the line is cut short (a truncated last line? delete it)",
-                    f.len(),
-                    names.len()
-                ),
-            ));
-        }
-        let num = |i: usize| -> Result<f64, LogError> {
-            let s = f[i];
-            let v =
-                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-                    LogError::at(path, number, Some(names[i]), format!("`{s}` is not a finite number"))
-                })?;
-            let (limit, unit) = limits[i];
-            if v.abs() > limit {
-                return Err(LogError::at(
-                    path,
-                    number,
-                    Some(names[i]),
-                    format!(
-                        "`{s}` is beyond what a Robotino logs (at most {limit:e} {unit} in magnitude): a corrupt row?"
-                    ),
-                ));
-            }
-            Ok(v)
-        };
-        let three =
-            |cols: &[usize]| -> Result<[f64; 3], LogError> { Ok([num(cols[0])?, num(cols[1])?, num(cols[2])?]) };
-        let t_ms = num(t_col)?;
-        let t = (t_ms - *t0.get_or_insert(t_ms)) / 1000.0;
-        super::log_error::check_sample_time(
-            path,
-            number,
-            samples.last().map(|s| s.t),
-            t,
-            " (the Robotino logs every 30 ms)",
-        )?;
-        if t > MAX_LOG_SPAN_S {
-            return Err(LogError::at(
-                path,
-                number,
-                Some("t"),
-                format!("{t:.0} s after the first row: a log is at most {MAX_LOG_SPAN_S} s long; split it"),
-            ));
-        }
-        let motor = three(&set)?;
-        let body_command = match &body {
-            Some(b) => three(b)?,
-            None => [0.0; 3],
-        };
-        let wheel_angles = match &pos {
-            Some(p) => {
-                let ticks = three(p)?;
-                let p0 = *pos0.get_or_insert(ticks);
-                let per_rad = TICKS_PER_MOTOR_REV / std::f64::consts::TAU * GEAR_RATIO;
-                Some(std::array::from_fn(|k| (ticks[k] - p0[k]) / per_rad))
-            }
-            None => None,
-        };
-        let shaft_speeds = match &vel {
-            Some(v) => Some(three(v)?.map(|w| w / GEAR_RATIO)),
-            None => None,
-        };
-        let camera = match &cam {
-            Some(c) => {
-                let raw = three(c)?;
-                // Rows repeat the last pose until the camera updates.
-                let fresh = last_pose != Some(raw);
-                last_pose = Some(raw);
-                fresh.then(|| {
-                    Pose2::new(
-                        raw[0] * scale.pixel_resolution_x / 1000.0,
-                        -raw[1] * scale.pixel_resolution_y / 1000.0,
-                        omni_controllers::geometry::wrap_angle((raw[2] + 90.0).to_radians()),
-                    )
-                })
-            }
-            None => None,
-        };
-        samples.push(LabSample {
-            t,
-            shaft_commands: motor.map(|w| w / GEAR_RATIO),
-            servo_commands: None,
-            body_command,
-            camera,
-            wheel_angles,
-            shaft_speeds,
-        });
+        let row = Row::split(path, &layout, n + 1, line)?;
+        let sample = decoder.sample(&row, samples.last().map(|s| s.t))?;
+        samples.push(sample);
     }
     if samples.len() < 2 {
         return Err(LogError::file(path, "fewer than two samples: nothing to compare"));
@@ -306,6 +147,211 @@ pub fn parse_with(path: &Path, text: &str, scale: CameraScale) -> Result<LabRun,
         file: path.to_path_buf(),
         samples,
     })
+}
+
+/// Where the columns read are in a log's rows, from its unit and short-name rows.
+struct Layout<'a> {
+    /// The short names, in row order.
+    names: Vec<&'a str>,
+    /// Each field's largest magnitude and unit, by its place in the row (found once, not
+    /// looked up by name for every number of every row).
+    limits: Vec<(f64, &'static str)>,
+    t: usize,
+    /// Set motor speeds.
+    set: [usize; 3],
+    /// Set body velocity, motor positions, measured motor speeds, camera pose (each all
+    /// three or none).
+    body: Option<[usize; 3]>,
+    pos: Option<[usize; 3]>,
+    vel: Option<[usize; 3]>,
+    cam: Option<[usize; 3]>,
+}
+
+impl<'a> Layout<'a> {
+    /// Checks the header: every column read has its unit, the required ones are there
+    /// and the optional ones come in whole groups.
+    fn read(path: &Path, unit_row: &'a str, name_row: &'a str) -> Result<Self, LogError> {
+        let (units, names) = (fields(unit_row), fields(name_row));
+        super::log_error::check_header(path, 3, name_row, &names, ';', "a Robotino log")?;
+        let mut index = [None; COLUMNS.len()];
+        for (k, &(name, unit, required, _)) in COLUMNS.iter().enumerate() {
+            match names.iter().position(|n| *n == name) {
+                Some(i) => {
+                    let got = units.get(i).copied().unwrap_or("");
+                    if got != unit {
+                        let why = format!("unit is `{got}`, expected `{unit}`: convert the column or fix the unit row");
+                        return Err(LogError::at(path, 2, Some(name), why));
+                    }
+                    index[k] = Some(i);
+                }
+                None if required => {
+                    let why = "missing: the short-name row needs it (t and m1setvel..m3setvel at least)";
+                    return Err(LogError::at(path, 3, Some(name), why));
+                }
+                None => {}
+            }
+        }
+        let col = |name: &str| index[COLUMNS.iter().position(|c| c.0 == name).expect("known column")];
+        // The optional columns come in groups of three; half a group is a broken file.
+        let group = |g: [&str; 3]| -> Result<Option<[usize; 3]>, LogError> {
+            let present: Vec<&str> = g.iter().copied().filter(|n| col(n).is_some()).collect();
+            match g.iter().find(|n| col(n).is_none()) {
+                None => Ok(Some(g.map(|n| col(n).expect("present")))),
+                Some(_) if present.is_empty() => Ok(None),
+                Some(missing) => Err(LogError::at(
+                    path,
+                    3,
+                    Some(missing),
+                    format!(
+                        "missing while {} are there: these columns come together ({})",
+                        present.join(", "),
+                        g.join(", ")
+                    ),
+                )),
+            }
+        };
+        let body = group(["xsetspeed", "ysetspeed", "setvel"])?;
+        let pos = group(["m1pos", "m2pos", "m3pos"])?;
+        let vel = group(["m1vel", "m2vel", "m3vel"])?;
+        let cam = group(["xpos", "ypos", "ang"])?;
+        let set = group(["m1setvel", "m2setvel", "m3setvel"])?.expect("required");
+        let limits = names
+            .iter()
+            .map(|n| {
+                COLUMNS
+                    .iter()
+                    .find(|c| c.0 == *n)
+                    .map_or((f64::MAX, ""), |c| (c.3, c.1))
+            })
+            .collect();
+        Ok(Self {
+            t: col("t").expect("required"),
+            names,
+            limits,
+            set,
+            body,
+            pos,
+            vel,
+            cam,
+        })
+    }
+}
+
+/// One data row split into its fields, with what its errors name.
+struct Row<'a, 'l> {
+    path: &'a Path,
+    layout: &'a Layout<'l>,
+    /// Line number (from 1).
+    number: usize,
+    fields: Vec<&'a str>,
+}
+
+impl<'a, 'l> Row<'a, 'l> {
+    /// The fields of `line` (line `number`), all there.
+    fn split(path: &'a Path, layout: &'a Layout<'l>, number: usize, line: &'a str) -> Result<Self, LogError> {
+        let (f, names) = (fields(line), &layout.names);
+        if f.len() < names.len() {
+            return Err(LogError::at(
+                path,
+                number,
+                names.get(f.len()).copied(),
+                format!(
+                    "{} of {} fields: the line is cut short (a truncated last line? delete it)",
+                    f.len(),
+                    names.len()
+                ),
+            ));
+        }
+        Ok(Self {
+            path,
+            layout,
+            number,
+            fields: f,
+        })
+    }
+
+    /// Field `i`: a finite number within what a Robotino logs in that column.
+    fn num(&self, i: usize) -> Result<f64, LogError> {
+        let (s, name) = (self.fields[i], self.layout.names[i]);
+        let at = |why: String| LogError::at(self.path, self.number, Some(name), why);
+        let v = s
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| at(format!("`{s}` is not a finite number")))?;
+        let (limit, unit) = self.layout.limits[i];
+        if v.abs() > limit {
+            return Err(at(format!(
+                "`{s}` is beyond what a Robotino logs (at most {limit:e} {unit} in magnitude): a corrupt row?"
+            )));
+        }
+        Ok(v)
+    }
+
+    /// Three fields.
+    fn three(&self, cols: [usize; 3]) -> Result<[f64; 3], LogError> {
+        Ok([self.num(cols[0])?, self.num(cols[1])?, self.num(cols[2])?])
+    }
+
+    /// Three fields of an optional group.
+    fn maybe_three(&self, cols: Option<[usize; 3]>) -> Result<Option<[f64; 3]>, LogError> {
+        cols.map(|c| self.three(c)).transpose()
+    }
+}
+
+/// From rows to samples: times from the first row, wheel angles from the first
+/// position, camera poses only when the camera updated, pixels to metres.
+struct RowDecoder {
+    scale: CameraScale,
+    t0: Option<f64>,
+    last_pose: Option<[f64; 3]>,
+    pos0: Option<[f64; 3]>,
+}
+
+impl RowDecoder {
+    /// The sample of `row`, which follows a sample at `previous` (s).
+    fn sample(&mut self, row: &Row, previous: Option<f64>) -> Result<LabSample, LogError> {
+        let (path, number, layout) = (row.path, row.number, row.layout);
+        let t_ms = row.num(layout.t)?;
+        let t = (t_ms - *self.t0.get_or_insert(t_ms)) / 1000.0;
+        super::log_error::check_sample_time(path, number, previous, t, " (the Robotino logs every 30 ms)")?;
+        if t > MAX_LOG_SPAN_S {
+            let why = format!("{t:.0} s after the first row: a log is at most {MAX_LOG_SPAN_S} s long; split it");
+            return Err(LogError::at(path, number, Some("t"), why));
+        }
+        let motor = row.three(layout.set)?;
+        let body_command = row.maybe_three(layout.body)?.unwrap_or([0.0; 3]);
+        let wheel_angles = row.maybe_three(layout.pos)?.map(|ticks| {
+            let p0 = *self.pos0.get_or_insert(ticks);
+            let per_rad = TICKS_PER_MOTOR_REV / std::f64::consts::TAU * GEAR_RATIO;
+            std::array::from_fn(|k| (ticks[k] - p0[k]) / per_rad)
+        });
+        let shaft_speeds = row.maybe_three(layout.vel)?.map(|v| v.map(|w| w / GEAR_RATIO));
+        let camera = row.maybe_three(layout.cam)?.and_then(|raw| self.camera_pose(raw));
+        Ok(LabSample {
+            t,
+            shaft_commands: motor.map(|w| w / GEAR_RATIO),
+            servo_commands: None,
+            body_command,
+            camera,
+            wheel_angles,
+            shaft_speeds,
+        })
+    }
+
+    /// The camera's pose (pixels and degrees, y down) in metres and radians, or `None`
+    /// where the row repeats the last pose until the camera updates.
+    fn camera_pose(&mut self, raw: [f64; 3]) -> Option<Pose2> {
+        let fresh = self.last_pose != Some(raw);
+        self.last_pose = Some(raw);
+        fresh.then(|| {
+            Pose2::new(
+                raw[0] * self.scale.pixel_resolution_x / 1000.0,
+                -raw[1] * self.scale.pixel_resolution_y / 1000.0,
+                omni_controllers::geometry::wrap_angle((raw[2] + 90.0).to_radians()),
+            )
+        })
+    }
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
-use omni_runner::output::trajectory_plot::{PlotError, draw_obstacles, ensure_font, floor_chart, rgb};
+use omni_runner::output::trajectory_plot::{PlotError, draw_legend, draw_obstacles, ensure_font, floor_chart, rgb};
 use omni_runner::runner::recorder::TrackPoint;
 use omni_scene::Scene;
 use plotters::prelude::*;
@@ -58,14 +58,7 @@ pub fn draw(
                 .map_err(|x| e(&x))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(&x))?;
+    draw_legend(&mut chart).map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
     Ok(())
 }

@@ -87,46 +87,10 @@ struct Progress {
 /// Runs the soak; exit 0 when every run completed with its logs and memory stayed flat,
 /// 1 otherwise, 2 for bad arguments.
 pub fn soak_main(args: SoakArgs) -> ExitCode {
-    let base = match Scene::load(&args.scene) {
-        Ok(s) => s,
-        Err(e) => return fail(e),
+    let plan = match SoakPlan::of(&args) {
+        Ok(p) => p,
+        Err(why) => return fail(why),
     };
-    if !(args.hours.is_finite() && args.hours > 0.0) {
-        return fail(format!(
-            "--hours {}: give a positive number of simulated hours",
-            args.hours
-        ));
-    }
-    if let Err(why) = omni_scene::duration_in_steps(args.restart_every, base.step) {
-        return fail(format!("--restart-every: {why}"));
-    }
-    let total_s = args.hours * 3600.0;
-    // Runs of `--restart-every`, the last one cut to what is left of `--hours`.
-    let runs = (total_s / args.restart_every - 1e-9).ceil().max(1.0);
-    if runs > MAX_RUNS as f64 {
-        return fail(format!(
-            "--hours {} with --restart-every {} makes {} runs, more than {MAX_RUNS}: restart less often",
-            omni_scene::number(args.hours),
-            args.restart_every,
-            omni_scene::number(runs)
-        ));
-    }
-    let runs = runs as usize;
-    let run_seconds = |run: usize| -> f64 {
-        let left = total_s - run as f64 * args.restart_every;
-        let steps = (left.min(args.restart_every) / base.step).round().max(1.0);
-        steps * base.step
-    };
-    if args.jobs == 0 {
-        return fail("--jobs 0: give at least 1");
-    }
-    let mut fidelity = args.fidelity.unwrap_or(base.fidelity);
-    if let Some(why) = omni_scene::camera_view::cannot_run_at(&base, fidelity) {
-        return fail(why);
-    }
-    if fidelity == Fidelity::Full && base.robots.is_empty() {
-        fidelity = Fidelity::Dynamic;
-    }
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         return fail(format!("{}: {e}", args.out.display()));
     }
@@ -136,10 +100,11 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
         Err(e) => return fail(format!("{}: {e}", csv_path.display())),
     };
     eprintln!(
-        "soak: {runs} runs of {} s of {} at {} fidelity on {} thread(s)",
+        "soak: {} runs of {} s of {} at {} fidelity on {} thread(s)",
+        plan.runs,
         args.restart_every,
-        base.name,
-        fidelity.name(),
+        plan.base.name,
+        plan.fidelity.name(),
         args.jobs
     );
     let started = Instant::now();
@@ -153,74 +118,25 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     });
     let next = AtomicUsize::new(0);
     std::thread::scope(|s| {
-        for job in 0..args.jobs.min(runs) {
-            let (base, next, progress, out) = (&base, &next, &progress, &args.out);
-            let run_seconds = &run_seconds;
+        for job in 0..args.jobs.min(plan.runs) {
+            let (plan, next, progress, out) = (&plan, &next, &progress, &args.out);
             s.spawn(move || {
                 loop {
                     let run = next.fetch_add(1, Ordering::SeqCst);
-                    if run >= runs {
+                    if run >= plan.runs {
                         break;
                     }
-                    let seconds = run_seconds(run);
-                    let one = soak_run(base, fidelity, run, seconds, &out.join(format!("job-{job}")));
+                    let seconds = plan.run_seconds(run);
+                    let one = soak_run(&plan.base, plan.fidelity, run, seconds, &out.join(format!("job-{job}")));
                     let rss = crate::process_memory::memory_mib("VmRSS:").unwrap_or(0.0);
                     let mut p = progress.lock().expect("no job panics holding it");
-                    p.done += 1;
-                    p.simulated_s += seconds;
-                    p.rss.push(rss);
-                    let (outcome, rows) = match one {
-                        Ok(r) => ("ok".to_string(), r),
-                        Err(e) => {
-                            p.failed += 1;
-                            eprintln!("run {run}: {e}");
-                            p.first_failure.get_or_insert(format!("run {run}: {e}"));
-                            (e.replace(',', ";"), RunRows::default())
-                        }
-                    };
-                    let line = format!(
-                        "{run},{job},{},{:.4},{:.3},{rss:.1},{},{},{},{},{outcome}",
-                        derived_seed(base.seed, run),
-                        p.simulated_s / 3600.0,
-                        started.elapsed().as_secs_f64(),
-                        rows.poses,
-                        rows.agents,
-                        rows.tracker,
-                        rows.contacts
-                    );
-                    let _ = writeln!(p.csv, "{line}");
-                    if p.done % 20 == 0 || p.done == runs {
-                        eprintln!(
-                            "{}/{runs} runs, {:.2} h simulated in {:.0} s, resident {rss:.1} MiB",
-                            p.done,
-                            p.simulated_s / 3600.0,
-                            started.elapsed().as_secs_f64()
-                        );
-                    }
+                    p.note(plan, run, job, seconds, rss, one, started);
                 }
             });
         }
     });
     let p = progress.into_inner().expect("no job panicked holding it");
-    // Memory is sampled while the other jobs are mid-run, so compare the highest sample of
-    // the first tenth of the runs (after warm-up) with that of the last tenth.
-    let window = (p.rss.len() / 10).max(args.jobs).min(p.rss.len());
-    let highest = |s: &[f64]| s.iter().copied().fold(0.0, f64::max);
-    let (start_rss, end_rss) = (highest(&p.rss[..window]), highest(&p.rss[p.rss.len() - window..]));
-    let verdict = SoakVerdict {
-        runs: p.done,
-        simulated_h: p.simulated_s / 3600.0,
-        wall_s: started.elapsed().as_secs_f64(),
-        failed: p.failed,
-        first_failure: p.first_failure,
-        start_rss_mib: start_rss,
-        end_rss_mib: end_rss,
-        // The kernel updates its high-water mark lazily: a later sample can exceed it.
-        peak_rss_mib: crate::process_memory::memory_mib("VmHWM:")
-            .unwrap_or(0.0)
-            .max(highest(&p.rss)),
-        memory_flat: end_rss <= start_rss * 1.1 + 16.0,
-    };
+    let verdict = p.verdict(args.jobs, started);
     let json = serde_json::to_string_pretty(&verdict).expect("the verdict serialises");
     let path = args.out.join("soak.json");
     if let Err(e) = write_atomically(&path, json.as_bytes()) {
@@ -231,6 +147,142 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
+    }
+}
+
+/// What a soak runs: the scene, at which fidelity, how many runs.
+struct SoakPlan {
+    base: Scene,
+    fidelity: Fidelity,
+    runs: usize,
+    /// Simulated seconds in all (`--hours`).
+    total_s: f64,
+    /// Seconds per run (`--restart-every`).
+    restart_every: f64,
+}
+
+impl SoakPlan {
+    /// The plan of `args`, or why they are refused.
+    fn of(args: &SoakArgs) -> Result<Self, String> {
+        let base = Scene::load(&args.scene).map_err(|e| e.to_string())?;
+        if !(args.hours.is_finite() && args.hours > 0.0) {
+            return Err(format!(
+                "--hours {}: give a positive number of simulated hours",
+                args.hours
+            ));
+        }
+        omni_scene::duration_in_steps(args.restart_every, base.step)
+            .map_err(|why| format!("--restart-every: {why}"))?;
+        let total_s = args.hours * 3600.0;
+        // Runs of `--restart-every`, the last one cut to what is left of `--hours`.
+        let runs = (total_s / args.restart_every - 1e-9).ceil().max(1.0);
+        if runs > MAX_RUNS as f64 {
+            return Err(format!(
+                "--hours {} with --restart-every {} makes {} runs, more than {MAX_RUNS}: restart less often",
+                omni_scene::number(args.hours),
+                args.restart_every,
+                omni_scene::number(runs)
+            ));
+        }
+        if args.jobs == 0 {
+            return Err("--jobs 0: give at least 1".into());
+        }
+        let mut fidelity = args.fidelity.unwrap_or(base.fidelity);
+        if let Some(why) = omni_scene::camera_view::cannot_run_at(&base, fidelity) {
+            return Err(why);
+        }
+        if fidelity == Fidelity::Full && base.robots.is_empty() {
+            fidelity = Fidelity::Dynamic;
+        }
+        Ok(Self {
+            base,
+            fidelity,
+            runs: runs as usize,
+            total_s,
+            restart_every: args.restart_every,
+        })
+    }
+
+    /// Simulated seconds of run `run` (a whole number of steps; the last run is cut).
+    fn run_seconds(&self, run: usize) -> f64 {
+        let left = self.total_s - run as f64 * self.restart_every;
+        let steps = (left.min(self.restart_every) / self.base.step).round().max(1.0);
+        steps * self.base.step
+    }
+}
+
+impl Progress {
+    /// Notes run `run` of job `job` (`seconds` simulated, `rss` MiB resident after it) in
+    /// `soak.csv` and, every 20 runs, on stderr.
+    #[allow(clippy::too_many_arguments)]
+    fn note(
+        &mut self,
+        plan: &SoakPlan,
+        run: usize,
+        job: usize,
+        seconds: f64,
+        rss: f64,
+        outcome: Result<RunRows, String>,
+        started: Instant,
+    ) {
+        self.done += 1;
+        self.simulated_s += seconds;
+        self.rss.push(rss);
+        let (outcome, rows) = match outcome {
+            Ok(r) => ("ok".to_string(), r),
+            Err(e) => {
+                self.failed += 1;
+                eprintln!("run {run}: {e}");
+                self.first_failure.get_or_insert(format!("run {run}: {e}"));
+                (e.replace(',', ";"), RunRows::default())
+            }
+        };
+        let line = format!(
+            "{run},{job},{},{:.4},{:.3},{rss:.1},{},{},{},{},{outcome}",
+            derived_seed(plan.base.seed, run),
+            self.simulated_s / 3600.0,
+            started.elapsed().as_secs_f64(),
+            rows.poses,
+            rows.agents,
+            rows.tracker,
+            rows.contacts
+        );
+        let _ = writeln!(self.csv, "{line}");
+        if self.done.is_multiple_of(20) || self.done == plan.runs {
+            eprintln!(
+                "{}/{} runs, {:.2} h simulated in {:.0} s, resident {rss:.1} MiB",
+                self.done,
+                plan.runs,
+                self.simulated_s / 3600.0,
+                started.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    /// The verdict: every run's outcome and whether memory stayed flat. Memory is sampled
+    /// while the other `jobs` are mid-run, so the highest sample of the first tenth of the
+    /// runs (after warm-up) is held against that of the last tenth.
+    fn verdict(self, jobs: usize, started: Instant) -> SoakVerdict {
+        let window = (self.rss.len() / 10).max(jobs).min(self.rss.len());
+        let highest = |s: &[f64]| s.iter().copied().fold(0.0, f64::max);
+        let (start_rss, end_rss) = (
+            highest(&self.rss[..window]),
+            highest(&self.rss[self.rss.len() - window..]),
+        );
+        SoakVerdict {
+            runs: self.done,
+            simulated_h: self.simulated_s / 3600.0,
+            wall_s: started.elapsed().as_secs_f64(),
+            failed: self.failed,
+            first_failure: self.first_failure,
+            start_rss_mib: start_rss,
+            end_rss_mib: end_rss,
+            // The kernel updates its high-water mark lazily: a later sample can exceed it.
+            peak_rss_mib: crate::process_memory::memory_mib("VmHWM:")
+                .unwrap_or(0.0)
+                .max(highest(&self.rss)),
+            memory_flat: end_rss <= start_rss * 1.1 + 16.0,
+        }
     }
 }
 

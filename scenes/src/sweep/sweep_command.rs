@@ -132,19 +132,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         return fail(e);
     }
     let mine: Vec<&PlannedRun> = all.iter().filter(|r| shard.is_none_or(|s| s.owns(r.index))).collect();
-    // A run is to do when it has no row, or a `failed` one (a rerun retries failures).
-    // Which failed rows were there at the start is noted, so that a run another process
-    // has just tried and failed is not tried again by this one.
-    let failed_before: std::collections::BTreeSet<&str> = mine
-        .iter()
-        .filter(|r| matches!(read_row(&args.out, r), Some(row) if row.outcome == "failed"))
-        .map(|r| r.id.as_str())
-        .collect();
-    let todo: Vec<&PlannedRun> = mine
-        .iter()
-        .copied()
-        .filter(|r| failed_before.contains(r.id.as_str()) || !row_path(&args.out, r).exists())
-        .collect();
+    let (failed_before, todo) = runs_to_do(&args.out, &mine);
     println!(
         "{} combinations x {} runs = {} runs{}; {} done already, {} to run on {} jobs",
         plan.points(),
@@ -202,32 +190,54 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     if let Err(e) = super::sweep_plot::draw(&plot, fields.first().map(String::as_str), &rows) {
         eprintln!("warning: {e}");
     }
-    let mut outcomes: BTreeMap<&str, usize> = BTreeMap::new();
-    for r in &rows {
-        *outcomes.entry(r.outcome.as_str()).or_default() += 1;
-    }
-    let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
     let ran = ran.load(Ordering::Relaxed);
-    println!(
-        "{} of {} runs in results.csv ({}); ran {} in {:.2} min ({:.1} runs/min){}; wrote {}",
-        rows.len(),
-        all.len(),
-        counts.join(", "),
-        ran,
-        minutes,
-        if minutes > 0.0 { ran as f64 / minutes } else { 0.0 },
-        if ran < todo.len() {
-            format!(", {} run or done by another process", todo.len() - ran)
-        } else {
-            String::new()
-        },
-        args.out.display()
-    );
+    report(&rows, all.len(), ran, todo.len(), minutes, &args.out);
     if rows.iter().any(|r| r.outcome == "failed") {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// Which of `mine` are to run: those without a row, and those whose row says `failed`
+/// (a rerun retries failures). The failed ones at the start are noted, so that a run
+/// another process has just tried and failed is not tried again by this one.
+fn runs_to_do<'a>(out: &Path, mine: &[&'a PlannedRun]) -> (std::collections::BTreeSet<&'a str>, Vec<&'a PlannedRun>) {
+    let failed_before: std::collections::BTreeSet<&str> = mine
+        .iter()
+        .filter(|r| matches!(read_row(out, r), Some(row) if row.outcome == "failed"))
+        .map(|r| r.id.as_str())
+        .collect();
+    let todo = mine
+        .iter()
+        .copied()
+        .filter(|r| failed_before.contains(r.id.as_str()) || !row_path(out, r).exists())
+        .collect();
+    (failed_before, todo)
+}
+
+/// The closing line: rows by outcome, runs done by this process and their rate.
+fn report(rows: &[SweepRow], planned: usize, ran: usize, todo: usize, minutes: f64, out: &Path) {
+    let mut outcomes: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in rows {
+        *outcomes.entry(r.outcome.as_str()).or_default() += 1;
+    }
+    let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
+    println!(
+        "{} of {} runs in results.csv ({}); ran {} in {:.2} min ({:.1} runs/min){}; wrote {}",
+        rows.len(),
+        planned,
+        counts.join(", "),
+        ran,
+        minutes,
+        if minutes > 0.0 { ran as f64 / minutes } else { 0.0 },
+        if ran < todo {
+            format!(", {} run or done by another process", todo - ran)
+        } else {
+            String::new()
+        },
+        out.display()
+    );
 }
 
 /// The most runs one sweep may plan (all shards together).

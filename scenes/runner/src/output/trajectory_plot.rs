@@ -99,6 +99,18 @@ pub fn draw_obstacles(chart: &mut FloorChart, scene: &Scene, d_o_stroke: u32) ->
     Ok(())
 }
 
+/// The legend of a floor chart, in its upper right corner.
+pub fn draw_legend<'a, 'b: 'a>(chart: &mut FloorChart<'a, 'b>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| x.to_string())
+}
+
 /// The chart [`floor_chart`] draws on.
 pub type FloorChart<'a, 'b> = ChartContext<
     'a,
@@ -122,57 +134,79 @@ fn thin(track: &[TrackPoint], min_step: f64) -> Vec<(f64, f64)> {
 /// robots are less than a pixel.
 pub const MAX_DRAWN_SPAN: f64 = 1e5;
 
+/// The floor window of a figure (m) and its size (px): everything drawn fits, and one
+/// metre is as long in x as in y.
+struct FigureFrame {
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    /// Width of the plot area (px).
+    plot_w: f64,
+    /// The image (px).
+    size: (u32, u32),
+}
+
+impl FigureFrame {
+    /// Bounds over the tracks (with the chassis), obstacles (with `d_o`), target and arena,
+    /// padded and widened to equal scales; an error when they span more than
+    /// [`MAX_DRAWN_SPAN`].
+    fn fit(scene: &Scene, tracks: &[Vec<TrackPoint>]) -> Result<Self, String> {
+        let d_o = scene.obstacle_distance().unwrap_or(0.0);
+        let foot = scene.profile.footprint_radius;
+        let mut lo = (f64::INFINITY, f64::INFINITY);
+        let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let mut grow = |x: f64, y: f64, r: f64| {
+            lo = (lo.0.min(x - r), lo.1.min(y - r));
+            hi = (hi.0.max(x + r), hi.1.max(y + r));
+        };
+        tracks.iter().flatten().for_each(|p| grow(p.x, p.y, foot));
+        scene
+            .obstacles
+            .iter()
+            .for_each(|o| grow(o.position.x, o.position.y, o.radius.max(d_o)));
+        if let Some(t) = &scene.target {
+            grow(t.position.x, t.position.y, 0.1);
+        }
+        if let Some(a) = scene.arena {
+            grow(a[0], a[1], 0.0);
+            grow(a[2], a[3], 0.0);
+        }
+        let span = (hi.0 - lo.0).max(hi.1 - lo.1);
+        if !(span.is_finite() && span <= MAX_DRAWN_SPAN) {
+            return Err(format!(
+                "the run spans {} m, more than the {MAX_DRAWN_SPAN} m a plot of millimetre tracks can show; the logs are written (run with --no-plot to skip the figure)",
+                omni_scene::number(span)
+            ));
+        }
+        let pad = 0.06 * span.max(0.5);
+        let (mut x0, mut x1, mut y0, mut y1) = (lo.0 - pad, hi.0 + pad, lo.1 - pad, hi.1 + pad);
+        let (plot_w, plot_h_max, plot_h_min) = (1300.0, 1100.0, 350.0);
+        let mut plot_h = plot_w * (y1 - y0) / (x1 - x0);
+        if plot_h > plot_h_max {
+            let want = (y1 - y0) * plot_w / plot_h_max;
+            let c = 0.5 * (x0 + x1);
+            (x0, x1) = (c - want / 2.0, c + want / 2.0);
+            plot_h = plot_h_max;
+        } else if plot_h < plot_h_min {
+            let want = (x1 - x0) * plot_h_min / plot_w;
+            let c = 0.5 * (y0 + y1);
+            (y0, y1) = (c - want / 2.0, c + want / 2.0);
+            plot_h = plot_h_min;
+        }
+        Ok(Self {
+            x: x0..x1,
+            y: y0..y1,
+            plot_w,
+            size: (plot_w as u32 + 120, plot_h as u32 + 170),
+        })
+    }
+}
+
 /// Draws the figure of a run into `path`.
 pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Summary) -> Result<(), PlotError> {
     ensure_font()?;
     let e = |e: &dyn std::fmt::Display| PlotError(format!("{}: {e}", path.display()));
-    let d_o = scene.obstacle_distance().unwrap_or(0.0);
-    let foot = scene.profile.footprint_radius;
-
-    // Bounds over everything drawn, then widened so that one metre is as long in x as in y.
-    let mut lo = (f64::INFINITY, f64::INFINITY);
-    let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-    let mut grow = |x: f64, y: f64, r: f64| {
-        lo = (lo.0.min(x - r), lo.1.min(y - r));
-        hi = (hi.0.max(x + r), hi.1.max(y + r));
-    };
-    tracks.iter().flatten().for_each(|p| grow(p.x, p.y, foot));
-    scene
-        .obstacles
-        .iter()
-        .for_each(|o| grow(o.position.x, o.position.y, o.radius.max(d_o)));
-    if let Some(t) = &scene.target {
-        grow(t.position.x, t.position.y, 0.1);
-    }
-    if let Some(a) = scene.arena {
-        grow(a[0], a[1], 0.0);
-        grow(a[2], a[3], 0.0);
-    }
-    let span = (hi.0 - lo.0).max(hi.1 - lo.1);
-    if !(span.is_finite() && span <= MAX_DRAWN_SPAN) {
-        return Err(PlotError(format!(
-            "{}: the run spans {} m, more than the {MAX_DRAWN_SPAN} m a plot of millimetre tracks can show; the logs are written (run with --no-plot to skip the figure)",
-            path.display(),
-            omni_scene::number(span)
-        )));
-    }
-    let pad = 0.06 * span.max(0.5);
-    let (mut x0, mut x1, mut y0, mut y1) = (lo.0 - pad, hi.0 + pad, lo.1 - pad, hi.1 + pad);
-    let (plot_w, plot_h_max) = (1300.0, 1100.0);
-    let mut plot_h = plot_w * (y1 - y0) / (x1 - x0);
-    if plot_h > plot_h_max {
-        let want = (y1 - y0) * plot_w / plot_h_max;
-        let c = 0.5 * (x0 + x1);
-        (x0, x1) = (c - want / 2.0, c + want / 2.0);
-        plot_h = plot_h_max;
-    } else if plot_h < 350.0 {
-        let want = (x1 - x0) * 350.0 / plot_w;
-        let c = 0.5 * (y0 + y1);
-        (y0, y1) = (c - want / 2.0, c + want / 2.0);
-        plot_h = 350.0;
-    }
-    let (w, h) = (plot_w as u32 + 120, plot_h as u32 + 170);
-
+    let frame = FigureFrame::fit(scene, tracks).map_err(|x| e(&x))?;
+    let (w, h) = frame.size;
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (main, footer) = root.split_vertically(h - 40);
@@ -180,80 +214,12 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
         "{}: {} fidelity, {:.1} s",
         scene.name, summary.fidelity, summary.duration_s
     );
-    let mut chart = floor_chart(&main, title, x0..x1, y0..y1).map_err(|x| e(&x))?;
-
-    if let Some(a) = scene.arena {
-        let walls = [(a[0], a[1]), (a[2], a[1]), (a[2], a[3]), (a[0], a[3]), (a[0], a[1])];
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                walls,
-                RGBColor(60, 60, 60).stroke_width(4),
-            )))
-            .map_err(|x| e(&x))?;
-    }
-    draw_obstacles(&mut chart, scene, 2).map_err(|x| e(&x))?;
-    // Final formation links.
-    if let Some(f) = &scene.formation {
-        for l in f.graph.links() {
-            let (a, b) = (
-                tracks.get(l.tail).and_then(|t| t.last()),
-                tracks.get(l.head).and_then(|t| t.last()),
-            );
-            if let (Some(a), Some(b)) = (a, b) {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(a.x, a.y), (b.x, b.y)],
-                        RGBColor(160, 160, 160).stroke_width(2),
-                    ))
-                    .map_err(|x| e(&x))?;
-            }
-        }
-    }
-
     // Thick polylines of many sub-pixel segments draw ragged; keep points ~2 px apart.
-    let min_step = 2.0 * (x1 - x0) / plot_w;
+    let min_step = 2.0 * (frame.x.end - frame.x.start) / frame.plot_w;
+    let mut chart = floor_chart(&main, title, frame.x, frame.y).map_err(|x| e(&x))?;
+    draw_floor(&mut chart, scene, tracks).map_err(|x| e(&x))?;
     for (i, track) in tracks.iter().enumerate() {
-        let colour = rgb(scene.robots[i].colour);
-        // Split into runs of equal avoidance state; each run shares its end point with the next.
-        let mut start = 0;
-        while start + 1 < track.len() {
-            let avoiding = track[start + 1].avoiding;
-            let mut end = start + 1;
-            while end + 1 < track.len() && track[end + 1].avoiding == avoiding {
-                end += 1;
-            }
-            let pts = thin(&track[start..=end], min_step);
-            if avoiding {
-                chart
-                    .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
-                    .map_err(|x| e(&x))?;
-            } else {
-                chart
-                    .draw_series(DashedLineSeries::new(pts, 7, 5, colour.stroke_width(2)))
-                    .map_err(|x| e(&x))?;
-            }
-            start = end;
-        }
-        if let (Some(first), Some(last)) = (track.first(), track.last()) {
-            chart
-                .draw_series(std::iter::once(Cross::new(
-                    (first.x, first.y),
-                    6,
-                    colour.stroke_width(2),
-                )))
-                .map_err(|x| e(&x))?;
-            chart
-                .draw_series(std::iter::once(Circle::new((last.x, last.y), 5, colour.filled())))
-                .map_err(|x| e(&x))?
-                .label(format!("robot {}", i + 1))
-                .legend(move |(x, y)| Rectangle::new([(x + 2, y - 6), (x + 18, y + 6)], colour.filled()));
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    circle((last.x, last.y), foot),
-                    colour.stroke_width(2),
-                )))
-                .map_err(|x| e(&x))?;
-        }
+        draw_track(&mut chart, scene, i, track, min_step).map_err(|x| e(&x))?;
     }
     if let Some(t) = &scene.target {
         let c = (t.position.x, t.position.y);
@@ -263,16 +229,102 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
             .label("target")
             .legend(move |(x, y)| Cross::new((x + 10, y), 6, rgb(t.colour).stroke_width(3)));
     }
-
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
+    draw_legend(&mut chart).map_err(|x| e(&x))?;
+    footer
+        .draw_text(
+            &notes(scene, summary),
+            &("sans-serif", 16).into_font().color(&BLACK),
+            (20, 10),
+        )
         .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
 
+/// The arena's walls, the obstacles and the final formation's links.
+fn draw_floor(chart: &mut FloorChart, scene: &Scene, tracks: &[Vec<TrackPoint>]) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    if let Some(a) = scene.arena {
+        let walls = [(a[0], a[1]), (a[2], a[1]), (a[2], a[3]), (a[0], a[3]), (a[0], a[1])];
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                walls,
+                RGBColor(60, 60, 60).stroke_width(4),
+            )))
+            .map_err(|x| e(&x))?;
+    }
+    draw_obstacles(chart, scene, 2)?;
+    for l in scene.formation.iter().flat_map(|f| f.graph.links()) {
+        let end_of = |robot: usize| tracks.get(robot).and_then(|t| t.last());
+        if let (Some(a), Some(b)) = (end_of(l.tail), end_of(l.head)) {
+            chart
+                .draw_series(LineSeries::new(
+                    [(a.x, a.y), (b.x, b.y)],
+                    RGBColor(160, 160, 160).stroke_width(2),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    Ok(())
+}
+
+/// Robot `i`'s path (dashed, solid while it avoids), its start cross and its final
+/// footprint, with its legend entry.
+fn draw_track(
+    chart: &mut FloorChart,
+    scene: &Scene,
+    i: usize,
+    track: &[TrackPoint],
+    min_step: f64,
+) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let colour = rgb(scene.robots[i].colour);
+    // Runs of equal avoidance state; each run shares its end point with the next.
+    let mut start = 0;
+    while start + 1 < track.len() {
+        let avoiding = track[start + 1].avoiding;
+        let mut end = start + 1;
+        while end + 1 < track.len() && track[end + 1].avoiding == avoiding {
+            end += 1;
+        }
+        let pts = thin(&track[start..=end], min_step);
+        if avoiding {
+            chart
+                .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
+                .map_err(|x| e(&x))?;
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 7, 5, colour.stroke_width(2)))
+                .map_err(|x| e(&x))?;
+        }
+        start = end;
+    }
+    let (Some(first), Some(last)) = (track.first(), track.last()) else {
+        return Ok(());
+    };
+    chart
+        .draw_series(std::iter::once(Cross::new(
+            (first.x, first.y),
+            6,
+            colour.stroke_width(2),
+        )))
+        .map_err(|x| e(&x))?;
+    chart
+        .draw_series(std::iter::once(Circle::new((last.x, last.y), 5, colour.filled())))
+        .map_err(|x| e(&x))?
+        .label(format!("robot {}", i + 1))
+        .legend(move |(x, y)| Rectangle::new([(x + 2, y - 6), (x + 18, y + 6)], colour.filled()));
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            circle((last.x, last.y), scene.profile.footprint_radius),
+            colour.stroke_width(2),
+        )))
+        .map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// The footer: the legend of the line styles and the run's outcome.
+fn notes(scene: &Scene, summary: &Summary) -> String {
     let mut notes = vec!["dashed: path, solid: avoidance active, x: start, circle: final footprint".to_string()];
     if let Some(f) = &summary.final_formation {
         notes.push(format!("formation '{}' error {:.4} m", f.shape, f.error_m));
@@ -281,15 +333,8 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
         notes.push(format!("closest robots {:.3} m", r.distance_m));
     }
     if let Some(o) = &summary.min_obstacle_distance {
+        let d_o = scene.obstacle_distance().unwrap_or(0.0);
         notes.push(format!("closest to obstacle {:.3} m (d_o {:.2})", o.distance_m, d_o));
     }
-    footer
-        .draw_text(
-            &notes.join("   |   "),
-            &("sans-serif", 16).into_font().color(&BLACK),
-            (20, 10),
-        )
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    notes.join("   |   ")
 }

@@ -12,7 +12,6 @@ use crate::runner::VideoSettings;
 use bevy::prelude::*;
 use bevy::render::view::window::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
-use omni_scene::Scene;
 use std::sync::{Arc, Mutex};
 use top_view::{ViewMapping, ViewState, ViewTarget};
 
@@ -46,10 +45,8 @@ pub fn base_plugins() -> impl PluginGroup {
     plugins
 }
 
-/// Draws the run and captures frames on request.
+/// Draws the run's [`crate::runner::RunScene`] and captures frames on request.
 pub struct OffscreenPlugin {
-    /// The scene drawn.
-    pub scene: Scene,
     /// Frame size.
     pub settings: VideoSettings,
 }
@@ -66,9 +63,7 @@ impl Plugin for OffscreenPlugin {
             images.add(target)
         };
         let h2 = handle.clone();
-        app.insert_resource(ViewMapping::fit(&self.scene, w, h))
-            .insert_resource(ViewState::new(&self.scene))
-            .insert_resource(ViewTarget(handle))
+        app.insert_resource(ViewTarget(handle))
             .init_resource::<CapturedFrames>()
             .init_resource::<CaptureRequest>()
             .add_systems(Startup, move |mut commands: Commands| {
@@ -76,6 +71,15 @@ impl Plugin for OffscreenPlugin {
             })
             .add_systems(Update, top_view::draw)
             .add_systems(Last, capture);
+    }
+
+    /// The view is fitted to the scene once the run's plugins are in (the scene is
+    /// installed after the renderer's plugins).
+    fn finish(&self, app: &mut App) {
+        let [w, h] = self.settings.size;
+        let scene = crate::runner::RunScene::of(app);
+        app.insert_resource(ViewMapping::fit(&scene, w, h))
+            .insert_resource(ViewState::new(&scene));
     }
 }
 
@@ -99,4 +103,52 @@ fn capture(
                 store.lock().expect("frame store").push((n, data));
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::plugin_test_app::thesis_scene;
+    use crate::runner::{Fidelity, RunScene};
+    use bevy::time::TimeUpdateStrategy;
+
+    #[test]
+    fn the_view_fits_the_run_scene_and_a_requested_frame_comes_back_in_full() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]);
+        let (w, h) = (160, 128);
+        let video = VideoSettings {
+            size: [w, h],
+            every: 0.1,
+        };
+        let mut app = crate::run::build_render_app(&scene, Fidelity::Kinematic, None, video).unwrap();
+        // What the plugin reads: the run's one scene; what it writes: the fitted view.
+        assert!(app.world().contains_resource::<RunScene>());
+        let map = *app.world().resource::<ViewMapping>();
+        assert_eq!(map.scale, ViewMapping::fit(&scene, w, h).scale);
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+        app.update();
+        app.update();
+        app.world_mut().resource_mut::<CaptureRequest>().now = true;
+        for _ in 0..10 {
+            app.update();
+            if !app.world().resource::<CapturedFrames>().0.lock().unwrap().is_empty() {
+                break;
+            }
+        }
+        assert_eq!(app.world().resource::<CaptureRequest>().requested, 1);
+        let frames = app.world().resource::<CapturedFrames>().0.lock().unwrap().clone();
+        assert_eq!(frames.len(), 1, "one frame asked for, one back");
+        let (n, rgba) = &frames[0];
+        assert_eq!((*n, rgba.len()), (0, (w * h * 4) as usize));
+        // The clear colour fills most of it; the robots and the arena outline do not.
+        let clear = [245u8, 245, 240];
+        let background = rgba
+            .chunks_exact(4)
+            .filter(|p| p.iter().zip(clear).all(|(a, b)| a.abs_diff(b) <= 2))
+            .count();
+        assert!(
+            background > (w * h / 2) as usize && background < (w * h) as usize,
+            "{background}"
+        );
+    }
 }

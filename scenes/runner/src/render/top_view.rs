@@ -2,6 +2,7 @@
 //! the target, each robot as its triangle with its markers and pattern dots, trajectories,
 //! formation links, active avoidance tasks in red, and the mission state and time as text.
 
+use crate::runner::RunScene;
 use crate::runner::clock::SimClock;
 use crate::runner::robot::{Controller, RobotIndex, TrueState};
 use bevy::camera::RenderTarget;
@@ -64,10 +65,9 @@ impl ViewMapping {
 #[derive(Resource, Clone, Debug)]
 pub struct ViewTarget(pub Handle<Image>);
 
-/// The scene drawn and each robot's path so far.
+/// Each robot's path so far and its pattern dots (the scene itself is the [`RunScene`]).
 #[derive(Resource)]
 pub struct ViewState {
-    scene: Scene,
     trails: Vec<Vec<Vec2>>,
     /// Each robot's pattern dots (body frame, m) in their colours; empty without patterns.
     dots: Vec<Vec<([f64; 2], f64, Color)>>,
@@ -122,7 +122,6 @@ impl ViewState {
             })
             .collect();
         Self {
-            scene: scene.clone(),
             trails: vec![Vec::new(); scene.robots.len()],
             dots,
         }
@@ -133,13 +132,14 @@ impl ViewState {
 pub fn draw(
     clock: Res<SimClock>,
     map: Res<ViewMapping>,
+    scene: Res<RunScene>,
     view: ResMut<ViewState>,
     robots: Query<(&RobotIndex, &TrueState, &Controller)>,
     mut text: Query<&mut Text2d, With<StatusText>>,
     mut gizmos: Gizmos,
 ) {
     let view = view.into_inner();
-    let scene = &view.scene;
+    let scene = &*scene.0;
     let grey = Color::srgb_u8(110, 110, 110);
     if let Some(a) = scene.arena {
         let (p0, p1) = (map.px(a[0], a[1]), map.px(a[2], a[3]));

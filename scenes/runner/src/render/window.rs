@@ -3,7 +3,7 @@
 
 use super::top_view::{self, ViewMapping, ViewState};
 use crate::runner::clock::SimClock;
-use crate::runner::{Fidelity, RunError, RunOptions, RunReport, finish_run, populate, recorder::Recorder};
+use crate::runner::{Fidelity, RunError, RunOptions, RunReport, RunScene, finish_run, populate, recorder::Recorder};
 use bevy::prelude::*;
 use bevy::render::view::window::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::{ExitCondition, WindowCloseRequested, WindowResolution};
@@ -77,7 +77,6 @@ pub fn build_window_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Reco
 /// A windowed run in progress and where its result goes.
 #[derive(Resource)]
 struct WindowRun {
-    scene: Scene,
     opts: RunOptions,
     started: Instant,
     closing: bool,
@@ -107,10 +106,10 @@ fn finish(world: &mut World) {
         return;
     }
     let wall = run.started.elapsed().as_secs_f64();
-    let mut scene = run.scene.clone();
+    let opts = run.opts.clone();
+    let mut scene = (*world.resource::<RunScene>().0).clone();
     // Closed early: the summary describes the part that ran.
     scene.duration = scene.duration.min(clock.time());
-    let opts = run.opts.clone();
     let result = finish_run(world, &scene, &opts, wall, None);
     let saved = Arc::new(Mutex::new(false));
     let path = opts.out_dir.join("last_frame.png");
@@ -135,13 +134,12 @@ fn finish(world: &mut World) {
 
 /// Runs `app` (from [`build_window_app`]) in its window until the scene ends or the window
 /// is closed, and returns the run's report.
-pub fn run_in_window(mut app: App, scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+pub fn run_in_window(mut app: App, opts: &RunOptions) -> Result<RunReport, RunError> {
     if let Some(why) = display_problem() {
         return Err(RunError::Render(format!("--render window: {why}")));
     }
     let result = Arc::new(Mutex::new(None));
     app.insert_resource(WindowRun {
-        scene: scene.clone(),
         opts: opts.clone(),
         started: Instant::now(),
         closing: false,

@@ -222,3 +222,84 @@ impl Plugin for AgentsPlugin {
             .add_systems(FixedUpdate, tick_agents.in_set(SimSet::Control));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, spawn_robot, steps, thesis_scene};
+    use super::super::robot::{ReceivedPose, TrueState};
+    use super::*;
+    use omni_controllers::{Agent, Pose2};
+
+    /// The scene's robots at their start poses, each ticking every step, with the camera
+    /// pose in their inbox and the network holding their first broadcasts.
+    fn ring_square(record: bool) -> (App, Vec<Entity>, Vec<Agent>) {
+        let scene = thesis_scene("4.6.1-ring-square", &[]);
+        let mut app = app_for(&scene);
+        app.add_plugins(AgentsPlugin);
+        if record {
+            app.init_resource::<RecordAgents>();
+        }
+        let mut twins = Vec::new();
+        let robots: Vec<Entity> = scene
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let p = r.pose;
+                let e = spawn_robot(&mut app, &scene, i, at(p.x, p.y, p.psi), 1);
+                app.world_mut().get_mut::<CameraInbox>(e).unwrap().0 = Some(ReceivedPose {
+                    pose: p,
+                    exposed_at: 0.0,
+                });
+                twins.push(Agent::new(scene.agents[i].clone(), p, 0.0).unwrap());
+                e
+            })
+            .collect();
+        app.world_mut().resource_mut::<Network>().latest = twins.iter().map(|a| a.last_message()).collect();
+        (app, robots, twins)
+    }
+
+    #[test]
+    fn each_controller_ticks_as_it_would_alone_and_its_broadcast_reaches_the_network() {
+        let (mut app, robots, mut twins) = ring_square(false);
+        let heard: Vec<AgentMessage> = twins.iter().map(|a| a.last_message()).collect();
+        steps(&mut app, 1);
+        for (i, (&e, twin)) in robots.iter().zip(&mut twins).enumerate() {
+            // The same agent code, the same input: the same command, bit for bit.
+            let start = app.world().get::<TrueState>(e).unwrap().0;
+            let out = twin.tick(&AgentInput {
+                time: 0.0,
+                camera: Some(Pose2::new(start.x, start.y, start.psi)),
+                neighbours: &heard,
+                obstacles: &[],
+                target: None,
+            });
+            let command = app.world().get::<BaseCommand>(e).unwrap();
+            assert_eq!(command.velocity, [out.velocity.x, out.velocity.y], "robot {i}");
+            assert_eq!(command.wheel_speeds, out.wheel_speeds, "robot {i}");
+            assert_ne!(command.velocity, [0.0, 0.0], "robot {i} is out of formation and moves");
+            assert_eq!(app.world().resource::<Network>().latest[i], out.message, "robot {i}");
+            assert!(
+                app.world().get::<CameraInbox>(e).unwrap().0.is_none(),
+                "the pose was used"
+            );
+        }
+        assert!(
+            app.world().resource::<AgentRecords>().0.is_empty(),
+            "no recorder, no records kept"
+        );
+    }
+
+    #[test]
+    fn records_are_kept_with_their_exposure_time_only_for_a_recorder() {
+        let (mut app, robots, _) = ring_square(true);
+        steps(&mut app, 1);
+        let records = &app.world().resource::<AgentRecords>().0;
+        assert_eq!(records.len(), robots.len());
+        assert!(
+            records
+                .iter()
+                .all(|(r, exposed)| r.time == 0.0 && *exposed == Some(0.0))
+        );
+    }
+}

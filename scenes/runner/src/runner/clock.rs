@@ -80,3 +80,50 @@ impl Plugin for ClockPlugin {
         .add_systems(FixedUpdate, advance.in_set(SimSet::Advance));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy::time::TimeUpdateStrategy;
+
+    /// (tick, set) of every pass, in the order the sets ran.
+    #[derive(Resource, Default)]
+    struct Passes(Vec<(u64, SimSet)>);
+
+    fn note(set: SimSet) -> impl FnMut(Res<SimClock>, ResMut<Passes>) {
+        move |clock, mut passes| passes.0.push((clock.tick, set))
+    }
+
+    #[test]
+    fn the_sets_run_in_order_and_the_final_pass_only_records() {
+        use SimSet::*;
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .add_plugins(ClockPlugin { step: 0.01, steps: 2 })
+            .init_resource::<Passes>();
+        for set in [Sense, Control, Record, Physics] {
+            app.add_systems(FixedUpdate, note(set).in_set(set));
+        }
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
+        app.update();
+        // More fixed steps than the run has: the clock stops after its final pass.
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(6));
+        app.update();
+        let expected = [
+            (0, Sense),
+            (0, Control),
+            (0, Record),
+            (0, Physics),
+            (1, Sense),
+            (1, Control),
+            (1, Record),
+            (1, Physics),
+            (2, Record),
+        ];
+        assert_eq!(app.world().resource::<Passes>().0, expected);
+        let clock = app.world().resource::<SimClock>();
+        assert_eq!((clock.tick, clock.end), (3, 2));
+        assert!((clock.time() - 0.03).abs() < 1e-15);
+        assert_eq!(app.world().resource::<Time<Fixed>>().timestep().as_secs_f64(), 0.01);
+    }
+}

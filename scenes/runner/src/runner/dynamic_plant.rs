@@ -174,3 +174,65 @@ impl Plugin for DynamicPlantPlugin {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, steps, thesis_scene};
+    use super::*;
+    use omni_twin::TwinWorld;
+
+    #[test]
+    fn the_commanded_robot_turns_in_place_the_idle_one_stays_and_wheels_are_logged() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]).for_dynamic();
+        let dir = tempfile::tempdir().unwrap();
+        let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
+        for x in [0.0, 0.5] {
+            world.add_robot(&scene.profile.physical, x, 0.0, 0.0, [1.0; 3]);
+        }
+        let mut app = app_for(&scene);
+        app.add_plugins(DynamicPlantPlugin)
+            .insert_resource(DynamicWorld {
+                world,
+                substeps: scene.physics_substeps,
+                speed_commanded: scene.profile.speed_commanded,
+                floor_mu: scene.profile.physical.floor.mu,
+                contacts: Vec::new(),
+            })
+            .insert_resource(DynamicLogs::create(dir.path(), 10).unwrap());
+        // Equal wheel commands (servo command 10 is 2.75 rad/s on this curve): a pure turn.
+        let turning = BaseCommand {
+            wheel_speeds: [2.75; 3],
+            servo_commands: [10.0; 3],
+            ..Default::default()
+        };
+        let a = app
+            .world_mut()
+            .spawn((RobotIndex(0), turning, TrueState(at(0.0, 0.0, 0.0))))
+            .id();
+        let b = app
+            .world_mut()
+            .spawn((RobotIndex(1), BaseCommand::default(), TrueState(at(0.5, 0.0, 0.0))))
+            .id();
+        steps(&mut app, 50); // 0.5 s
+        let state = |e| app.world().get::<TrueState>(e).unwrap().0;
+        let (turned, idle) = (state(a), state(b));
+        assert!(turned.psi > 0.05 && turned.r > 0.3, "{turned:?}");
+        assert!(turned.x.hypot(turned.y) < 2e-3, "{turned:?}");
+        assert!(
+            (idle.x - 0.5).abs() < 1e-9 && idle.y.abs() < 1e-9 && idle.psi.abs() < 1e-9,
+            "{idle:?}"
+        );
+        let mut logs = app.world_mut().remove_resource::<DynamicLogs>().unwrap();
+        logs.finish(&[]).unwrap();
+        let wheels = std::fs::read_to_string(dir.path().join("wheels.csv")).unwrap();
+        // Ticks 0, 10, .., 40 of two robots with three wheels each.
+        assert_eq!(wheels.lines().count(), 1 + 5 * 2 * 3);
+        assert_eq!(wheels.lines().next(), Some(WHEELS_HEADER));
+        let contacts = std::fs::read_to_string(dir.path().join("contacts.csv")).unwrap();
+        assert_eq!(
+            contacts.lines().collect::<Vec<_>>(),
+            [CONTACTS_HEADER],
+            "nothing touched"
+        );
+    }
+}

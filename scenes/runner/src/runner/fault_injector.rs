@@ -5,6 +5,7 @@
 use super::clock::{SimClock, SimSet};
 use super::csv_writer::CsvWriter;
 use super::robot::{Removed, RobotIndex};
+use super::run_scene::RunScene;
 use bevy::prelude::*;
 use omni_controllers::Pose2;
 use omni_scene::Scene;
@@ -298,23 +299,59 @@ fn start_and_end_faults(
     }
 }
 
-/// Installs the scene's [`FaultInjector`] (when it has faults) and starts and ends them at
-/// the top of each step.
-pub struct FaultPlugin {
-    /// The scene.
-    pub scene: Scene,
-}
+/// Installs the [`FaultInjector`] of the [`RunScene`] (when it has faults) and starts and
+/// ends them at the top of each step.
+pub struct FaultPlugin;
 
 impl Plugin for FaultPlugin {
     fn build(&self, app: &mut App) {
-        if self.scene.faults.is_empty() {
+        let scene = RunScene::of(app);
+        if scene.faults.is_empty() {
             return;
         }
-        app.insert_resource(FaultInjector::new(&self.scene)).add_systems(
+        app.insert_resource(FaultInjector::new(&scene)).add_systems(
             FixedUpdate,
             start_and_end_faults
                 .before(SimSet::Sense)
                 .run_if(super::clock::recording),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, spawn_robot, steps, thesis_scene};
+    use super::*;
+
+    #[test]
+    fn a_scene_without_faults_installs_no_injector() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]);
+        let mut app = app_for(&scene);
+        app.add_plugins(FaultPlugin);
+        assert!(app.world().get_resource::<FaultInjector>().is_none());
+    }
+
+    #[test]
+    fn a_removed_robot_is_lifted_when_its_fault_starts_and_the_others_stay() {
+        let scene = thesis_scene(
+            "4.7-four-robot-square-lab",
+            &[r#"{kind = "robot-removed", robot = 2, start = 0.05}"#],
+        );
+        let mut app = app_for(&scene);
+        app.add_plugins(FaultPlugin);
+        let robots: Vec<Entity> = (0..scene.robots.len())
+            .map(|i| spawn_robot(&mut app, &scene, i, at(i as f64, 0.0, 0.0), 10))
+            .collect();
+        let removed = |app: &App| -> Vec<bool> {
+            robots
+                .iter()
+                .map(|&e| app.world().get::<Removed>(e).is_some())
+                .collect()
+        };
+        steps(&mut app, 5); // t = 0 .. 0.04
+        assert_eq!(removed(&app), [false; 4]);
+        steps(&mut app, 1); // t = 0.05: the fault starts
+        assert_eq!(removed(&app), [false, true, false, false]);
+        assert!(app.world().resource::<FaultInjector>().acting().next().is_some());
     }
 }

@@ -33,3 +33,28 @@ impl Plugin for IdealSensingPlugin {
         app.add_systems(FixedUpdate, sense.in_set(SimSet::Sense));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, spawn_robot, steps, thesis_scene};
+    use super::*;
+
+    #[test]
+    fn a_robot_receives_its_true_pose_only_when_its_controller_ticks() {
+        let scene = thesis_scene("4.6.1-ring-square", &[]);
+        let mut app = app_for(&scene);
+        app.add_plugins(IdealSensingPlugin);
+        let robot = spawn_robot(&mut app, &scene, 0, at(1.0, 2.0, 0.5), 2);
+        let take = |app: &mut App| app.world_mut().get_mut::<CameraInbox>(robot).unwrap().0.take();
+        steps(&mut app, 1);
+        let first = take(&mut app).expect("a pose at tick 0");
+        assert_eq!((first.pose, first.exposed_at), (Pose2::new(1.0, 2.0, 0.5), 0.0));
+        steps(&mut app, 1);
+        assert_eq!(take(&mut app), None, "tick 1: the controller does not tick");
+        app.world_mut().get_mut::<TrueState>(robot).unwrap().0 = at(-1.0, 0.25, -3.0);
+        steps(&mut app, 1);
+        let third = take(&mut app).expect("a pose at tick 2");
+        assert_eq!(third.pose, Pose2::new(-1.0, 0.25, -3.0));
+        assert!((third.exposed_at - 2.0 * scene.step).abs() < 1e-15);
+    }
+}

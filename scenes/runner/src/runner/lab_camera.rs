@@ -5,17 +5,19 @@ use super::clock::{SimClock, SimSet};
 use super::fault_injector::FaultInjector;
 use super::lab_network::LabPcSet;
 use super::robot::{RobotIndex, TrueState};
+use super::run_scene::RunScene;
 use bevy::prelude::*;
 use omni_scene::Scene;
 use omni_scene::camera_view::frame_scene;
 use omni_twin::PlanarState;
 use omni_twin::camera_stream::{CameraStream, CapturedFrame, Exposure};
+use std::sync::Arc;
 
 /// The camera and its schedule.
 #[derive(Resource)]
 pub struct LabCamera {
     stream: CameraStream,
-    scene: Scene,
+    scene: Arc<Scene>,
     rate: f64,
     phase: f64,
     /// Frames exposed so far (dropped ones included).
@@ -28,16 +30,16 @@ pub struct LabCamera {
 
 impl LabCamera {
     /// The camera of `scene` (its `[camera]` section), seeded by the scene's seed.
-    pub fn new(scene: &Scene) -> Self {
+    pub fn new(scene: Arc<Scene>) -> Self {
         let c = &scene.camera;
         Self {
             stream: CameraStream::new(c.calibration.clone(), c.degradations.clone(), scene.seed),
-            scene: scene.clone(),
             rate: c.rate,
             phase: c.phase,
             exposed: 0,
             dropped: 0,
             wall_s: 0.0,
+            scene,
         }
     }
 
@@ -86,15 +88,13 @@ fn expose(
     }
 }
 
-/// Installs [`LabCamera`] for the scene and exposes frames in [`SimSet::Sense`].
-pub struct LabCameraPlugin {
-    /// The scene (its camera section and what the camera sees).
-    pub scene: Scene,
-}
+/// Installs [`LabCamera`] for the [`RunScene`] (its camera section and what the camera
+/// sees) and exposes frames in [`SimSet::Sense`].
+pub struct LabCameraPlugin;
 
 impl Plugin for LabCameraPlugin {
     fn build(&self, app: &mut App) {
-        app.insert_resource(LabCamera::new(&self.scene))
+        app.insert_resource(LabCamera::new(RunScene::of(app)))
             .init_resource::<ArrivedFrames>()
             .configure_sets(
                 FixedUpdate,
@@ -103,5 +103,61 @@ impl Plugin for LabCameraPlugin {
                     .in_set(SimSet::Sense),
             )
             .add_systems(FixedUpdate, expose.in_set(LabPcSet::Expose));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, steps, thesis_scene};
+    use super::super::robot::Removed;
+    use super::*;
+
+    /// Steps `n` world steps one at a time and gathers every frame that arrives.
+    fn run(app: &mut App, n: u32) -> Vec<CapturedFrame> {
+        let mut got = Vec::new();
+        for _ in 0..n {
+            steps(app, 1);
+            got.append(&mut app.world_mut().resource_mut::<ArrivedFrames>().0);
+        }
+        got
+    }
+
+    #[test]
+    fn frames_are_exposed_at_the_camera_rate_and_show_the_robots_where_they_are() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]);
+        assert_eq!(scene.camera.rate, 4.0);
+        let mut app = app_for(&scene);
+        app.add_plugins(LabCameraPlugin);
+        let robots: Vec<Entity> = scene
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                app.world_mut()
+                    .spawn((RobotIndex(i), TrueState(at(r.pose.x, r.pose.y, r.pose.psi))))
+                    .id()
+            })
+            .collect();
+        let arrived = run(&mut app, 100); // 1 s: frames at phase + k / 4 Hz
+        let camera = app.world().resource::<LabCamera>();
+        assert_eq!(camera.exposed, 4);
+        assert!(!arrived.is_empty() && arrived.len() as u64 <= camera.exposed - camera.dropped);
+        let latency = scene.camera.degradations.latency;
+        for shot in &arrived {
+            assert!((shot.delivered_at - shot.exposed_at - latency).abs() < 1e-12);
+            let f = &shot.frame;
+            assert_eq!([f.width, f.height], scene.camera.calibration.image_size);
+            assert_eq!(f.robots.len(), 4);
+            for m in &f.robots {
+                let p = scene.robots[m.index].pose;
+                assert!((m.world[0] - p.x).abs() < 1e-12 && (m.world[1] - p.y).abs() < 1e-12);
+            }
+        }
+        // A robot lifted off the floor leaves the camera's view.
+        app.world_mut().entity_mut(robots[2]).insert(Removed);
+        let later = run(&mut app, 100);
+        let last = later.last().expect("frames in the second second");
+        assert_eq!(last.frame.robots.iter().map(|m| m.index).collect::<Vec<_>>(), [0, 1, 3]);
+        assert_eq!(app.world().resource::<LabCamera>().exposed, 8);
     }
 }

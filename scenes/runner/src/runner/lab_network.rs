@@ -215,3 +215,87 @@ pub enum LabPcSet {
     /// Packets due handed to the robots.
     Deliver,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, thesis_scene};
+    use super::*;
+    use bevy::time::TimeUpdateStrategy;
+    use omni_controllers::Agent;
+
+    #[test]
+    fn poses_and_broadcasts_arrive_after_the_delay_and_a_stale_pose_is_ignored() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]);
+        let n = scene.robots.len();
+        let params = SceneNetwork {
+            delay: 0.05,
+            jitter: 0.0,
+            loss: 0.0,
+        };
+        let mut app = app_for(&scene);
+        app.add_plugins(LabNetworkPlugin)
+            .insert_resource(LabNetwork::new(params, n, scene.seed));
+        let first: Vec<AgentMessage> = (0..n)
+            .map(|i| {
+                Agent::new(scene.agents[i].clone(), scene.robots[i].pose, 0.0)
+                    .unwrap()
+                    .last_message()
+            })
+            .collect();
+        let robots: Vec<Entity> = (0..n)
+            .map(|i| {
+                let inbox = (
+                    CameraInbox::default(),
+                    PoseStamp::default(),
+                    NeighbourInbox(first.clone()),
+                );
+                app.world_mut().spawn((RobotIndex(i), inbox)).id()
+            })
+            .collect();
+        let clock = *app.world().resource::<SimClock>();
+        let pose = Pose2::new(0.1, 0.2, 0.3);
+        let mut network = app.world_mut().resource_mut::<LabNetwork>();
+        network.send(
+            &clock,
+            Packet::Pose {
+                to: 1,
+                pose,
+                exposed_at: 0.0,
+            },
+        );
+        // Sent later but from an earlier frame: must not replace the fresher pose.
+        let stale = Pose2::new(9.0, 9.0, 0.0);
+        network.send(
+            &clock,
+            Packet::Pose {
+                to: 1,
+                pose: stale,
+                exposed_at: -0.25,
+            },
+        );
+        let mut said = first[0];
+        said.stamp = 0.1;
+        said.position = [0.7, -0.1];
+        app.world_mut().resource_mut::<AgentOutbox>().0.push(said);
+
+        let step = |app: &mut App, n| {
+            app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
+            app.update();
+        };
+        let inbox = |app: &App, i: usize| app.world().get::<CameraInbox>(robots[i]).unwrap().0;
+        let heard = |app: &App, i: usize| app.world().get::<NeighbourInbox>(robots[i]).unwrap().0[0];
+        step(&mut app, 5); // ticks 0 to 4: 0.05 s is due at tick 5
+        assert!(inbox(&app, 1).is_none() && heard(&app, 1) == first[0]);
+        step(&mut app, 1);
+        assert_eq!(inbox(&app, 1), Some(ReceivedPose { pose, exposed_at: 0.0 }));
+        assert!([0, 2, 3].iter().all(|&i| inbox(&app, i).is_none()));
+        assert!(
+            [1, 2, 3].iter().all(|&i| heard(&app, i) == said),
+            "the others hear robot 1"
+        );
+        assert_eq!(heard(&app, 0), first[0], "a robot does not hear itself");
+        let stats = app.world().resource::<LabNetwork>().stats;
+        assert_eq!((stats.sent, stats.lost, stats.delivered), (2 + 3, 0, 5));
+        assert!((stats.mean_delay_s - 0.05).abs() < 1e-12, "{stats:?}");
+    }
+}

@@ -269,3 +269,43 @@ impl Plugin for LabTrackerPlugin {
         app.add_systems(FixedUpdate, track.in_set(LabPcSet::Track).in_set(SimSet::Sense));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::lab_camera::{LabCamera, LabCameraPlugin};
+    use super::super::plugin_test_app::{app_for, at, steps, thesis_scene};
+    use super::super::robot::{RobotIndex, TrueState};
+    use super::*;
+
+    #[test]
+    fn every_arrived_frame_is_tracked_and_each_robot_found_is_sent_its_pose() {
+        let scene = thesis_scene("4.7-four-robot-square-lab", &[]);
+        let n = scene.robots.len();
+        let dir = tempfile::tempdir().unwrap();
+        let mut tracker = LabTracker::new(&scene).unwrap();
+        tracker.open_log(dir.path()).unwrap();
+        let mut app = app_for(&scene);
+        app.add_plugins((LabCameraPlugin, LabTrackerPlugin))
+            .insert_resource(tracker)
+            .insert_resource(LabNetwork::new(scene.network, n, scene.seed));
+        for (i, r) in scene.robots.iter().enumerate() {
+            app.world_mut()
+                .spawn((RobotIndex(i), TrueState(at(r.pose.x, r.pose.y, r.pose.psi))));
+        }
+        steps(&mut app, 200); // 2 s at 4 Hz
+        let camera = app.world().resource::<LabCamera>();
+        let (exposed, dropped) = (camera.exposed, camera.dropped);
+        let stats = app.world().resource::<LabTracker>().stats(exposed, dropped);
+        assert!(stats.frames_tracked >= 5, "{stats:?}");
+        assert_eq!(stats.detection_rate, 1.0, "{stats:?}");
+        assert!(stats.position_error_m[1] < 0.01, "{stats:?}");
+        assert!(stats.heading_error_rad[1] < 0.1, "{stats:?}");
+        // One pose packet per robot found; nothing else goes out from the lab PC.
+        let sent = app.world().resource::<LabNetwork>().stats.sent;
+        assert_eq!(sent, n as u64 * stats.frames_tracked);
+        app.world_mut().resource_mut::<LabTracker>().finish().unwrap();
+        let log = std::fs::read_to_string(dir.path().join("tracker.csv")).unwrap();
+        assert_eq!(log.lines().next(), Some(TRACKER_HEADER));
+        assert_eq!(log.lines().count() as u64, 1 + n as u64 * stats.frames_tracked);
+    }
+}

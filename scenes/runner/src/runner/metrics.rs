@@ -89,3 +89,42 @@ impl Plugin for MetricsPlugin {
         app.add_systems(FixedUpdate, measure.in_set(SimSet::Record));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plugin_test_app::{app_for, at, steps, thesis_scene};
+    use super::super::robot::Removed;
+    use super::*;
+
+    #[test]
+    fn the_closest_pair_and_obstacle_approach_are_kept_with_their_time_and_robots() {
+        let scene = thesis_scene("4.6.1-ring-square", &[]);
+        let mut app = app_for(&scene);
+        app.add_plugins(MetricsPlugin).insert_resource(SafetyMetrics {
+            obstacles: vec![Vec2::new(0.0, 0.0)],
+            ..Default::default()
+        });
+        let mut spawn = |i, x, y| app.world_mut().spawn((RobotIndex(i), TrueState(at(x, y, 0.0)))).id();
+        let (_, _, third) = (spawn(0, 1.0, 0.0), spawn(1, 1.0, 0.5), spawn(2, 3.0, 0.0));
+        steps(&mut app, 1);
+        let m = app.world().resource::<SafetyMetrics>();
+        let pair = m.robots.expect("a closest pair");
+        assert_eq!((pair.distance, pair.time, pair.a, pair.b), (0.5, 0.0, 0, 1));
+        let obstacle = m.obstacle.expect("a closest obstacle approach");
+        assert_eq!((obstacle.distance, obstacle.a, obstacle.b), (1.0, 0, 0));
+
+        // Robot 3 comes closer to robot 1 in the next step: the pair and its time change.
+        app.world_mut().get_mut::<TrueState>(third).unwrap().0 = at(1.0, -0.2, 0.0);
+        steps(&mut app, 1);
+        let pair = app.world().resource::<SafetyMetrics>().robots.unwrap();
+        assert_eq!((pair.a, pair.b), (0, 2));
+        assert!((pair.distance - 0.2).abs() < 1e-15 && (pair.time - scene.step).abs() < 1e-15);
+
+        // A robot lifted off the floor is no longer measured.
+        app.world_mut().entity_mut(third).insert(Removed);
+        app.world_mut().get_mut::<TrueState>(third).unwrap().0 = at(1.0, 0.01, 0.0);
+        steps(&mut app, 1);
+        let pair = app.world().resource::<SafetyMetrics>().robots.unwrap();
+        assert!((pair.distance - 0.2).abs() < 1e-15, "{pair:?}");
+    }
+}

@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod neighbour_grid;
 pub mod recorder;
 pub mod robot;
+pub mod run_scene;
 pub mod tick_latency;
 
 use crate::output::summary::*;
@@ -38,6 +39,7 @@ use omni_twin::world::{ContactEvent, ContactPhase, Party};
 use omni_twin::{KinematicBase, PlanarState};
 use recorder::{Recorder, RecorderPlugin};
 use robot::{BaseCommand, CameraInbox, Controller, RobotIndex, TrueState};
+pub use run_scene::RunScene;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -143,26 +145,23 @@ impl Plugin for DynamicFidelityPlugin {
 }
 
 /// The `full` fidelity: the rapier world, seen only through the camera and the tracker,
-/// with poses and broadcasts over the lab network.
-pub struct FullFidelityPlugin {
-    /// The scene (camera, network, what the camera sees).
-    pub scene: Scene,
-}
+/// with poses and broadcasts over the lab network. Reads the [`RunScene`] (camera,
+/// network, what the camera sees); insert the [`lab_tracker::LabTracker`] with it.
+pub struct FullFidelityPlugin;
 
 impl Plugin for FullFidelityPlugin {
     fn build(&self, app: &mut App) {
+        let scene = RunScene::of(app);
         app.add_plugins((
-            lab_camera::LabCameraPlugin {
-                scene: self.scene.clone(),
-            },
+            lab_camera::LabCameraPlugin,
             lab_tracker::LabTrackerPlugin,
             lab_network::LabNetworkPlugin,
             DynamicPlantPlugin,
         ))
         .insert_resource(lab_network::LabNetwork::new(
-            self.scene.network,
-            self.scene.robots.len(),
-            self.scene.seed,
+            scene.network,
+            scene.robots.len(),
+            scene.seed,
         ));
     }
 }
@@ -181,27 +180,7 @@ pub(crate) fn populate(
     fidelity: Fidelity,
     recorder: Option<Recorder>,
 ) -> Result<App, RunError> {
-    app.add_plugins((
-        ClockPlugin {
-            step: scene.step,
-            steps: scene.steps(),
-        },
-        AgentsPlugin,
-        MetricsPlugin,
-        fault_injector::FaultPlugin { scene: scene.clone() },
-    ));
-    match fidelity {
-        Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
-        Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
-        Fidelity::Full => {
-            let tracker = lab_tracker::LabTracker::new(scene).map_err(RunError::Tracker)?;
-            app.insert_resource(tracker)
-                .add_plugins(FullFidelityPlugin { scene: scene.clone() })
-        }
-    };
-    if let Some(r) = recorder {
-        app.insert_resource(r).add_plugins(RecorderPlugin);
-    }
+    install_plugins(&mut app, scene, fidelity, recorder)?;
     app.world_mut()
         .resource_mut::<Time<Virtual>>()
         .set_max_delta(Duration::from_secs(3600));
@@ -214,6 +193,75 @@ pub(crate) fn populate(
         obstacles,
         ..Default::default()
     });
+    let messages = spawn_robots(&mut app, scene, fidelity)?;
+    if fidelity == Fidelity::Full {
+        let mut q = app.world_mut().query_filtered::<Entity, With<RobotIndex>>();
+        let robots: Vec<Entity> = q.iter(app.world()).collect();
+        for e in robots {
+            app.world_mut().entity_mut(e).insert((
+                lab_network::NeighbourInbox(messages.clone()),
+                lab_network::PoseStamp::default(),
+            ));
+        }
+    }
+    let mut schedule = robot::ControlSchedule::default();
+    let mut q = app.world_mut().query::<&Controller>();
+    for c in q.iter(app.world()) {
+        schedule.add(c.every, c.phase);
+    }
+    app.insert_resource(schedule);
+    // Robots announce themselves before the first tick.
+    let reach = q.iter(app.world()).map(|c| c.agent.sensing_range()).fold(0.0, f64::max);
+    app.insert_resource(Network {
+        latest: messages,
+        reach,
+        ..Default::default()
+    });
+    app.finish();
+    app.cleanup();
+    Ok(app)
+}
+
+/// The scene as the [`RunScene`], the clock, agents, metrics and faults, the fidelity's
+/// plant and sensing, and the recorder if given.
+fn install_plugins(
+    app: &mut App,
+    scene: &Scene,
+    fidelity: Fidelity,
+    recorder: Option<Recorder>,
+) -> Result<(), RunError> {
+    app.insert_resource(RunScene(std::sync::Arc::new(scene.clone())));
+    app.add_plugins((
+        ClockPlugin {
+            step: scene.step,
+            steps: scene.steps(),
+        },
+        AgentsPlugin,
+        MetricsPlugin,
+        fault_injector::FaultPlugin,
+    ));
+    match fidelity {
+        Fidelity::Kinematic => app.add_plugins(KinematicFidelityPlugin),
+        Fidelity::Dynamic => app.add_plugins(DynamicFidelityPlugin),
+        Fidelity::Full => {
+            let tracker = lab_tracker::LabTracker::new(scene).map_err(RunError::Tracker)?;
+            app.insert_resource(tracker).add_plugins(FullFidelityPlugin)
+        }
+    };
+    if let Some(r) = recorder {
+        app.insert_resource(r).add_plugins(RecorderPlugin);
+    }
+    Ok(())
+}
+
+/// Each robot with its unchanged controller at its start pose, and its body: a kinematic
+/// plant, or (with physics) a chassis in the rapier world with its own servo curves.
+/// Returns the robots' first broadcasts.
+fn spawn_robots(
+    app: &mut App,
+    scene: &Scene,
+    fidelity: Fidelity,
+) -> Result<Vec<omni_controllers::AgentMessage>, RunError> {
     let mut dynamic = (fidelity != Fidelity::Kinematic).then(|| {
         let mut world = TwinWorld::new(scene.step / scene.physics_substeps as f64);
         for o in &scene.obstacles {
@@ -280,32 +328,7 @@ pub(crate) fn populate(
             contacts: Vec::new(),
         });
     }
-    if fidelity == Fidelity::Full {
-        let mut q = app.world_mut().query_filtered::<Entity, With<RobotIndex>>();
-        let robots: Vec<Entity> = q.iter(app.world()).collect();
-        for e in robots {
-            app.world_mut().entity_mut(e).insert((
-                lab_network::NeighbourInbox(messages.clone()),
-                lab_network::PoseStamp::default(),
-            ));
-        }
-    }
-    let mut schedule = robot::ControlSchedule::default();
-    let mut q = app.world_mut().query::<&Controller>();
-    for c in q.iter(app.world()) {
-        schedule.add(c.every, c.phase);
-    }
-    app.insert_resource(schedule);
-    // Robots announce themselves before the first tick.
-    let reach = q.iter(app.world()).map(|c| c.agent.sensing_range()).fold(0.0, f64::max);
-    app.insert_resource(Network {
-        latest: messages,
-        reach,
-        ..Default::default()
-    });
-    app.finish();
-    app.cleanup();
-    Ok(app)
+    Ok(messages)
 }
 
 /// Advances `app` until its clock has done its last (recording) pass, calling `progress`
@@ -547,5 +570,41 @@ fn contact_summary(events: &[ContactEvent]) -> ContactSummary {
                 e.time
             )
         }),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod plugin_test_app;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_fidelity_installs_its_plant_its_sensing_and_one_shared_scene() {
+        let scene = plugin_test_app::thesis_scene("4.7-four-robot-square-lab", &[]);
+        for fidelity in [Fidelity::Kinematic, Fidelity::Dynamic, Fidelity::Full] {
+            let mut app = build_app(&scene, fidelity, None).unwrap();
+            let world = app.world_mut();
+            let kinematic = world.query::<&KinematicPlant>().iter(world).count();
+            let ideal = app.is_plugin_added::<IdealSensingPlugin>();
+            let camera = app.is_plugin_added::<lab_camera::LabCameraPlugin>();
+            let physics = app.world().contains_resource::<DynamicWorld>();
+            let lab = [
+                app.world().contains_resource::<lab_camera::LabCamera>(),
+                app.world().contains_resource::<lab_tracker::LabTracker>(),
+                app.world().contains_resource::<lab_network::LabNetwork>(),
+            ];
+            let (want_kinematic, want_physics, want_lab) = match fidelity {
+                Fidelity::Kinematic => (4, false, false),
+                Fidelity::Dynamic => (0, true, false),
+                Fidelity::Full => (0, true, true),
+            };
+            assert_eq!(kinematic, want_kinematic, "{fidelity:?}");
+            assert_eq!(physics, want_physics, "{fidelity:?}");
+            assert_eq!((ideal, camera), (!want_lab, want_lab), "{fidelity:?}");
+            assert_eq!(lab, [want_lab; 3], "{fidelity:?}");
+            assert_eq!(*app.world().resource::<RunScene>().0, scene, "{fidelity:?}");
+        }
     }
 }

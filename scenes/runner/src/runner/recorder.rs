@@ -170,3 +170,57 @@ impl Plugin for RecorderPlugin {
             .add_systems(FixedUpdate, record.in_set(SimSet::Record));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::agents::{AgentsPlugin, Network};
+    use super::super::plugin_test_app::{app_for, at, spawn_robot, steps, thesis_scene};
+    use super::*;
+
+    #[test]
+    fn poses_are_logged_at_the_log_period_and_every_controller_tick_in_agents_csv() {
+        let scene = thesis_scene("4.6.1-ring-square", &[]);
+        let dir = tempfile::tempdir().unwrap();
+        let n = scene.robots.len();
+        let mut app = app_for(&scene);
+        app.add_plugins((AgentsPlugin, RecorderPlugin))
+            .insert_resource(Recorder::create(dir.path(), n, 2).unwrap());
+        let mut messages = Vec::new();
+        for (i, r) in scene.robots.iter().enumerate() {
+            let e = spawn_robot(&mut app, &scene, i, at(r.pose.x, r.pose.y, r.pose.psi), 1);
+            messages.push(app.world().get::<Controller>(e).unwrap().agent.last_message());
+        }
+        app.world_mut().resource_mut::<Network>().latest = messages;
+        steps(&mut app, 5); // ticks 0 to 4: poses at 0, 2 and 4, agents at every tick
+        let mut recorder = app.world_mut().remove_resource::<Recorder>().unwrap();
+        assert_eq!(recorder.tracks.iter().map(Vec::len).collect::<Vec<_>>(), vec![3; n]);
+        recorder.finish().unwrap();
+        let read = |name: &str| std::fs::read_to_string(dir.path().join(name)).unwrap();
+        let poses = read("poses.csv");
+        let lines: Vec<&str> = poses.lines().collect();
+        assert_eq!(lines[0], POSES_HEADER);
+        assert_eq!(lines.len(), 1 + 3 * n);
+        let p = scene.robots[0].pose;
+        let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(first[..2], [0.0, 1.0]);
+        for (got, want) in first[2..].iter().zip([p.x, p.y, p.psi]) {
+            assert!((got - want).abs() <= 5e-7, "{} against {p:?}", lines[1]);
+        }
+        assert!(
+            lines[1 + n].starts_with(&format!("{},1,", 2.0 * scene.step)),
+            "{}",
+            lines[1 + n]
+        );
+        let agents = read("agents.csv");
+        assert_eq!(agents.lines().next(), Some(AGENTS_HEADER));
+        assert_eq!(agents.lines().count(), 1 + 5 * n);
+        // Rows come in robot order within each tick.
+        let robots: Vec<&str> = agents
+            .lines()
+            .skip(1)
+            .take(n)
+            .map(|l| l.split(',').nth(1).unwrap())
+            .collect();
+        assert_eq!(robots, ["1", "2", "3", "4"]);
+    }
+}
