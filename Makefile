@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint fuzz soak stress ci bench calibration-check
+.PHONY: setup demo test lint lint-rest fuzz soak stress ci bench calibration-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -40,18 +40,27 @@ lint: setup
 	cargo clippy --workspace --all-targets $(FEATURES) -- -D warnings
 	cargo check -p omni-scenes --all-targets
 
+# CI lints inside the test build instead: .ci/run exports RUSTC_WORKSPACE_WRAPPER=clippy-driver
+# and RUSTFLAGS="-D warnings", so clippy's driver compiles the workspace while `make test`
+# builds it and the dependencies are compiled once, not once for clippy and once for the
+# tests. `lint-rest` then lints what the tests do not build (benches, examples) and checks
+# the headless build.
+lint-rest: setup
+	cargo test --workspace $(FEATURES) --benches --examples --no-run
+	cargo check -p omni-scenes --all-targets
+
 # 10^6 mutated inputs per loader (scene, camera calibration, calibrated parameters,
 # tracker settings, both log readers), on the test build: about 35 s on 2 cores.
 fuzz: setup
 	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test it loader_fuzz -- --nocapture
 
 # 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
-# with a new seed, two runs at a time in one process of the release build; each run's logs
-# are checked and the memory noted (runs/soak/soak.csv, soak.json). About 9 min on 2 cores
-# after the release build.
+# with a new seed, two runs at a time in one process of the test build (the per-pixel
+# crates are optimised there as in release); each run's logs are checked and the memory
+# noted (runs/soak/soak.csv, soak.json). About 7 min on 2 cores.
 soak: setup
-	cargo build --release -p omni-scenes
-	$(CARGO_TARGET_DIR)/release/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
+	cargo test --workspace $(FEATURES) --no-run
+	$(CARGO_TARGET_DIR)/debug/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
 	  --hours 24 --restart-every 180 --jobs 2 --out runs/soak
 
 # The scaling table of the README (runs/stress/stress.md), on the release build.
@@ -72,11 +81,11 @@ bench: setup
 # a multiple of 30 degrees, and the identification log) and checks that
 # docs/calibration/robotino-gray-surface.json is what the code gives today. The logs come
 # from ROBOTINO when it is given, else from the archive vendored in tests/data/robotino
-# (3 MB, unpacked into runs/robotino). About 40 s after the release build.
+# (3 MB, unpacked into runs/robotino). On the test build, about 60 s after it.
 ROBOTINO ?=
 ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
 calibration-check: setup
-	cargo build --release -p omni-scenes
+	cargo test --workspace $(FEATURES) --no-run
 	@mkdir -p runs
 	@dir="$(ROBOTINO)"; \
 	if [ -z "$$dir" ]; then \
@@ -86,7 +95,7 @@ calibration-check: setup
 	  awk -F';' -v f="$$f" 'NR==4 { d = atan2($$3, $$2) * 57.29577951308232; if (d < 0) d += 360; \
 	    if (int(d + 0.5) % 30 == 0) print f; exit }' "$$f"; done); \
 	echo "calibrating on $$(echo $$train | wc -w) gray runs of $$dir"; \
-	$(CARGO_TARGET_DIR)/release/omnitwin calibrate --profile robotino --out runs/calibration.json \
+	$(CARGO_TARGET_DIR)/debug/omnitwin calibrate --profile robotino --out runs/calibration.json \
 	  "$$dir"/dc_motor_identification/data_for_identification_with_integral.csv $$train
 	cmp runs/calibration.json docs/calibration/robotino-gray-surface.json
 	@echo "docs/calibration/robotino-gray-surface.json is what calibrate gives today"
