@@ -50,9 +50,10 @@ lint-rest: setup
 	cargo check -p omni-scenes --all-targets
 
 # 10^6 mutated inputs per loader (scene, camera calibration, calibrated parameters,
-# tracker settings, both log readers), on the test build: about 35 s on 2 cores.
+# tracker settings, both log readers) and of the lab protocol's packets, on the test
+# build: about 40 s on 2 cores.
 fuzz: setup
-	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test it loader_fuzz -- --nocapture
+	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test it -- loader_fuzz packet_fuzz --nocapture
 
 # 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
 # with a new seed, two runs at a time in one process of the test build (the per-pixel

@@ -208,7 +208,7 @@ pub enum RenderMode {
 pub fn main() -> ExitCode {
     quiet_runtime_dir();
     let cli = Cli::parse();
-    omni_runner::files::clean_up_on_signals();
+    omni_logs::files::clean_up_on_signals();
     match cli.command {
         Command::Run(args) => run(args),
         Command::Check { scenes } => {

@@ -84,7 +84,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
         return Err(RunError::InertFault(why));
     }
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    crate::files::remove_orphaned_partials(dir);
+    omni_logs::files::remove_orphaned_partials(dir);
     let adjusted;
     let scene = if opts.fidelity != Fidelity::Kinematic {
         adjusted = scene.for_dynamic();

@@ -39,7 +39,7 @@ pub const TRACK_ROBOT_COLOURS: [&str; 5] = ["green", "magenta", "blue", "cyan", 
 pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[PathBuf]) -> ExitCode {
     let mut inputs: Vec<&Path> = frames.iter().map(PathBuf::as_path).collect();
     inputs.extend(calib.into_iter().chain(config));
-    if let Err(e) = omni_runner::files::refuse_output_over_inputs(out, "--out", &inputs) {
+    if let Err(e) = omni_logs::files::refuse_output_over_inputs(out, "--out", &inputs) {
         return fail(e.to_string());
     }
     let given = config.is_some();
@@ -85,7 +85,7 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
         lines.push_str(&line.to_string());
         lines.push('\n');
     }
-    let written = omni_runner::files::write_atomically(out, lines.as_bytes());
+    let written = omni_logs::files::write_atomically(out, lines.as_bytes());
     if let Err(e) = written {
         return fail(format!("{}: {e}", out.display()));
     }

@@ -113,7 +113,7 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
     }
     let json = a.out.join("vision_check.json");
     let body = serde_json::to_string_pretty(&reports).expect("reports serialise");
-    let written = omni_runner::files::write_atomically(&json, body.as_bytes());
+    let written = omni_logs::files::write_atomically(&json, body.as_bytes());
     if let Err(e) = written {
         return fail(format!("{}: {e}", json.display()));
     }

@@ -184,7 +184,7 @@ pub fn compare_command(
     let c = compare(&runs, profile, failed);
     let path = out.join("metrics.json");
     let json = serde_json::to_string_pretty(&c.metrics).expect("serialises");
-    omni_runner::files::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    omni_logs::files::write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
     if !c.runs.is_empty() {
         super::compare_plot::overlays(&out.join("overlays.png"), &c.runs, &c.tracks).map_err(|e| e.0)?;
         super::compare_plot::polar(&out.join("speed_ratio_polar.png"), &c.runs).map_err(|e| e.0)?;
@@ -215,7 +215,7 @@ pub fn calibrate_command(
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    omni_runner::files::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
+    omni_logs::files::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((params, failed))
 }
 
@@ -274,7 +274,7 @@ pub fn compare_main(
     let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     inputs.extend(params.into_iter().chain(camera));
     for name in COMPARE_OUTPUTS {
-        if let Err(e) = omni_runner::files::refuse_output_over_inputs(&out.join(name), "--out", &inputs) {
+        if let Err(e) = omni_logs::files::refuse_output_over_inputs(&out.join(name), "--out", &inputs) {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
@@ -337,7 +337,7 @@ pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &
     use std::process::ExitCode;
     let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     inputs.extend(camera);
-    if let Err(e) = omni_runner::files::refuse_output_over_inputs(out, "--out", &inputs) {
+    if let Err(e) = omni_logs::files::refuse_output_over_inputs(out, "--out", &inputs) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }

@@ -5,7 +5,7 @@
 
 use super::check_logs;
 use crate::sweep::sweep_plan::derived_seed;
-use omni_runner::files::write_atomically;
+use omni_logs::files::write_atomically;
 use omni_runner::run::run_scene;
 use omni_runner::runner::{Fidelity, RunOptions};
 use omni_scene::Scene;

@@ -3,7 +3,7 @@
 //! memory is the point's own and a crash ends only that fidelity.
 
 use super::{StressPoint, StressRow, stress_row};
-use omni_runner::files::write_atomically;
+use omni_logs::files::write_atomically;
 use omni_runner::runner::Fidelity;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};

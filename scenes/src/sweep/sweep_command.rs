@@ -5,7 +5,7 @@
 use super::sweep_plan::derived_seed;
 use super::sweep_row::results_csv;
 use super::{PlannedRun, Shard, SweepAxis, SweepPlan, SweepRow};
-use omni_runner::files::write_atomically;
+use omni_logs::files::write_atomically;
 use omni_runner::run::run_scene;
 use omni_runner::runner::{Fidelity, RunOptions};
 use omni_scene::Scene;
@@ -297,8 +297,7 @@ fn read_row(out: &Path, run: &PlannedRun) -> Option<SweepRow> {
 /// process comes first; every other process checks it holds the same plan.
 fn claim_folder(out: &Path, manifest: &str) -> Result<(), String> {
     let path = out.join("sweep.json");
-    omni_runner::files::create_atomically(&path, manifest.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    omni_logs::files::create_atomically(&path, manifest.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
     let old = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     if old != manifest {
         return Err(format!(
@@ -322,7 +321,7 @@ impl RunClaim {
         let dir = out.join("runs").join(&run.id);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let path = dir.join("claim.lock");
-        let file = omni_runner::files::lock_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let file = omni_logs::files::lock_file(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         match file.try_lock() {
             Ok(()) => {
                 // Whoever held the run before died in it (any host: a live holder would
@@ -345,7 +344,7 @@ impl RunClaim {
 /// processes finishing together the last to write has read every row the others wrote.
 fn write_results(out: &Path, fields: &[String], all: &[PlannedRun]) -> Vec<SweepRow> {
     let lock_path = out.join("results.lock");
-    let lock = omni_runner::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
+    let lock = omni_logs::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
     if let Err(e) = &lock {
         eprintln!(
             "warning: {}: {e}; results.csv written without the lock",

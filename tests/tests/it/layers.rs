@@ -10,6 +10,9 @@ use std::path::{Path, PathBuf};
 /// lower layer.
 const LAYERS: &[(&str, &str, u32)] = &[
     ("omni-controllers", "controllers", 0),
+    ("omni-protocol", "controllers/protocol", 0),
+    ("omni-logs", "controllers/logs", 1),
+    ("omni-robot", "controllers/robot", 2),
     ("omni-camera", "twin/camera-model", 0),
     ("omni-twin", "twin", 1),
     ("omni-vision", "vision", 1),

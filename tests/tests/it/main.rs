@@ -13,6 +13,7 @@ mod lab_compare;
 mod layers;
 mod loader_fuzz;
 mod neighbour_query;
+mod packet_fuzz;
 mod pinned_logs;
 mod scene_errors;
 mod thesis_outcomes;

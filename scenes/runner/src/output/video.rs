@@ -22,7 +22,7 @@ pub fn write(dir: &Path, frames: &[Vec<u8>], w: u32, h: u32, delay_ms: u32) -> i
     image::save_buffer(&png, &rgb, w, h, image::ColorType::Rgb8).map_err(other)?;
     written.push(png);
     let gif = dir.join("video.gif");
-    let partial = crate::files::PartialFile::new(&gif);
+    let partial = omni_logs::files::PartialFile::new(&gif);
     {
         let file = std::io::BufWriter::new(std::fs::File::create(partial.partial())?);
         let mut encoder = GifEncoder::new_with_speed(file, 20);

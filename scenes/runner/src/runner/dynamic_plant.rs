@@ -2,11 +2,11 @@
 //! each world step; contacts and wheel states are logged.
 
 use super::clock::{SimClock, SimSet};
-use super::csv_writer::CsvWriter;
 pub use super::dynamic_world::DynamicWorld;
 use super::fault_injector::FaultInjector;
 use super::robot::{BaseCommand, RobotIndex, TrueState};
 use bevy::prelude::*;
+use omni_logs::csv_writer::CsvWriter;
 use omni_twin::world::{ContactEvent, ContactPhase, Party};
 use std::io;
 use std::path::Path;

@@ -3,11 +3,11 @@
 //! and when it ends.
 
 use super::clock::{SimClock, SimSet};
-use super::csv_writer::CsvWriter;
 use super::robot::{Removed, RobotIndex};
 use super::run_scene::RunScene;
 use bevy::prelude::*;
 use omni_controllers::Pose2;
+use omni_logs::csv_writer::CsvWriter;
 use omni_scene::Scene;
 use omni_scene::fault::{Fault, FaultKind};
 use omni_twin::seed::SplitMix64;

@@ -3,13 +3,13 @@
 //! saw, never the ground truth; the truth only goes to `tracker.csv` and the summary.
 
 use super::clock::{SimClock, SimSet};
-use super::csv_writer::CsvWriter;
 use super::fault_injector::FaultInjector;
 use super::lab_camera::ArrivedFrames;
 use super::lab_network::{LabNetwork, LabPcSet, Packet};
 use bevy::prelude::*;
 use omni_controllers::Pose2;
 use omni_controllers::geometry::wrap_angle;
+use omni_logs::csv_writer::CsvWriter;
 use omni_scene::vision_check::percentiles;
 use omni_scene::{Colour, Scene};
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};

@@ -4,7 +4,6 @@ pub mod agents;
 pub mod approach;
 pub mod clock;
 pub mod close_pairs;
-pub mod csv_writer;
 pub mod dynamic_plant;
 pub mod dynamic_world;
 pub mod fault_injector;
@@ -398,7 +397,7 @@ pub(crate) fn finish_run(
     let summary = summarise(scene, opts.fidelity, world, wall);
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
     let summary_path = dir.join("summary.json");
-    crate::files::write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
+    omni_logs::files::write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
     files.push(summary_path);
 
     #[cfg(feature = "render")]

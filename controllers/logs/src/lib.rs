@@ -1,0 +1,7 @@
+//! The files the lab writes: every file under a temporary name until complete
+//! ([`files`]), the fast CSV rows ([`csv_writer`]) and `agents.csv` ([`agent_log`]), the
+//! same for the twin's agents and a robot's own process.
+
+pub mod agent_log;
+pub mod csv_writer;
+pub mod files;

@@ -1,0 +1,432 @@
+//! Bytes on the wire: a 16-byte header and the fixed-size body of its kind, little-endian
+//! (the layout table is `docs/protocol.md`).
+
+use super::message::*;
+
+/// The first two bytes of every packet: `OT`.
+pub const MAGIC: [u8; 2] = *b"OT";
+
+/// The protocol version this crate speaks (header byte 2).
+pub const VERSION: u8 = 1;
+
+/// Header size (bytes).
+pub const HEADER_LEN: usize = 16;
+
+/// Why bytes are not a packet.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    /// Fewer bytes than a header.
+    #[error("{0} bytes: shorter than the 16-byte header")]
+    Short(usize),
+    /// The first two bytes are not `OT`.
+    #[error("does not start with `OT`: not an omnitwin packet")]
+    Magic,
+    /// Another version of the protocol.
+    #[error("protocol version {0}; this program speaks version {VERSION}")]
+    Version(u8),
+    /// An unknown kind code.
+    #[error("unknown packet kind {0}")]
+    UnknownKind(u8),
+    /// The length field or the datagram's size is not the kind's.
+    #[error("{kind:?} is {want} bytes of body; the packet has {got}")]
+    Length {
+        /// The kind in the header.
+        kind: Kind,
+        /// Body bytes there (or claimed by the length field).
+        got: usize,
+        /// Body bytes of the kind.
+        want: usize,
+    },
+    /// A number that is NaN or infinite.
+    #[error("{0} is not a finite number")]
+    NotFinite(&'static str),
+    /// A field outside its codes (a run command, a flag) or reserved bytes not zero.
+    #[error("{0} holds a value the protocol does not define")]
+    Undefined(&'static str),
+}
+
+/// The bytes of `packet` (16 bytes of header and its body).
+pub fn encode(packet: &Packet) -> Vec<u8> {
+    let kind = packet.kind();
+    let h = packet.header();
+    let mut w = Writer(Vec::with_capacity(HEADER_LEN + kind.body_len()));
+    w.0.extend_from_slice(&MAGIC);
+    w.u8(VERSION);
+    w.u8(kind as u8);
+    w.u32(h.run);
+    w.u16(h.sender);
+    w.u16(kind.body_len() as u16);
+    w.u32(h.seq);
+    match packet {
+        Packet::CameraPose(_, p) => {
+            w.u16(p.robot);
+            w.u16(0);
+            w.u32(p.frame);
+            for v in [p.exposed_at, p.x, p.y, p.psi, p.sent_at] {
+                w.f64(v);
+            }
+        }
+        Packet::Broadcast(_, b) => {
+            for v in [
+                b.stamp,
+                b.position[0],
+                b.position[1],
+                b.heading,
+                b.velocity[0],
+                b.velocity[1],
+                b.yaw_rate,
+            ] {
+                w.f64(v);
+            }
+            let m = b.mission.unwrap_or(MissionFields {
+                state: 0,
+                formation: 0,
+                velocity: [0.0; 2],
+            });
+            w.u8(b.mission.is_some() as u8);
+            w.u8(m.state);
+            w.u16(m.formation);
+            w.u32(0);
+            w.f64(m.velocity[0]);
+            w.f64(m.velocity[1]);
+        }
+        Packet::WheelCommand(_, c) => {
+            w.f64(c.stamp);
+            c.wheel_speeds.iter().chain(&c.servo_commands).for_each(|&v| w.f64(v));
+        }
+        Packet::WheelState(_, s) => {
+            w.f64(s.stamp);
+            s.shaft_speeds.iter().chain(&s.angles).for_each(|&v| w.f64(v));
+        }
+        Packet::RunControl(_, r) => {
+            w.u8(r.command as u8);
+            w.0.extend_from_slice(&[0; 7]);
+            w.f64(r.at);
+        }
+    }
+    debug_assert_eq!(w.0.len(), HEADER_LEN + kind.body_len());
+    w.0
+}
+
+/// The packet in `bytes` (one datagram), or what is wrong with it.
+pub fn decode(bytes: &[u8]) -> Result<Packet, DecodeError> {
+    if bytes.len() < HEADER_LEN {
+        return Err(DecodeError::Short(bytes.len()));
+    }
+    if bytes[..2] != MAGIC {
+        return Err(DecodeError::Magic);
+    }
+    if bytes[2] != VERSION {
+        return Err(DecodeError::Version(bytes[2]));
+    }
+    let kind = Kind::from_code(bytes[3]).ok_or(DecodeError::UnknownKind(bytes[3]))?;
+    let mut r = Reader { bytes, at: 4 };
+    let (run, sender, claimed, seq) = (r.u32(), r.u16(), r.u16() as usize, r.u32());
+    let want = kind.body_len();
+    let got = bytes.len() - HEADER_LEN;
+    if claimed != want || got != want {
+        let got = if claimed != want { claimed } else { got };
+        return Err(DecodeError::Length { kind, got, want });
+    }
+    let header = Header { run, sender, seq };
+    Ok(match kind {
+        Kind::CameraPose => {
+            let robot = r.u16();
+            r.zero(2, "camera pose reserved bytes")?;
+            Packet::CameraPose(
+                header,
+                CameraPose {
+                    robot,
+                    frame: r.u32(),
+                    exposed_at: r.f64("exposed_at")?,
+                    x: r.f64("x")?,
+                    y: r.f64("y")?,
+                    psi: r.f64("psi")?,
+                    sent_at: r.f64("sent_at")?,
+                },
+            )
+        }
+        Kind::Broadcast => {
+            let stamp = r.f64("stamp")?;
+            let position = [r.f64("x")?, r.f64("y")?];
+            let heading = r.f64("heading")?;
+            let velocity = [r.f64("vx")?, r.f64("vy")?];
+            let yaw_rate = r.f64("yaw_rate")?;
+            let (flag, state, formation) = (r.u8(), r.u8(), r.u16());
+            r.zero(4, "broadcast reserved bytes")?;
+            let mission_velocity = [r.f64("mission vx")?, r.f64("mission vy")?];
+            let mission = match flag {
+                1 => Some(MissionFields {
+                    state,
+                    formation,
+                    velocity: mission_velocity,
+                }),
+                0 if state == 0 && formation == 0 && mission_velocity == [0.0; 2] => None,
+                _ => return Err(DecodeError::Undefined("the mission flag")),
+            };
+            Packet::Broadcast(
+                header,
+                Broadcast {
+                    stamp,
+                    position,
+                    heading,
+                    velocity,
+                    yaw_rate,
+                    mission,
+                },
+            )
+        }
+        Kind::WheelCommand => Packet::WheelCommand(
+            header,
+            WheelCommand {
+                stamp: r.f64("stamp")?,
+                wheel_speeds: r.three("wheel speed")?,
+                servo_commands: r.three("servo command")?,
+            },
+        ),
+        Kind::WheelState => Packet::WheelState(
+            header,
+            WheelState {
+                stamp: r.f64("stamp")?,
+                shaft_speeds: r.three("shaft speed")?,
+                angles: r.three("wheel angle")?,
+            },
+        ),
+        Kind::RunControl => {
+            let command = match r.u8() {
+                1 => RunCommand::Start,
+                2 => RunCommand::Stop,
+                3 => RunCommand::Reset,
+                _ => return Err(DecodeError::Undefined("the run command")),
+            };
+            r.zero(7, "run control reserved bytes")?;
+            Packet::RunControl(
+                header,
+                RunControl {
+                    command,
+                    at: r.f64("at")?,
+                },
+            )
+        }
+    })
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    fn u16(&mut self, v: u16) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Reads fields in order; the length was checked, so every read is in bounds.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let out: [u8; N] = self.bytes[self.at..self.at + N].try_into().expect("length checked");
+        self.at += N;
+        out
+    }
+    fn u8(&mut self) -> u8 {
+        self.take::<1>()[0]
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_le_bytes(self.take())
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn f64(&mut self, field: &'static str) -> Result<f64, DecodeError> {
+        let v = f64::from_le_bytes(self.take());
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(DecodeError::NotFinite(field))
+        }
+    }
+    fn three(&mut self, field: &'static str) -> Result<[f64; 3], DecodeError> {
+        Ok([self.f64(field)?, self.f64(field)?, self.f64(field)?])
+    }
+    fn zero(&mut self, n: usize, field: &'static str) -> Result<(), DecodeError> {
+        let all_zero = self.bytes[self.at..self.at + n].iter().all(|&b| b == 0);
+        self.at += n;
+        if all_zero {
+            Ok(())
+        } else {
+            Err(DecodeError::Undefined(field))
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    fn header() -> Header {
+        Header {
+            run: 0x0102_0304,
+            sender: 2,
+            seq: 7,
+        }
+    }
+
+    /// One packet of each kind, with values whose bytes are easy to read (1.0 is
+    /// `000000000000f03f`, -0.5 is `000000000000e0bf`).
+    pub fn one_of_each() -> Vec<Packet> {
+        let h = header();
+        vec![
+            Packet::CameraPose(
+                Header { sender: LAB, ..h },
+                CameraPose {
+                    robot: 3,
+                    frame: 42,
+                    exposed_at: 1.0,
+                    x: -0.5,
+                    y: 0.25,
+                    psi: 2.0,
+                    sent_at: 1.5,
+                },
+            ),
+            Packet::Broadcast(
+                h,
+                Broadcast {
+                    stamp: 1.0,
+                    position: [-0.5, 0.25],
+                    heading: 2.0,
+                    velocity: [0.5, -0.25],
+                    yaw_rate: 0.0,
+                    mission: Some(MissionFields {
+                        state: 2,
+                        formation: 1,
+                        velocity: [0.125, 0.0],
+                    }),
+                },
+            ),
+            Packet::WheelCommand(
+                h,
+                WheelCommand {
+                    stamp: 1.0,
+                    wheel_speeds: [2.0, -2.0, 0.5],
+                    servo_commands: [10.0, -10.0, 5.0],
+                },
+            ),
+            Packet::WheelState(
+                Header { sender: LAB, ..h },
+                WheelState {
+                    stamp: 1.0,
+                    shaft_speeds: [2.0, -2.0, 0.5],
+                    angles: [0.25, -0.25, 4.0],
+                },
+            ),
+            Packet::RunControl(
+                Header { sender: LAB, ..h },
+                RunControl {
+                    command: RunCommand::Start,
+                    at: 0.0,
+                },
+            ),
+        ]
+    }
+
+    fn hex(b: &[u8]) -> String {
+        b.iter().map(|x| format!("{x:02x}")).collect()
+    }
+
+    /// The header of the golden packets: `OT`, version 1, the kind, run 0x01020304,
+    /// the sender, the body length and sequence number 7.
+    fn golden_header(kind: u8, sender: &str, len: u16) -> String {
+        format!("4f5401{kind:02x}04030201{sender}{}07000000", hex(&len.to_le_bytes()))
+    }
+
+    #[test]
+    fn every_message_has_its_pinned_bytes() {
+        let (one, half_neg, quarter, two) = (
+            "000000000000f03f",
+            "000000000000e0bf",
+            "000000000000d03f",
+            "0000000000000040",
+        );
+        let zero = "0000000000000000";
+        let expected = [
+            // robot 3, reserved, frame 42, exposed 1.0, x -0.5, y 0.25, psi 2.0, sent 1.5
+            format!(
+                "{}03000000{}{one}{half_neg}{quarter}{two}000000000000f83f",
+                golden_header(1, "ffff", 48),
+                "2a000000"
+            ),
+            // stamp, x, y, heading, vx 0.5, vy -0.25, yaw rate 0; mission: flag 1, state 2,
+            // formation 1, reserved, v = (0.125, 0)
+            format!(
+                "{}{one}{half_neg}{quarter}{two}000000000000e03f000000000000d0bf{zero}0102010000000000000000000000c03f{zero}",
+                golden_header(2, "0200", 80)
+            ),
+            // stamp, wheel speeds 2, -2, 0.5, servo commands 10, -10, 5
+            format!(
+                "{}{one}{two}00000000000000c0000000000000e03f000000000000244000000000000024c00000000000001440",
+                golden_header(3, "0200", 56)
+            ),
+            // stamp, shaft speeds 2, -2, 0.5, angles 0.25, -0.25, 4
+            format!(
+                "{}{one}{two}00000000000000c0000000000000e03f{quarter}000000000000d0bf0000000000001040",
+                golden_header(4, "ffff", 56)
+            ),
+            // start, seven reserved bytes, at 0
+            format!("{}0100000000000000{zero}", golden_header(5, "ffff", 16)),
+        ];
+        for (p, want) in one_of_each().iter().zip(expected) {
+            let bytes = encode(p);
+            assert_eq!(hex(&bytes), want, "{:?}", p.kind());
+            assert_eq!(bytes.len(), HEADER_LEN + p.kind().body_len());
+            assert_eq!(decode(&bytes).as_ref(), Ok(p));
+        }
+    }
+
+    #[test]
+    fn each_defect_is_named() {
+        let good = encode(&one_of_each()[0]);
+        assert_eq!(decode(&good[..10]), Err(DecodeError::Short(10)));
+        let mut b = good.clone();
+        b[0] = b'X';
+        assert_eq!(decode(&b), Err(DecodeError::Magic));
+        let mut b = good.clone();
+        b[2] = 2;
+        assert_eq!(decode(&b), Err(DecodeError::Version(2)));
+        let mut b = good.clone();
+        b[3] = 9;
+        assert_eq!(decode(&b), Err(DecodeError::UnknownKind(9)));
+        let cut = &good[..good.len() - 1];
+        assert!(matches!(
+            decode(cut),
+            Err(DecodeError::Length { got: 47, want: 48, .. })
+        ));
+        let mut b = good.clone();
+        b[10] = 47;
+        assert!(matches!(decode(&b), Err(DecodeError::Length { got: 47, want: 48, .. })));
+        let mut b = good.clone();
+        b[16 + 16..16 + 24].copy_from_slice(&f64::NAN.to_le_bytes());
+        assert_eq!(decode(&b), Err(DecodeError::NotFinite("x")));
+        let mut b = good.clone();
+        b[18] = 1;
+        assert_eq!(decode(&b), Err(DecodeError::Undefined("camera pose reserved bytes")));
+        let mut run = encode(&one_of_each()[4]);
+        run[16] = 4;
+        assert_eq!(decode(&run), Err(DecodeError::Undefined("the run command")));
+        // A broadcast without a mission carries zeros there.
+        let mut quiet = encode(&one_of_each()[1]);
+        quiet[16 + 56] = 0;
+        assert_eq!(decode(&quiet), Err(DecodeError::Undefined("the mission flag")));
+    }
+}
