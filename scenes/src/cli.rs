@@ -139,6 +139,9 @@ pub enum Command {
     /// Run a scene again and again (new seeds) for many simulated hours in one process;
     /// check each run's logs and note memory after each (soak.csv, soak.json).
     Soak(crate::soak::soak_command::SoakArgs),
+    /// Write each robot's configuration for `omnitwin-robot` (robot-1.json, ...): its
+    /// controller as the twin builds it, its start, its ports.
+    RobotConfig(crate::lab::robot_config_command::RobotConfigArgs),
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -232,6 +235,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => crate::sweep::sweep_command::sweep_main(args),
         Command::Stress(args) => crate::stress::stress_command::stress_main(args),
         Command::Soak(args) => crate::soak::soak_command::soak_main(args),
+        Command::RobotConfig(args) => crate::lab::robot_config_command::robot_config_main(args),
         Command::Track {
             calib,
             config,

@@ -4,6 +4,7 @@
 
 pub mod camera;
 pub mod cli;
+pub mod lab;
 pub mod lab_log;
 pub mod output;
 pub mod process_memory;

@@ -235,20 +235,55 @@ fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
     rgba_to_rgb_any(rgba)
 }
 
-/// [`rgba_to_rgb`] compiled for AVX2, whose byte shuffles make it several times faster.
+/// [`rgba_to_rgb`] with one byte shuffle per four pixels (SSSE3's `pshufb`, part of AVX2).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn rgba_to_rgb_avx2(rgba: &[u8]) -> Vec<u8> {
-    rgba_to_rgb_any(rgba)
+    use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_setr_epi8, _mm_shuffle_epi8, _mm_storeu_si128};
+    let n = rgba.len() / 4;
+    let mut rgb = vec![0u8; n * 3];
+    // Bytes 0-11 are the four pixels' colours; 12-15 are zeros the next store overwrites.
+    let keep = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+    let mut i = 0;
+    // A block reads 16 bytes at 4i and writes 16 at 3i: both in bounds while i + 6 <= n.
+    while i + 6 <= n {
+        // SAFETY: 4i + 16 <= 4n = rgba's length and 3i + 16 <= 3n = rgb's (i + 6 <= n);
+        // unaligned loads and stores.
+        unsafe {
+            let v = _mm_loadu_si128(rgba.as_ptr().add(4 * i) as *const __m128i);
+            _mm_storeu_si128(rgb.as_mut_ptr().add(3 * i) as *mut __m128i, _mm_shuffle_epi8(v, keep));
+        }
+        i += 4;
+    }
+    for k in i..n {
+        rgb[3 * k..3 * k + 3].copy_from_slice(&rgba[4 * k..4 * k + 3]);
+    }
+    rgb
 }
 
 #[inline(always)]
 fn rgba_to_rgb_any(rgba: &[u8]) -> Vec<u8> {
     let mut rgb = vec![0u8; rgba.len() / 4 * 3];
-    for (o, p) in rgb.chunks_exact_mut(3).zip(rgba.chunks_exact(4)) {
-        o.copy_from_slice(&p[..3]);
+    // Four pixels at a time: four words in, their 12 colour bytes packed into three words.
+    let (blocks, rest) = (rgba.len() / 16, rgba.len() / 4 % 4);
+    for (o, p) in rgb.chunks_exact_mut(12).zip(rgba.chunks_exact(16)) {
+        let word = |k: usize| u32::from_le_bytes([p[4 * k], p[4 * k + 1], p[4 * k + 2], p[4 * k + 3]]);
+        let (a, b, c, d) = (word(0), word(1), word(2), word(3));
+        o[0..4].copy_from_slice(&(a & 0x00ff_ffff | b << 24).to_le_bytes());
+        o[4..8].copy_from_slice(&((b >> 8) & 0xffff | c << 16).to_le_bytes());
+        o[8..12].copy_from_slice(&((c >> 16) & 0xff | d << 8).to_le_bytes());
+    }
+    for k in 0..rest {
+        let (i, j) = ((blocks * 4 + k) * 4, (blocks * 4 + k) * 3);
+        rgb[j..j + 3].copy_from_slice(&rgba[i..i + 3]);
     }
     rgb
+}
+
+thread_local! {
+    /// The last frame's canvas of this thread, reused: a fresh 5 MB canvas a frame costs
+    /// the kernel's page faults and a zeroing pass that `draw`'s own fill repeats.
+    static CANVAS: std::cell::RefCell<Option<Pixmap>> = const { std::cell::RefCell::new(None) };
 }
 
 /// Renders `scene` as the camera of `calib` sees it in an instant (no degradations).
@@ -261,7 +296,10 @@ pub fn render(calib: &CameraCalibration, scene: &FrameScene) -> RenderedFrame {
 /// Ground truth is the pose at the exposure's centre.
 pub fn render_exposure(calib: &CameraCalibration, scene: &FrameScene, exposure: f64, samples: u32) -> RenderedFrame {
     let [w, h] = calib.image_size;
-    let mut pixmap = Pixmap::new(w, h).expect("validated image size");
+    let mut pixmap = CANVAS
+        .with_borrow_mut(Option::take)
+        .filter(|p| (p.width(), p.height()) == (w, h))
+        .unwrap_or_else(|| Pixmap::new(w, h).expect("validated image size"));
     let moving = scene.robots.iter().any(|m| m.velocity != [0.0; 3]);
     let samples = if exposure > 0.0 && moving { samples.max(1) } else { 1 };
     let rgb = if samples == 1 {
@@ -282,6 +320,8 @@ pub fn render_exposure(calib: &CameraCalibration, scene: &FrameScene, exposure: 
         let half = samples as u16 / 2;
         sum.iter().map(|&s| ((s + half) / samples as u16) as u8).collect()
     };
+    // `draw` fills the whole canvas first, so the next frame may start from this one.
+    CANVAS.set(Some(pixmap));
     let (robots, discs) = truth(calib, scene);
     RenderedFrame {
         width: w,
@@ -295,6 +335,17 @@ pub fn render_exposure(calib: &CameraCalibration, scene: &FrameScene, exposure: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dropping_alpha_four_pixels_at_a_time_keeps_every_colour_byte() {
+        // Lengths around the blocks of four and the last block the shuffle may write.
+        for pixels in [0usize, 1, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 1001] {
+            let rgba: Vec<u8> = (0..pixels * 4).map(|i| (i * 37 % 251) as u8).collect();
+            let want: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| p[..3].to_vec()).collect();
+            assert_eq!(rgba_to_rgb(&rgba), want, "{pixels} pixels");
+            assert_eq!(rgba_to_rgb_any(&rgba), want, "{pixels} pixels");
+        }
+    }
 
     fn robot(x: f64, y: f64) -> RobotMarkers {
         RobotMarkers {

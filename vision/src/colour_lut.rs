@@ -29,7 +29,32 @@ impl std::fmt::Debug for ColourLut {
     }
 }
 
+/// Tables built so far, newest last: a process that builds trackers again and again (a
+/// soak, a sweep, the tests) builds each table once. At most this many are kept (16 MiB
+/// each).
+const SHARED_TABLES: usize = 4;
+
+static SHARED: std::sync::Mutex<Vec<(Vec<ColourRange>, std::sync::Arc<ColourLut>)>> = std::sync::Mutex::new(Vec::new());
+
 impl ColourLut {
+    /// The table of `ranges`, built once per process and shared (the table depends on
+    /// nothing else, so a shared one classifies exactly as a fresh one).
+    pub fn shared(ranges: &[ColourRange]) -> opencv::Result<std::sync::Arc<Self>> {
+        let mut tables = SHARED.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(k) = tables.iter().position(|(r, _)| r == ranges) {
+            let entry = tables.remove(k);
+            let lut = entry.1.clone();
+            tables.push(entry);
+            return Ok(lut);
+        }
+        let lut = std::sync::Arc::new(Self::build(ranges)?);
+        if tables.len() == SHARED_TABLES {
+            tables.remove(0);
+        }
+        tables.push((ranges.to_vec(), lut.clone()));
+        Ok(lut)
+    }
+
     /// Classifies every colour against `ranges` (at most [`MAX_COLOURS`]) with OpenCV.
     pub fn build(ranges: &[ColourRange]) -> opencv::Result<Self> {
         assert!(ranges.len() <= MAX_COLOURS, "checked by the caller");
@@ -85,5 +110,18 @@ mod tests {
         }
         assert_eq!(lut.classify(0, 210, 0), 1 << 2, "pure green is green");
         assert_eq!(lut.classify(105, 105, 100), 0, "the floor is nothing");
+    }
+
+    #[test]
+    fn a_shared_table_is_built_once_per_set_of_colours_and_is_the_built_one() {
+        let ranges = ColourRange::defaults();
+        let (a, b) = (ColourLut::shared(&ranges).unwrap(), ColourLut::shared(&ranges).unwrap());
+        assert!(std::sync::Arc::ptr_eq(&a, &b));
+        let fresh = ColourLut::build(&ranges).unwrap();
+        assert!(a.bits == fresh.bits && (a.min_value, a.min_saturation) == (fresh.min_value, fresh.min_saturation));
+        let fewer = &ranges[..2];
+        let c = ColourLut::shared(fewer).unwrap();
+        assert!(!std::sync::Arc::ptr_eq(&a, &c));
+        assert!(std::sync::Arc::ptr_eq(&ColourLut::shared(fewer).unwrap(), &c));
     }
 }

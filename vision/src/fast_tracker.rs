@@ -34,12 +34,13 @@ pub struct FastTracker {
 }
 
 impl FastTracker {
-    /// Builds the colour table (about 0.2 s, once); at most 7 colours.
+    /// Builds the colour table (about 0.2 s, once per process for a set of colours: see
+    /// [`ColourLut::shared`]); at most 7 colours.
     pub fn new(calib: Calibration, config: TrackerConfig) -> Result<Self, TrackError> {
         if config.colours.len() > MAX_COLOURS {
             return Err(TrackError::TooManyColours(config.colours.len()));
         }
-        let lut = Arc::new(ColourLut::build(&config.colours)?);
+        let lut = ColourLut::shared(&config.colours)?;
         let n = calib.image_size[0] as usize * calib.image_size[1] as usize;
         Ok(Self {
             reference: Tracker::new(calib, config),

@@ -24,6 +24,7 @@ fn every_subcommand_has_help() {
         &["sweep"],
         &["stress"],
         &["soak"],
+        &["robot-config"],
     ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
@@ -884,4 +885,50 @@ fn calibrate_refuses_logs_that_cannot_identify_the_parameters() {
         "{err}"
     );
     assert!(!params.exists(), "no parameter file from a log that identifies nothing");
+}
+
+#[test]
+fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
+    use omni_robot::robot_config::{BodyConfig, RobotConfig};
+    let dir = tempfile::tempdir().unwrap();
+    let scene_file = "scenes/thesis/4.7-four-robot-square-lab.toml";
+    let out = omnitwin()
+        .args([
+            "robot-config",
+            scene_file,
+            "--run",
+            "77",
+            "--base-port",
+            "46000",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let scene = omni_scene::Scene::load(&root.join(scene_file)).unwrap();
+    for (i, robot) in scene.robots.iter().enumerate() {
+        let cfg = RobotConfig::load(&dir.path().join(format!("robot-{}.json", i + 1))).unwrap();
+        assert_eq!((cfg.run, cfg.robots), (77, 4));
+        // The very configuration the twin's agent runs with, through JSON and back.
+        assert_eq!(cfg.agent, scene.agents[i], "robot {}", i + 1);
+        assert_eq!(cfg.start, [robot.pose.x, robot.pose.y, robot.pose.psi]);
+        assert_eq!(cfg.listen.port(), 46001 + i as u16);
+        assert_eq!(cfg.peers.len(), 3);
+        assert!(!cfg.peers.contains(&cfg.listen) && cfg.listen.ip().is_loopback());
+        let BodyConfig::Twin { address } = cfg.body else {
+            panic!("a twin body")
+        };
+        assert_eq!(address.port(), 46101 + i as u16);
+    }
+    // A base port whose bodies would pass 65535 is refused before anything is written.
+    let high = omnitwin()
+        .args(["robot-config", scene_file, "--base-port", "65500", "--out"])
+        .arg(dir.path().join("high"))
+        .output()
+        .unwrap();
+    assert_eq!(high.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&high.stderr).contains("--base-port 65500"));
+    assert!(!dir.path().join("high").exists());
 }
