@@ -58,7 +58,7 @@ fuzz: setup
 # 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
 # with a new seed, two runs at a time in one process of the test build (the per-pixel
 # crates are optimised there as in release); each run's logs are checked and the memory
-# noted (runs/soak/soak.csv, soak.json). About 7 min on 2 cores.
+# noted (runs/soak/soak.csv, soak.json). About 6 min on 2 cores.
 soak: setup
 	cargo test --workspace $(FEATURES) --no-run
 	$(CARGO_TARGET_DIR)/debug/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
@@ -82,7 +82,7 @@ bench: setup
 # a multiple of 30 degrees, and the identification log) and checks that
 # docs/calibration/robotino-gray-surface.json is what the code gives today. The logs come
 # from ROBOTINO when it is given, else from the archive vendored in tests/data/robotino
-# (3 MB, unpacked into runs/robotino). On the test build, about 60 s after it.
+# (3 MB, unpacked into runs/robotino). On the test build, about 30 s after it.
 ROBOTINO ?=
 ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
 calibration-check: setup
