@@ -46,12 +46,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let limits = omni_protocol::InboxLimits {
-        run: cfg.run,
-        robots: cfg.robots,
-        max_age_s: cfg.max_age_s,
-        max_ahead_s: cfg.max_ahead_s,
-    };
+    let limits = cfg.inbox_limits();
     let drive: Result<Box<dyn Drive>, _> = match &cfg.body {
         BodyConfig::Twin { address } => {
             TwinDrive::connect(*address, cfg.agent.robot as u16, limits).map(|d| Box::new(d) as Box<dyn Drive>)

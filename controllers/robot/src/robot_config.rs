@@ -94,6 +94,16 @@ pub enum RobotConfigError {
 }
 
 impl RobotConfig {
+    /// What this robot's inboxes accept: its run, its robots, its clock limits.
+    pub fn inbox_limits(&self) -> omni_protocol::InboxLimits {
+        omni_protocol::InboxLimits {
+            run: self.run,
+            robots: self.robots,
+            max_age_s: self.max_age_s,
+            max_ahead_s: self.max_ahead_s,
+        }
+    }
+
     /// Reads and checks `path`.
     pub fn load(path: &Path) -> Result<Self, RobotConfigError> {
         let shown = path.display().to_string();

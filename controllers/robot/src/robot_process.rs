@@ -8,7 +8,7 @@ use super::wire::{broadcast_of, message_of};
 use omni_controllers::{Agent, AgentInput, AgentMessage, Pose2, Vec2};
 use omni_logs::agent_log::{AGENTS_HEADER, write_agent};
 use omni_logs::csv_writer::CsvWriter;
-use omni_protocol::{DropCounts, Header, Inbox, InboxLimits, LAB, Packet, RunCommand, WheelCommand, decode, encode};
+use omni_protocol::{DropCounts, Header, Inbox, LAB, Packet, RunCommand, WheelCommand, decode, encode};
 use serde::Serialize;
 use std::net::UdpSocket;
 use std::path::Path;
@@ -107,12 +107,7 @@ impl RobotProcess {
         std::fs::create_dir_all(out_dir).map_err(io(out_dir.display().to_string()))?;
         let path = out_dir.join("agents.csv");
         let log = CsvWriter::create(&path, AGENTS_HEADER).map_err(io(path.display().to_string()))?;
-        let inbox = Inbox::new(InboxLimits {
-            run: cfg.run,
-            robots: cfg.robots,
-            max_age_s: cfg.max_age_s,
-            max_ahead_s: cfg.max_ahead_s,
-        });
+        let inbox = Inbox::new(cfg.inbox_limits());
         Ok(Self {
             heard: vec![None; cfg.robots as usize],
             obstacles: cfg.obstacles.iter().map(|o| Vec2::new(o[0], o[1])).collect(),

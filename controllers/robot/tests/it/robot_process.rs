@@ -76,13 +76,7 @@ fn process(
         max_age_s: 5.0,
         max_ahead_s: 0.5,
     };
-    let limits = omni_protocol::InboxLimits {
-        run: RUN,
-        robots,
-        max_age_s: 5.0,
-        max_ahead_s: 0.5,
-    };
-    let drive = TwinDrive::connect(body.local_addr().unwrap(), 0, limits).unwrap();
+    let drive = TwinDrive::connect(body.local_addr().unwrap(), 0, cfg.inbox_limits()).unwrap();
     RobotProcess::new(cfg, Box::new(drive), dir).unwrap()
 }
 
