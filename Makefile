@@ -8,13 +8,13 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak stress ci bench calibration-check
+.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
 # GPU), the X11 client libraries winit loads for `--render window`, and Xvfb (the window
 # test's X server). Installed with apt when missing; the plots use a bundled font.
-SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev clang libclang-dev \
+SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev libopencv-videoio-dev clang libclang-dev \
 	mesa-vulkan-drivers libvulkan1 libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb
 
 setup:
@@ -64,12 +64,18 @@ soak: setup
 	$(CARGO_TARGET_DIR)/debug/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
 	  --hours 24 --restart-every 180 --jobs 2 --out runs/soak
 
+# The lab on loopback (docs/lab.md): four omnitwin-robot processes run 4.7 against
+# `omnitwin world` on the wall clock (30 s), their own logs compared; runs/lab-demo.
+lab-demo: setup
+	cargo test --workspace $(FEATURES) --no-run
+	scripts/lab-demo
+
 # The scaling table of the README (runs/stress/stress.md), on the release build.
 stress: setup
 	cargo build --release -p omni-scenes
 	$(CARGO_TARGET_DIR)/release/omnitwin stress --out runs/stress
 
-ci: lint test fuzz demo soak
+ci: lint test fuzz demo soak lab-demo
 
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run

@@ -1,7 +1,7 @@
 //! The `omnitwin` command line.
 
+use crate::output::run_summary::print_report;
 use clap::{Parser, Subcommand, ValueEnum};
-use omni_runner::output::Summary;
 use omni_runner::run::run_scene;
 use omni_runner::runner::RunOptions;
 use omni_scene::Scene;
@@ -48,6 +48,10 @@ pub enum Command {
         /// motion, noisy, jpeg, dropped, latency) or a TOML file of `Degradations`.
         #[arg(long, default_value = "clean")]
         degrade: String,
+        /// Also encode the frames into this video (Motion-JPEG AVI, OpenCV's encoder), at
+        /// the frames' rate over the run: what `omnitwin lab --video` tracks.
+        #[arg(long)]
+        video: Option<PathBuf>,
     },
     /// Render random placements through a degraded camera, track them, and print the error
     /// statistics against ground truth per preset; writes error maps and vision_check.json.
@@ -142,6 +146,12 @@ pub enum Command {
     /// Write each robot's configuration for `omnitwin-robot` (robot-1.json, ...): its
     /// controller as the twin builds it, its start, its ports.
     RobotConfig(crate::lab::robot_config_command::RobotConfigArgs),
+    /// Be the lab's world on the wall clock for robot processes outside the twin: their
+    /// bodies, the camera, the lab PC and the network (full fidelity).
+    World(crate::lab::world_command::WorldArgs),
+    /// Be the lab PC: track a camera, a video file or an image sequence (OpenCV's video
+    /// input) and send each robot its pose at the camera's rate.
+    Lab(crate::lab::lab_pc_command::LabArgs),
     /// List the scene files in a folder with their descriptions.
     List {
         /// Folder to look in.
@@ -236,6 +246,8 @@ pub fn main() -> ExitCode {
         Command::Stress(args) => crate::stress::stress_command::stress_main(args),
         Command::Soak(args) => crate::soak::soak_command::soak_main(args),
         Command::RobotConfig(args) => crate::lab::robot_config_command::robot_config_main(args),
+        Command::World(args) => crate::lab::world_command::world_main(args),
+        Command::Lab(args) => crate::lab::lab_pc_command::lab_main(args),
         Command::Track {
             calib,
             config,
@@ -249,7 +261,16 @@ pub fn main() -> ExitCode {
             frames,
             fidelity,
             degrade,
-        } => render(&scene, calib.as_deref(), &out, frames, fidelity, &degrade),
+            video,
+        } => render(
+            &scene,
+            calib.as_deref(),
+            &out,
+            frames,
+            fidelity,
+            &degrade,
+            video.as_deref(),
+        ),
         Command::VisionCheck {
             calib,
             config,
@@ -336,6 +357,7 @@ fn render(
     frames: usize,
     fidelity: Fidelity,
     degrade: &str,
+    video: Option<&std::path::Path>,
 ) -> ExitCode {
     let scene = match Scene::load(path) {
         Ok(s) => s,
@@ -371,7 +393,17 @@ fn render(
                 frames + 1 - files.len(),
                 out.display()
             );
-            ExitCode::SUCCESS
+            match video.map(|v| encode_frames(v, &files[..files.len() - 1], frames, scene.duration)) {
+                Some(Err(e)) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+                Some(Ok(rate)) => {
+                    println!("wrote {} at {rate:.3} frames/s", video.unwrap_or(out).display());
+                    ExitCode::SUCCESS
+                }
+                None => ExitCode::SUCCESS,
+            }
         }
         Err(e) => {
             eprintln!("error: {e}");
@@ -539,80 +571,21 @@ fn run(args: RunArgs) -> ExitCode {
     }
 }
 
-/// The short end-of-run report.
-pub fn print_report(s: &Summary) {
-    let factor = s.performance.real_time_factor;
-    let factor = if factor >= 10.0 {
-        format!("{factor:.0}")
+/// Encodes the PNG `frames` of a render of `count` frames evenly spaced over `duration`
+/// (s) into the video `path`; returns its rate (frames/s).
+fn encode_frames(path: &std::path::Path, frames: &[PathBuf], count: usize, duration: f64) -> Result<f64, String> {
+    let mut rgb = Vec::with_capacity(frames.len());
+    let mut size = (0, 0);
+    for f in frames {
+        let img = image::open(f).map_err(|e| format!("{}: {e}", f.display()))?.to_rgb8();
+        size = img.dimensions();
+        rgb.push(img.into_raw());
+    }
+    let rate = if count > 1 && duration > 0.0 {
+        (count - 1) as f64 / duration
     } else {
-        format!("{factor:.2}")
+        1.0
     };
-    println!(
-        "{}: {:.1} s simulated in {:.3} s ({factor}x real time), {} fidelity",
-        s.scene, s.duration_s, s.performance.wall_time_s, s.fidelity
-    );
-    let states: Vec<String> = s
-        .mission_states
-        .iter()
-        .map(|e| format!("{} @ {:.2} s", e.state, e.entered_s))
-        .collect();
-    println!("  mission: {}", states.join(" -> "));
-    if let Some(f) = &s.final_formation {
-        println!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
-    }
-    let approach = |name: &str, a: &omni_runner::output::summary::ClosestApproach, what: &str| {
-        let safety = a
-            .safety_distance_m
-            .map(|d| format!(", {what} {d:.2} m, margin {:+.3} m", a.distance_m - d))
-            .unwrap_or_default();
-        println!(
-            "  closest {name}: {:.3} m between {} and {} at {:.2} s{safety}",
-            a.distance_m, a.between[0], a.between[1], a.time_s
-        );
-    };
-    if let Some(a) = &s.min_robot_distance {
-        approach("robots", a, "d_c");
-    }
-    if let Some(a) = &s.min_obstacle_distance {
-        approach("robot-obstacle (robot, obstacle)", a, "d_o");
-    }
-    if let Some(c) = &s.contacts {
-        println!(
-            "  contacts: {} robot-robot, {} robot-obstacle, {} robot-wall{}",
-            c.robot_robot,
-            c.robot_obstacle,
-            c.robot_wall,
-            c.first.as_ref().map(|f| format!(" (first: {f})")).unwrap_or_default()
-        );
-    }
-    if let Some(t) = &s.tracker {
-        println!(
-            "  tracker: {} of {} frames tracked ({} dropped), {:.1} % of robots found, error median {:.1} mm, max {:.1} mm, heading median {:.2} deg",
-            t.frames_tracked,
-            t.frames_exposed,
-            t.frames_dropped,
-            t.detection_rate * 100.0,
-            t.position_error_m[0] * 1e3,
-            t.position_error_m[1] * 1e3,
-            t.heading_error_rad[0].to_degrees()
-        );
-    }
-    if let Some(n) = &s.network {
-        println!(
-            "  network: {} packets, {} lost, {} reordered, mean delay {:.1} ms",
-            n.sent,
-            n.lost,
-            n.reordered,
-            n.mean_delay_s * 1e3
-        );
-    }
-    if let Some(t) = &s.target {
-        println!(
-            "  target {}: {:.4} m from {} (tolerance {:.3} m)",
-            if t.reached { "reached" } else { "NOT reached" },
-            t.final_distance_m,
-            t.measured_from,
-            t.tolerance_m
-        );
-    }
+    crate::lab::video::write_video(path, &rgb, size.0, size.1, rate)?;
+    Ok(rate)
 }

@@ -8,6 +8,7 @@ use super::wire::{broadcast_of, message_of};
 use omni_controllers::{Agent, AgentInput, AgentMessage, Pose2, Vec2};
 use omni_logs::agent_log::{AGENTS_HEADER, write_agent};
 use omni_logs::csv_writer::CsvWriter;
+use omni_logs::quantiles::quantiles;
 use omni_protocol::{DropCounts, Header, Inbox, LAB, Packet, RunCommand, WheelCommand, decode, encode};
 use serde::Serialize;
 use std::net::UdpSocket;
@@ -60,6 +61,9 @@ pub struct RobotReport {
     pub pose_timeouts: u64,
     /// How late ticks came against the schedule (ms): median, p99, max.
     pub tick_lateness_ms: [f64; 3],
+    /// A camera pose's travel from the lab PC to this process (ms, its `sent_at` against
+    /// this robot's clock, both counted from the start packet): median, p99, p99.5, max.
+    pub pose_transit_ms: [f64; 4],
     /// Camera poses accepted for this robot.
     pub poses: u64,
     /// Broadcasts accepted from the others.
@@ -91,8 +95,17 @@ pub struct RobotProcess {
     started: Option<Instant>,
     before_start: u64,
     lateness: Vec<f64>,
+    /// Each accepted pose's travel (s).
+    pose_transit: Vec<f64>,
     report: RobotReport,
 }
+
+/// The last this much of a wait for the next tick (s) is slept in exact steps, not left
+/// to the socket's coarse timeout.
+const FINE_WAIT_S: f64 = 0.012;
+
+/// The step of that last stretch (s): how late a packet in it may be taken.
+const FINE_STEP_S: f64 = 0.0002;
 
 /// The most tick lateness samples kept (28 h at 10 Hz); later ticks are not sampled.
 const MAX_LATENESS_SAMPLES: usize = 1_000_000;
@@ -118,6 +131,7 @@ impl RobotProcess {
                 missed_ticks: 0,
                 pose_timeouts: 0,
                 tick_lateness_ms: [0.0; 3],
+                pose_transit_ms: [0.0; 4],
                 poses: 0,
                 broadcasts: 0,
                 packets: DropCounts::default(),
@@ -136,6 +150,7 @@ impl RobotProcess {
             started: None,
             before_start: 0,
             lateness: Vec::new(),
+            pose_transit: Vec::new(),
         })
     }
 
@@ -159,14 +174,9 @@ impl RobotProcess {
                 source: e,
             });
         }
-        let mut late = std::mem::take(&mut self.lateness);
-        late.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            late.get(((late.len() as f64 - 1.0) * q).round() as usize)
-                .copied()
-                .unwrap_or(0.0)
-        };
-        self.report.tick_lateness_ms = [at(0.5), at(0.99), at(1.0)].map(|s| s * 1000.0);
+        self.report.tick_lateness_ms = quantiles(&mut self.lateness, [0.5, 0.99, 1.0], 0.0).map(|s| s * 1000.0);
+        self.report.pose_transit_ms =
+            quantiles(&mut self.pose_transit, [0.5, 0.99, 0.995, 1.0], 0.0).map(|s| s * 1000.0);
         (self.report.packets, self.report.before_start) = (self.inbox.counts, self.before_start);
         Ok(self.report)
     }
@@ -245,11 +255,26 @@ impl RobotProcess {
             if now >= due {
                 return Ok(false);
             }
-            let wait = Duration::from_secs_f64((due - now).max(1e-6));
+            // A socket's timeout counts in kernel ticks (4 ms at 250 Hz), so it only waits
+            // out the bulk of the period; the last stretch is slept in short, exact steps
+            // with the socket drained between them.
+            let left = due - now;
+            let coarse = left > FINE_WAIT_S;
+            let timeout = coarse.then(|| Duration::from_secs_f64(left - FINE_WAIT_S));
             self.socket
-                .set_read_timeout(Some(wait))
+                .set_nonblocking(!coarse)
+                .and_then(|()| self.socket.set_read_timeout(timeout))
                 .map_err(|e| self.socket_error(e))?;
-            let n = match self.socket.recv(&mut buf) {
+            let received = self.socket.recv(&mut buf);
+            if !coarse
+                && received
+                    .as_ref()
+                    .is_err_and(|e| e.kind() == std::io::ErrorKind::WouldBlock)
+            {
+                std::thread::sleep(Duration::from_secs_f64(left.min(FINE_STEP_S)));
+                continue;
+            }
+            let n = match received {
                 Ok(n) => n,
                 Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => continue,
                 // A refused send of ours (no peer listening yet) surfaces here on Linux.
@@ -280,6 +305,9 @@ impl RobotProcess {
                 self.pose = Some((Pose2::new(p.x, p.y, p.psi), p.exposed_at));
                 self.last_pose_at = now;
                 self.report.poses += 1;
+                if self.pose_transit.len() < MAX_LATENESS_SAMPLES {
+                    self.pose_transit.push(now - p.sent_at);
+                }
             }
             Packet::Broadcast(h, b) if (h.sender as usize) < self.heard.len() && h.sender as usize != me => {
                 if let Some(m) = message_of(h.sender as usize, &b) {

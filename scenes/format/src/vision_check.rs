@@ -166,12 +166,7 @@ pub fn placement(rng: &mut SplitMix64) -> FrameScene {
 
 /// Median, 95th percentile and maximum of `v` (NaN when empty).
 pub fn percentiles(mut v: Vec<f64>) -> [f64; 3] {
-    if v.is_empty() {
-        return [f64::NAN; 3];
-    }
-    v.sort_by(f64::total_cmp);
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    [at(0.5), at(0.95), v[v.len() - 1]]
+    omni_logs::quantiles::quantiles(&mut v, [0.5, 0.95, 1.0], f64::NAN)
 }
 
 /// Renders, degrades, tracks and scores `frames` placements drawn from `seed`.

@@ -5,6 +5,7 @@
 //! It is the only crate that wires the robot code (`omni-controllers`) to the world
 //! (`omni-twin`), and the only one that uses bevy.
 
+pub mod external;
 pub mod frame_writer;
 pub mod output;
 #[cfg(feature = "render")]

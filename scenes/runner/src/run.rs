@@ -75,22 +75,38 @@ pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) ->
 /// Runs `scene` at `opts.fidelity` and writes `poses.csv`, `agents.csv`,
 /// `summary.json` and (optionally) `trajectories.png` into `opts.out_dir`.
 pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+    let scene = prepare(scene, opts)?;
+    let scene = scene.as_ref();
+    let app = open_app(scene, opts)?;
+    drive_to_end(app, scene, opts)
+}
+
+/// Checks `scene` can run at `opts.fidelity`, creates the output folder (clearing what an
+/// interrupted run left half-written) and returns the scene as that fidelity runs it.
+pub(crate) fn prepare<'a>(scene: &'a Scene, opts: &RunOptions) -> Result<std::borrow::Cow<'a, Scene>, RunError> {
+    let dir = &opts.out_dir;
+    if let Some(why) = scene.inert_fault(opts.fidelity) {
+        return Err(RunError::InertFault(why));
+    }
+    std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    omni_logs::files::remove_orphaned_partials(dir);
+    Ok(if opts.fidelity != Fidelity::Kinematic {
+        std::borrow::Cow::Owned(scene.for_dynamic())
+    } else {
+        std::borrow::Cow::Borrowed(scene)
+    })
+}
+
+/// The app of a run of `scene` (as [`prepare`] returned it): plain, rendering or
+/// windowed as `opts` asks, with every log open in `opts.out_dir`.
+pub(crate) fn open_app(scene: &Scene, opts: &RunOptions) -> Result<App, RunError> {
     let dir = &opts.out_dir;
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| RunError::Io { path, source }
-    };
-    if let Some(why) = scene.inert_fault(opts.fidelity) {
-        return Err(RunError::InertFault(why));
-    }
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    omni_logs::files::remove_orphaned_partials(dir);
-    let adjusted;
-    let scene = if opts.fidelity != Fidelity::Kinematic {
-        adjusted = scene.for_dynamic();
-        &adjusted
-    } else {
-        scene
     };
     let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
     let mut app = match opts.video {
@@ -121,6 +137,12 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError
     if let Some(mut f) = app.world_mut().get_resource_mut::<fault_injector::FaultInjector>() {
         f.open_log(dir).map_err(io(dir))?;
     }
+    Ok(app)
+}
+
+/// Runs `app` to its end as fast as it goes (or in the window, in real time) and writes
+/// what the run produced.
+fn drive_to_end(mut app: App, scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     #[cfg(feature = "window")]
     if opts.window {
         return crate::render::window::run_in_window(app, opts);

@@ -1,4 +1,9 @@
 //! The lab's own programs fed from a scene: each robot's configuration for
-//! `omnitwin-robot`.
+//! `omnitwin-robot`, the lab PC on a camera or a video, and the twin as the world those
+//! robots run in.
 
+pub mod lab_pc_command;
+pub mod lab_ports;
 pub mod robot_config_command;
+pub mod video;
+pub mod world_command;

@@ -1,10 +1,10 @@
 //! `omnitwin robot-config`: one `omnitwin-robot` configuration per robot of a scene, its
 //! controller exactly as the twin builds it, on loopback ports by default.
 
+use super::lab_ports::LabPorts;
 use omni_logs::files::write_atomically;
 use omni_robot::robot_config::{BodyConfig, RobotConfig};
 use omni_scene::Scene;
-use std::net::{IpAddr, SocketAddr};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -16,29 +16,32 @@ pub struct RobotConfigArgs {
     /// Output folder: `robot-1.json`, `robot-2.json`, ...
     #[arg(long)]
     pub out: PathBuf,
-    /// The run id the robots take packets of [default: the scene's seed, folded to 32 bits].
-    #[arg(long)]
-    pub run: Option<u32>,
-    /// The address the robots and the twin's bodies are on.
-    #[arg(long, default_value = "127.0.0.1")]
-    pub host: IpAddr,
-    /// Robot k listens on `base-port + k`, its body (the twin's) on `base-port + 100 + k`.
-    #[arg(long, default_value_t = 47000)]
-    pub base_port: u16,
+    /// The lab's addresses and run id.
+    #[command(flatten)]
+    pub ports: LabPorts,
+    /// Where a robot's broadcasts go: to the twin, which carries them through its network
+    /// model, or straight to the other robots (a lab without the twin in between).
+    #[arg(long, value_enum, default_value_t = Peers::Twin)]
+    pub peers: Peers,
+}
+
+/// Where the robots' broadcasts go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Peers {
+    /// To the twin's socket (`base-port`), which relays them.
+    Twin,
+    /// Straight to every other robot.
+    Direct,
 }
 
 /// The configurations of every robot of `scene`, robots counted from 1 in the ports.
-pub fn robot_configs(scene: &Scene, run: u32, host: IpAddr, base_port: u16) -> Result<Vec<RobotConfig>, String> {
+pub fn robot_configs(scene: &Scene, ports: &LabPorts, peers: Peers) -> Result<Vec<RobotConfig>, String> {
     let n = scene.robots.len();
     if n > u16::MAX as usize - 1 {
         return Err(format!("{} robots: the protocol numbers at most 65534", n));
     }
-    if base_port as usize + 100 + n > u16::MAX as usize {
-        return Err(format!(
-            "--base-port {base_port}: the bodies' ports would pass 65535 with {n} robots; give a lower one"
-        ));
-    }
-    let listen = |k: usize| SocketAddr::new(host, base_port + 1 + k as u16);
+    let listen = ports.robots(n)?;
+    let (twin, run) = (ports.twin(), ports.run_of(scene));
     Ok((0..n)
         .map(|i| {
             let p = scene.robots[i].pose;
@@ -47,11 +50,12 @@ pub fn robot_configs(scene: &Scene, run: u32, host: IpAddr, base_port: u16) -> R
                 robots: n as u16,
                 agent: scene.agents[i].clone(),
                 start: [p.x, p.y, p.psi],
-                listen: listen(i),
-                peers: (0..n).filter(|&k| k != i).map(listen).collect(),
-                body: BodyConfig::Twin {
-                    address: SocketAddr::new(host, base_port + 101 + i as u16),
+                listen: listen[i],
+                peers: match peers {
+                    Peers::Twin => vec![twin],
+                    Peers::Direct => (0..n).filter(|&k| k != i).map(|k| listen[k]).collect(),
                 },
+                body: BodyConfig::Twin { address: twin },
                 obstacles: scene.obstacles.iter().map(|o| [o.position.x, o.position.y]).collect(),
                 pose_timeout_s: 1.0,
                 max_age_s: 5.0,
@@ -71,8 +75,7 @@ pub fn robot_config_main(args: RobotConfigArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
-    let run = args.run.unwrap_or((scene.seed ^ (scene.seed >> 32)) as u32);
-    let configs = match robot_configs(&scene, run, args.host, args.base_port) {
+    let configs = match robot_configs(&scene, &args.ports, args.peers) {
         Ok(c) => c,
         Err(e) => return fail(e),
     };

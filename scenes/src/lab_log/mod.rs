@@ -17,7 +17,8 @@ pub use lab_run::{LabRun, LabSample};
 pub use log_error::LogError;
 
 /// Reads a log in whichever format it is: the Robotino's (`;`-separated, three header
-/// lines) or the twin's `agents.csv` (robot 1 unless `robot` says otherwise).
+/// lines) or the twin's `agents.csv` (robot `robot`, from 1; a log of one robot alone, as
+/// a robot's own process writes it, is that robot's whichever is asked).
 pub fn read_any(path: &std::path::Path, robot: usize) -> Result<LabRun, LogError> {
     read_any_with(path, robot, robotino_log::CameraScale::default())
 }
@@ -30,7 +31,7 @@ pub fn read_any_with(
 ) -> Result<LabRun, LogError> {
     let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, e))?;
     if text.lines().next().is_some_and(|l| l.starts_with("t,robot,")) {
-        twin_log::parse(path, &text, robot)
+        twin_log::parse(path, &text, twin_log::only_robot(&text).unwrap_or(robot))
     } else {
         robotino_log::parse_with(path, &text, scale)
     }

@@ -26,6 +26,17 @@ const COLUMNS: &[&str] = &[
     "servo3",
 ];
 
+/// The robot (from 1) of an `agents.csv` whose rows are all one robot's (a robot's own
+/// process writes such a log), `None` for a log of several robots or none.
+pub fn only_robot(text: &str) -> Option<usize> {
+    let mut robots = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(1)?.parse::<usize>().ok());
+    let first = robots.next()?;
+    robots.all(|r| r == first).then_some(first)
+}
+
 /// Parses robot `robot`'s (from 1) rows of an `agents.csv`.
 pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> {
     let mut lines = text.lines().enumerate();
@@ -120,4 +131,17 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
         file: path.to_path_buf(),
         samples,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_robot_s_own_log_is_that_robot_s_and_a_group_log_is_no_one_s() {
+        let head = "t,robot,camera\n";
+        assert_eq!(only_robot(&format!("{head}0,3,0\n0.1,3,1\n")), Some(3));
+        assert_eq!(only_robot(&format!("{head}0,1,0\n0,2,0\n")), None);
+        assert_eq!(only_robot(head), None);
+    }
 }

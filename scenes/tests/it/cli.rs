@@ -25,6 +25,8 @@ fn every_subcommand_has_help() {
         &["stress"],
         &["soak"],
         &["robot-config"],
+        &["world"],
+        &["lab"],
     ] {
         let out = omnitwin().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help");
@@ -915,20 +917,37 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
         assert_eq!(cfg.agent, scene.agents[i], "robot {}", i + 1);
         assert_eq!(cfg.start, [robot.pose.x, robot.pose.y, robot.pose.psi]);
         assert_eq!(cfg.listen.port(), 46001 + i as u16);
-        assert_eq!(cfg.peers.len(), 3);
-        assert!(!cfg.peers.contains(&cfg.listen) && cfg.listen.ip().is_loopback());
-        let BodyConfig::Twin { address } = cfg.body else {
-            panic!("a twin body")
-        };
-        assert_eq!(address.port(), 46101 + i as u16);
+        // Body and broadcasts go to the twin's one socket, which relays them.
+        let twin: std::net::SocketAddr = "127.0.0.1:46000".parse().unwrap();
+        assert_eq!(cfg.peers, [twin]);
+        assert!(cfg.listen.ip().is_loopback());
+        assert_eq!(cfg.body, BodyConfig::Twin { address: twin });
     }
+    // Straight to the others, for a lab without the twin in between.
+    let direct = omnitwin()
+        .args([
+            "robot-config",
+            scene_file,
+            "--peers",
+            "direct",
+            "--base-port",
+            "46000",
+            "--out",
+        ])
+        .arg(dir.path().join("direct"))
+        .output()
+        .unwrap();
+    assert!(direct.status.success(), "{}", String::from_utf8_lossy(&direct.stderr));
+    let cfg = RobotConfig::load(&dir.path().join("direct/robot-2.json")).unwrap();
+    let ports: Vec<u16> = cfg.peers.iter().map(|p| p.port()).collect();
+    assert_eq!(ports, [46001, 46003, 46004]);
     // A base port whose bodies would pass 65535 is refused before anything is written.
     let high = omnitwin()
-        .args(["robot-config", scene_file, "--base-port", "65500", "--out"])
+        .args(["robot-config", scene_file, "--base-port", "65533", "--out"])
         .arg(dir.path().join("high"))
         .output()
         .unwrap();
     assert_eq!(high.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&high.stderr).contains("--base-port 65500"));
+    assert!(String::from_utf8_lossy(&high.stderr).contains("--base-port 65533"));
     assert!(!dir.path().join("high").exists());
 }

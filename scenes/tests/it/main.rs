@@ -4,8 +4,10 @@
 mod cli;
 #[cfg(any(feature = "render", feature = "window"))]
 mod common;
+mod lab_pc;
 #[cfg(feature = "render")]
 mod offscreen_render;
 mod sweep;
 #[cfg(feature = "window")]
 mod window_render;
+mod world;

@@ -89,6 +89,9 @@ pub struct Summary {
     /// The lab network's packets (`full` fidelity only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub network: Option<crate::runner::lab_network::NetworkStats>,
+    /// The robots whose controllers ran outside the twin (`omnitwin world` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub external: Option<crate::runner::external_stats::ExternalStats>,
     /// Seed.
     pub seed: u64,
     /// Simulated time (s).

@@ -55,6 +55,10 @@ pub struct RecordAgents;
 /// in query order, so the run does not depend on the thread count (tested).
 pub const PARALLEL_TICKS: usize = 4096;
 
+/// The robots whose controllers tick in the twin: on the floor, and not run by a process
+/// outside.
+type TickedHere = (Without<super::robot::Removed>, Without<super::robot::ExternalBody>);
+
 type DueRobot<'w> = (
     Mut<'w, Controller>,
     Mut<'w, CameraInbox>,
@@ -84,7 +88,7 @@ fn tick_agents(
             &mut BaseCommand,
             Option<&NeighbourInbox>,
         ),
-        Without<super::robot::Removed>,
+        TickedHere,
     >,
     outbox: Option<ResMut<AgentOutbox>>,
     probe: Option<ResMut<TickLatency>>,

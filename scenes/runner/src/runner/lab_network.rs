@@ -31,6 +31,15 @@ pub enum Packet {
     },
 }
 
+impl Packet {
+    /// Its receiver (robot index from 0).
+    pub fn to(&self) -> usize {
+        match *self {
+            Packet::Pose { to, .. } | Packet::Message { to, .. } => to,
+        }
+    }
+}
+
 /// Packet counts and delays, for `summary.json`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct NetworkStats {
@@ -117,10 +126,7 @@ impl LabNetwork {
         due.sort_by_key(|p| (p.0, p.1));
         due.into_iter()
             .map(|(_, seq, sent, packet)| {
-                let to = match packet {
-                    Packet::Pose { to, .. } | Packet::Message { to, .. } => to,
-                };
-                if let Some(n) = self.newest.get_mut(to) {
+                if let Some(n) = self.newest.get_mut(packet.to()) {
                     if seq < *n {
                         self.stats.reordered += 1;
                     }
@@ -147,12 +153,36 @@ pub struct NeighbourInbox(pub Vec<AgentMessage>);
 #[derive(Component, Debug, Clone, Copy, Default)]
 pub struct PoseStamp(pub Option<f64>);
 
+/// Packets due for robots whose controllers run outside the twin
+/// ([`super::robot::ExternalBody`]): the bridge to their processes takes them each step
+/// and sends them on over the lab protocol.
+#[derive(Resource, Debug, Default)]
+pub struct ExternalMail {
+    /// Per robot (from 0): whether its controller is outside.
+    pub external: Vec<bool>,
+    /// Packets delivered to those robots, in order of arrival, until taken.
+    pub packets: Vec<Packet>,
+}
+
+impl ExternalMail {
+    /// Whether `packet` is for a robot outside the twin.
+    fn wants(&self, packet: &Packet) -> bool {
+        self.external.get(packet.to()).copied().unwrap_or(false)
+    }
+}
+
 fn deliver(
     clock: Res<SimClock>,
     mut network: ResMut<LabNetwork>,
     mut robots: Query<(&RobotIndex, &mut CameraInbox, &mut PoseStamp, &mut NeighbourInbox)>,
+    mail: Option<ResMut<ExternalMail>>,
 ) {
-    let packets = network.due(&clock);
+    let mut packets = network.due(&clock);
+    if let Some(mut mail) = mail {
+        let (outside, inside): (Vec<Packet>, Vec<Packet>) = packets.into_iter().partition(|p| mail.wants(p));
+        mail.packets.extend(outside);
+        packets = inside;
+    }
     if packets.is_empty() {
         return;
     }

@@ -125,6 +125,31 @@ impl LabTracker {
         })
     }
 
+    /// Each robot's pose (from 0) in one frame (`width` x `height` pixels of `format`),
+    /// `None` for a robot not found; an error for a frame the tracker refuses.
+    pub fn poses(
+        &mut self,
+        pixels: &[u8],
+        width: u32,
+        height: u32,
+        format: PixelFormat,
+    ) -> Result<Vec<Option<Pose2>>, String> {
+        let started = std::time::Instant::now();
+        let detections = match &mut self.pipeline {
+            Pipeline::Reference(t) => t.track(pixels, width, height, format),
+            Pipeline::Fast(t) => t.track(pixels, width, height, format),
+        };
+        self.wall_s += started.elapsed().as_secs_f64();
+        let d = detections.map_err(|e| e.to_string())?;
+        let mut seen: Vec<Option<Pose2>> = vec![None; self.robots.len()];
+        for r in &d.robots {
+            if let Some(&i) = self.robots.get(&(r.colour.clone(), r.pattern)) {
+                seen[i] = Some(Pose2::new(r.x, r.y, r.psi));
+            }
+        }
+        Ok(seen)
+    }
+
     /// Writes `tracker.csv` into `dir` from now on.
     pub fn open_log(&mut self, dir: &Path) -> io::Result<()> {
         self.log = Some(CsvWriter::create(&dir.join("tracker.csv"), TRACKER_HEADER)?);
@@ -178,22 +203,12 @@ fn track(
     let tracker = &mut *tracker;
     for shot in &arrived.0 {
         let f = &shot.frame;
-        let started = std::time::Instant::now();
-        let detections = match &mut tracker.pipeline {
-            Pipeline::Reference(t) => t.track(&f.rgb, f.width, f.height, PixelFormat::Rgb8),
-            Pipeline::Fast(t) => t.track(&f.rgb, f.width, f.height, PixelFormat::Rgb8),
-        };
-        tracker.wall_s += started.elapsed().as_secs_f64();
         // A frame the tracker refuses is a frame lost; the robots dead-reckon meanwhile.
-        let Ok(d) = detections else { continue };
+        let Ok(mut seen) = tracker.poses(&f.rgb, f.width, f.height, PixelFormat::Rgb8) else {
+            continue;
+        };
         tracker.tracked += 1;
         tracker.latency_sum += clock.time() - shot.exposed_at;
-        let mut seen: Vec<Option<Pose2>> = vec![None; tracker.robots.len()];
-        for r in &d.robots {
-            if let Some(&i) = tracker.robots.get(&(r.colour.clone(), r.pattern)) {
-                seen[i] = Some(Pose2::new(r.x, r.y, r.psi));
-            }
-        }
         if let Some(faults) = faults.as_mut() {
             let truth: Vec<Option<[f64; 2]>> = (0..seen.len())
                 .map(|i| f.robots.iter().find(|m| m.index == i).map(|m| [m.world[0], m.world[1]]))

@@ -6,6 +6,7 @@ pub mod clock;
 pub mod close_pairs;
 pub mod dynamic_plant;
 pub mod dynamic_world;
+pub mod external_stats;
 pub mod fault_injector;
 pub mod ideal_sensing;
 pub mod kinematic_plant;
@@ -73,6 +74,9 @@ pub enum RunError {
     /// The lab camera's tracker cannot be set up for the scene (full fidelity).
     #[error("the lab tracker: {0}")]
     Tracker(String),
+    /// Robots outside the twin cannot be served as asked (`omnitwin world`).
+    #[error("{0}")]
+    External(String),
 }
 
 /// How to run a scene.
@@ -496,9 +500,16 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
         });
     let mut q = world.query::<(&RobotIndex, &Controller)>();
     let leader = q.iter(world).find(|(i, _)| i.0 == 0).map(|(_, c)| c);
-    let history = leader
-        .and_then(|c| c.agent.mission())
-        .map(|m| m.machine().history().to_vec())
+    let external_leader = world
+        .get_resource::<external_stats::ExternalReport>()
+        .map(|r| r.1.clone())
+        .filter(|h| !h.is_empty());
+    let history = external_leader
+        .or_else(|| {
+            leader
+                .and_then(|c| c.agent.mission())
+                .map(|m| m.machine().history().to_vec())
+        })
         .unwrap_or_else(|| vec![(MissionState::Run, 0.0)]);
     let mission_states = history
         .iter()
@@ -537,6 +548,9 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
             t.stats(c.exposed, c.dropped)
         }),
         network: world.get_resource::<lab_network::LabNetwork>().map(|n| n.stats),
+        external: world
+            .get_resource::<external_stats::ExternalReport>()
+            .map(|r| r.0.clone()),
         seed: scene.seed,
         duration_s: scene.duration,
         step_s: scene.step,

@@ -14,6 +14,12 @@ pub struct RobotIndex(pub usize);
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Removed;
 
+/// A robot whose controller runs outside the twin (an `omnitwin-robot` process, or any
+/// program speaking the lab protocol): its agent here never ticks, its wheel commands
+/// arrive over the network, and the twin plays its body, its camera and its network.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct ExternalBody;
+
 /// Ground truth, for logs and ideal sensing only: the controllers never read it.
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct TrueState(pub PlanarState);

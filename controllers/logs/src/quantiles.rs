@@ -1,0 +1,28 @@
+//! Quantiles of a run's samples (latencies, errors), the one helper every report uses.
+
+/// The quantiles `q` (each in [0, 1]) of `samples`, sorted here (NaN sorts last), taking
+/// the nearest sample; `empty` for each when there are none.
+pub fn quantiles<const N: usize>(samples: &mut [f64], q: [f64; N], empty: f64) -> [f64; N] {
+    samples.sort_by(f64::total_cmp);
+    q.map(|q| {
+        let at = ((samples.len() as f64 - 1.0) * q.clamp(0.0, 1.0)).round();
+        samples.get(at as usize).copied().unwrap_or(empty)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_sample_quantiles_of_a_known_list() {
+        let mut v: Vec<f64> = (0..=100).rev().map(f64::from).collect();
+        assert_eq!(
+            quantiles(&mut v, [0.0, 0.5, 0.99, 1.0], f64::NAN),
+            [0.0, 50.0, 99.0, 100.0]
+        );
+        let mut three = [3.0, 1.0, 2.0];
+        assert_eq!(quantiles(&mut three, [0.5, 0.75], 0.0), [2.0, 3.0]);
+        assert_eq!(quantiles(&mut [], [0.5, 1.0], -1.0), [-1.0, -1.0]);
+    }
+}

@@ -1,0 +1,390 @@
+//! The twin as the lab's world for robots outside it: chosen robots' controllers run as
+//! their own processes (`omnitwin-robot`, or any program speaking the lab protocol) and
+//! the twin plays their bodies, the camera and lab PC, and the network, on the wall clock.
+
+mod cpu_share;
+mod world_socket;
+
+use crate::run::{open_app, prepare};
+use crate::runner::clock::SimClock;
+use crate::runner::dynamic_plant::DynamicWorld;
+use crate::runner::external_stats::{ExternalReport, ExternalRobotStats, ExternalStats};
+use crate::runner::lab_network::{AgentOutbox, ExternalMail, Packet};
+use crate::runner::robot::{BaseCommand, Controller, ExternalBody, Removed, RobotIndex};
+use crate::runner::{Fidelity, RunError, RunOptions, RunReport, finish_run};
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use omni_controllers::mission::MissionState;
+use omni_logs::quantiles::quantiles;
+use omni_protocol::{CameraPose, InboxLimits, RunCommand, WheelState};
+use omni_robot::wire::{broadcast_of, message_of, state_of};
+use omni_scene::Scene;
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+pub use world_socket::{Arrival, WorldSocket};
+
+/// How the twin serves robots outside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExternalOptions {
+    /// Robots (from 0) whose controllers run outside; the others run inside as usual.
+    pub robots: Vec<usize>,
+    /// The twin's socket: the bodies' wheel commands and the robots' broadcasts arrive
+    /// here (`omnitwin robot-config` points each robot's body and peers at it).
+    pub listen: SocketAddr,
+    /// Where each robot of the scene listens (from 0).
+    pub robot_addresses: Vec<SocketAddr>,
+    /// The run id.
+    pub run: u32,
+    /// A robot that sent wheel commands and then none for this long (s) is taken off the
+    /// floor, as a `robot-removed` fault.
+    pub body_timeout_s: f64,
+    /// The robots' processes share this machine: the world steps on one core at a low
+    /// priority, its socket's thread on the others, so that a robot's tick and a
+    /// packet's arrival never wait for the world's frame (`cpu_share`).
+    pub share_cpu: bool,
+}
+
+/// The twin repeats its start this often (s of run time), so that a robot started late
+/// joins the run.
+const START_EVERY_S: f64 = 0.5;
+
+/// Stop is sent this many times at the end (UDP may lose one).
+const STOP_REPEATS: usize = 3;
+
+/// Median, p99, p99.5 and max: the p99.5s of the two halves bound the round trip's p99.
+const TRANSIT_QUANTILES: [f64; 4] = [0.5, 0.99, 0.995, 1.0];
+
+/// The most timing samples kept per figure (about 28 hours of steps at 100 Hz).
+const MAX_SAMPLES: usize = 10_000_000;
+
+/// Runs `scene` at full fidelity on the wall clock with `ext.robots` outside the twin, and
+/// writes the same files as [`crate::run_scene`] (the external robots' agents write their
+/// own `agents.csv`); `summary.json` gains an `external` section. `on_start` is called
+/// at run time 0, once the socket is bound and the world built.
+pub fn run_external(
+    scene: &Scene,
+    opts: &RunOptions,
+    ext: &ExternalOptions,
+    on_start: impl FnOnce(),
+) -> Result<RunReport, RunError> {
+    check(scene, opts, ext)?;
+    let scene = prepare(scene, opts)?;
+    let scene = scene.as_ref();
+    let mut app = open_app(scene, opts)?;
+    let limits = InboxLimits {
+        run: ext.run,
+        robots: scene.robots.len() as u16,
+        max_age_s: 5.0,
+        max_ahead_s: 0.5,
+    };
+    let io = |source| RunError::Io {
+        path: ext.listen.to_string().into(),
+        source,
+    };
+    let started = Instant::now();
+    let socket =
+        WorldSocket::bind(ext.listen, ext.robot_addresses.clone(), limits, started, ext.share_cpu).map_err(io)?;
+    let mut bridge = Bridge::new(&mut app, scene, ext, socket);
+    if ext.share_cpu {
+        cpu_share::step_on_the_first_core();
+    }
+    on_start();
+    let result = bridge.run(&mut app, started);
+    // Whatever ended the run, the robots outside hear that it is over.
+    for _ in 0..STOP_REPEATS {
+        for &r in &ext.robots {
+            let at = started.elapsed().as_secs_f64();
+            bridge.socket.send_run(r, RunCommand::Stop, at);
+        }
+    }
+    result.map_err(io)?;
+    let wall = started.elapsed().as_secs_f64();
+    let report = bridge.report();
+    app.insert_resource(report);
+    finish_run(app.world_mut(), scene, opts, wall, None)
+}
+
+fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), RunError> {
+    let refuse = |why: String| Err(RunError::External(why));
+    if opts.fidelity != Fidelity::Full {
+        return refuse(format!(
+            "robots outside the twin need fidelity full (the camera, the lab PC and the network), not {}",
+            opts.fidelity.name()
+        ));
+    }
+    if opts.video.is_some() || opts.window {
+        return refuse("robots outside the twin run on the wall clock: no --render".into());
+    }
+    let n = scene.robots.len();
+    if ext.robots.is_empty() {
+        return refuse("no external robot given (robots count from 1)".into());
+    }
+    if let Some(r) = ext.robots.iter().find(|&&r| r >= n) {
+        return refuse(format!("robot {} is not in the scene, which has {n}", r + 1));
+    }
+    if ext.robot_addresses.len() != n {
+        return refuse(format!("{} robot addresses for {n} robots", ext.robot_addresses.len()));
+    }
+    if !(ext.body_timeout_s.is_finite() && ext.body_timeout_s > 0.0) {
+        return refuse(format!("body timeout {} s must be above 0", ext.body_timeout_s));
+    }
+    Ok(())
+}
+
+/// One robot outside, as the twin sees it.
+#[derive(Clone, Debug, Default)]
+struct Outside {
+    stats: ExternalRobotStats,
+    /// Wall time of its last wheel command.
+    last_heard: Option<Instant>,
+    /// Wheel angles since the start (rad), for its wheel states.
+    angles: [f64; 3],
+    /// Each wheel command's travel (s).
+    transit: Vec<f64>,
+}
+
+/// The twin's side of the link: the socket, the robots outside and what it measured.
+struct Bridge {
+    socket: WorldSocket,
+    listen: String,
+    /// Entity of each robot (from 0).
+    entities: Vec<Entity>,
+    /// The robots outside, by robot index (`None` for those inside).
+    outside: Vec<Option<Outside>>,
+    /// Every robot's estimated heading and commanded yaw rate, for the broadcasts relayed.
+    heading: Vec<(f64, f64)>,
+    /// Mission states an external leader broadcast, with when (s).
+    leader_states: Vec<(MissionState, f64)>,
+    step_s: f64,
+    camera_rate: f64,
+    body_timeout: Duration,
+    ignored: u64,
+    lateness: Vec<f64>,
+    transit: Vec<f64>,
+}
+
+impl Bridge {
+    fn new(app: &mut App, scene: &Scene, ext: &ExternalOptions, socket: WorldSocket) -> Self {
+        let n = scene.robots.len();
+        let mut entities = vec![Entity::PLACEHOLDER; n];
+        let mut q = app.world_mut().query::<(Entity, &RobotIndex)>();
+        for (e, i) in q.iter(app.world()) {
+            entities[i.0] = e;
+        }
+        let mut outside = vec![None; n];
+        for &r in &ext.robots {
+            app.world_mut().entity_mut(entities[r]).insert(ExternalBody);
+            outside[r] = Some(Outside {
+                stats: ExternalRobotStats {
+                    robot: r + 1,
+                    ..Default::default()
+                },
+                ..Default::default()
+            });
+        }
+        app.insert_resource(ExternalMail {
+            external: outside.iter().map(Option::is_some).collect(),
+            packets: Vec::new(),
+        });
+        Self {
+            listen: socket
+                .local_addr()
+                .map_or_else(|_| ext.listen.to_string(), |a| a.to_string()),
+            socket,
+            entities,
+            outside,
+            heading: vec![(0.0, 0.0); n],
+            leader_states: Vec::new(),
+            step_s: scene.step,
+            camera_rate: scene.camera.rate,
+            body_timeout: Duration::from_secs_f64(ext.body_timeout_s),
+            ignored: 0,
+            lateness: Vec::new(),
+            transit: Vec::new(),
+        }
+    }
+
+    /// Steps `app` on the wall clock from `started` to its end: between steps the
+    /// packets from outside are taken, after each what is due outside is sent.
+    fn run(&mut self, app: &mut App, started: Instant) -> std::io::Result<()> {
+        app.insert_resource(TimeUpdateStrategy::FixedTimesteps(1));
+        let start_every = ((START_EVERY_S / self.step_s).round() as u64).max(1);
+        loop {
+            let clock = *app.world().resource::<SimClock>();
+            if clock.tick > clock.end {
+                return Ok(());
+            }
+            let due = started + Duration::from_secs_f64(clock.time());
+            let run_time = || started.elapsed().as_secs_f64();
+            let mut arrivals = Vec::new();
+            self.socket.receive_until(due, |a, now| arrivals.push((a, now)))?;
+            for (a, now) in arrivals {
+                self.take(app.world_mut(), a, now);
+            }
+            if self.lateness.len() < MAX_SAMPLES {
+                self.lateness.push(run_time() - clock.time());
+            }
+            self.lift_the_silent(app.world_mut(), clock.time());
+            if clock.tick.is_multiple_of(start_every) {
+                for r in self.outside_robots() {
+                    self.socket.send_run(r, RunCommand::Start, run_time());
+                }
+            }
+            self.note_inside_headings(app.world_mut());
+            app.update();
+            self.send_mail(app.world_mut(), run_time());
+        }
+    }
+
+    fn outside_robots(&self) -> Vec<usize> {
+        (0..self.outside.len()).filter(|&r| self.outside[r].is_some()).collect()
+    }
+
+    /// Acts on what came from outside at run time `now` (s).
+    fn take(&mut self, world: &mut World, arrival: Arrival, now: f64) {
+        let robot = match arrival {
+            Arrival::Command { robot, .. } | Arrival::Broadcast { robot, .. } => robot,
+        };
+        let Some(Some(o)) = self.outside.get_mut(robot) else {
+            self.ignored += 1;
+            return;
+        };
+        if o.stats.removed_s.is_some() {
+            self.ignored += 1;
+            return;
+        }
+        match arrival {
+            Arrival::Command { command, from, .. } => {
+                o.stats.commands += 1;
+                o.stats.first_command_s.get_or_insert(now);
+                o.last_heard = Some(Instant::now());
+                if self.transit.len() < MAX_SAMPLES {
+                    self.transit.push(now - command.stamp);
+                    o.transit.push(now - command.stamp);
+                }
+                if let Some(mut c) = world.get_mut::<BaseCommand>(self.entities[robot]) {
+                    *c = BaseCommand {
+                        velocity: [0.0; 2],
+                        yaw_rate: 0.0,
+                        wheel_speeds: command.wheel_speeds,
+                        servo_commands: command.servo_commands,
+                    };
+                }
+                let wheels = world.resource::<DynamicWorld>().world.wheels(robot);
+                let state = WheelState {
+                    stamp: now,
+                    shaft_speeds: wheels.map(|w| w.actuator.shaft_speed),
+                    angles: o.angles,
+                };
+                self.socket.send_wheel_state(from, state);
+            }
+            Arrival::Broadcast { broadcast, .. } => {
+                let Some(message) = message_of(robot, &broadcast) else {
+                    self.ignored += 1;
+                    return;
+                };
+                o.stats.broadcasts += 1;
+                self.heading[robot] = (broadcast.heading, broadcast.yaw_rate);
+                if let Some(state) = broadcast.mission.and_then(|m| state_of(m.state))
+                    && self.leader_states.last().is_none_or(|l| l.0 != state)
+                {
+                    self.leader_states.push((state, message.stamp));
+                }
+                world.resource_mut::<AgentOutbox>().0.push(message);
+            }
+        }
+    }
+
+    /// Takes off the floor each robot outside that commanded its body and then fell
+    /// silent for the body timeout (its process killed, its computer gone).
+    fn lift_the_silent(&mut self, world: &mut World, t: f64) {
+        for (robot, o) in self.outside.iter_mut().enumerate() {
+            let Some(o) = o else { continue };
+            let silent = o.last_heard.is_some_and(|h| h.elapsed() > self.body_timeout);
+            if !silent || o.stats.removed_s.is_some() {
+                continue;
+            }
+            o.stats.removed_s = Some(t);
+            eprintln!(
+                "robot {}: no wheel command for {:.1} s at t = {t:.2} s: taken off the floor (robot-removed)",
+                robot + 1,
+                self.body_timeout.as_secs_f64()
+            );
+            world.entity_mut(self.entities[robot]).insert(Removed);
+            world.resource_mut::<DynamicWorld>().world.lift_robot(robot);
+        }
+    }
+
+    /// The estimated heading and commanded yaw rate of every robot inside, which their
+    /// broadcasts carry on the wire (the agents' own messages do not).
+    fn note_inside_headings(&mut self, world: &mut World) {
+        let mut q = world.query::<(&RobotIndex, &Controller, &BaseCommand)>();
+        for (i, c, b) in q.iter(world) {
+            if self.outside[i.0].is_none()
+                && let Some(r) = c.last
+            {
+                self.heading[i.0] = (r.estimate.psi, b.yaw_rate);
+            }
+        }
+    }
+
+    /// Sends on what the network model delivered this step to robots outside, and
+    /// advances their wheel angles by the step.
+    fn send_mail(&mut self, world: &mut World, now: f64) {
+        let mail = std::mem::take(&mut world.resource_mut::<ExternalMail>().packets);
+        for p in mail {
+            match p {
+                Packet::Pose { to, pose, exposed_at } => {
+                    if let Some(Some(o)) = self.outside.get_mut(to) {
+                        o.stats.poses_sent += 1;
+                    }
+                    self.socket.send_pose(CameraPose {
+                        robot: to as u16,
+                        frame: (exposed_at * self.camera_rate).round().clamp(0.0, u32::MAX as f64) as u32,
+                        exposed_at,
+                        x: pose.x,
+                        y: pose.y,
+                        psi: pose.psi,
+                        sent_at: now,
+                    });
+                }
+                Packet::Message { to, message } => {
+                    let (heading, yaw) = self.heading[message.robot];
+                    self.socket
+                        .send_broadcast(to, message.robot, broadcast_of(&message, heading, yaw));
+                }
+            }
+        }
+        let dynamic = world.resource::<DynamicWorld>();
+        for (robot, o) in self.outside.iter_mut().enumerate() {
+            if let Some(o) = o {
+                for (angle, w) in o.angles.iter_mut().zip(dynamic.world.wheels(robot)) {
+                    *angle += w.actuator.shaft_speed * self.step_s;
+                }
+            }
+        }
+    }
+
+    fn report(&mut self) -> ExternalReport {
+        let to_ms = |s: f64| s * 1000.0;
+        ExternalReport(
+            ExternalStats {
+                listen: self.listen.clone(),
+                robots: self
+                    .outside
+                    .iter_mut()
+                    .flatten()
+                    .map(|o| ExternalRobotStats {
+                        command_transit_ms: quantiles(&mut o.transit, TRANSIT_QUANTILES, 0.0).map(to_ms),
+                        ..o.stats.clone()
+                    })
+                    .collect(),
+                packets: self.socket.counts(),
+                ignored: self.ignored,
+                step_lateness_ms: quantiles(&mut self.lateness, [0.5, 0.99, 1.0], 0.0).map(to_ms),
+                command_transit_ms: quantiles(&mut self.transit, TRANSIT_QUANTILES, 0.0).map(to_ms),
+            },
+            std::mem::take(&mut self.leader_states),
+        )
+    }
+}

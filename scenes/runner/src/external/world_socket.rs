@@ -1,0 +1,228 @@
+//! The twin's one UDP socket toward the robots outside it: what arrives (wheel commands,
+//! broadcasts) passes an [`Inbox`] on a thread of its own; what leaves (camera poses, relayed broadcasts, run
+//! control, wheel states) is framed here with the run's header.
+
+use omni_protocol::{
+    Broadcast, CameraPose, DropCounts, Header, Inbox, InboxLimits, LAB, Packet, RunCommand, RunControl, WheelCommand,
+    WheelState, encode,
+};
+use std::io;
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What came in from a robot outside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Arrival {
+    /// Robot `robot`'s controller commands its body (the twin's), from `from`.
+    Command {
+        /// Robot (from 0).
+        robot: usize,
+        /// The command.
+        command: WheelCommand,
+        /// Where it came from: its wheel state goes back there.
+        from: SocketAddr,
+    },
+    /// Robot `robot` broadcasts to the others, through the twin's network model.
+    Broadcast {
+        /// Robot (from 0).
+        robot: usize,
+        /// The broadcast.
+        broadcast: Broadcast,
+    },
+}
+
+/// The socket, the robots' addresses, and the thread that receives.
+#[derive(Debug)]
+pub struct WorldSocket {
+    socket: UdpSocket,
+    /// Where each robot of the scene listens (from 0).
+    robots: Vec<SocketAddr>,
+    run: u32,
+    seq: u32,
+    arrivals: mpsc::Receiver<(Arrival, f64)>,
+    counts: Arc<Mutex<DropCounts>>,
+    failure: Arc<Mutex<Option<io::Error>>>,
+    stop: Arc<AtomicBool>,
+    receiver: Option<JoinHandle<()>>,
+}
+
+/// How often the receiving thread looks whether it should stop.
+const POLL: Duration = Duration::from_millis(50);
+
+impl WorldSocket {
+    /// Binds `listen` for a run of `limits.run` whose robots listen at `robots`; run time
+    /// counts from `epoch`. A thread of its own takes what arrives, so that a packet's
+    /// arrival is timed when it comes even while the world is busy stepping.
+    /// With `spare_first_core` the receiving thread keeps off the first core, which the
+    /// world's stepping takes (`super::cpu_share`).
+    pub fn bind(
+        listen: SocketAddr,
+        robots: Vec<SocketAddr>,
+        limits: InboxLimits,
+        epoch: Instant,
+        spare_first_core: bool,
+    ) -> io::Result<Self> {
+        let socket = UdpSocket::bind(listen)?;
+        let incoming = socket.try_clone()?;
+        incoming.set_read_timeout(Some(POLL))?;
+        let (send, arrivals) = mpsc::channel();
+        let counts = Arc::new(Mutex::new(DropCounts::default()));
+        let failure = Arc::new(Mutex::new(None));
+        let stop = Arc::new(AtomicBool::new(false));
+        let receiver = {
+            let (counts, failure, stop) = (counts.clone(), failure.clone(), stop.clone());
+            std::thread::Builder::new().name("lab-socket".into()).spawn(move || {
+                if spare_first_core {
+                    super::cpu_share::keep_off_the_first_core();
+                }
+                receive(incoming, Inbox::new(limits), epoch, send, counts, failure, stop)
+            })?
+        };
+        Ok(Self {
+            socket,
+            robots,
+            run: limits.run,
+            seq: 0,
+            arrivals,
+            counts,
+            failure,
+            stop,
+            receiver: Some(receiver),
+        })
+    }
+
+    /// The address it is bound to.
+    pub fn local_addr(&self) -> io::Result<SocketAddr> {
+        self.socket.local_addr()
+    }
+
+    /// Packets by what the inbox made of them.
+    pub fn counts(&self) -> DropCounts {
+        *self.counts.lock().expect("the receiving thread does not panic")
+    }
+
+    /// Hands each wheel command and broadcast accepted until `deadline` to `take`, with
+    /// the run time it arrived at (s).
+    pub fn receive_until(&mut self, deadline: Instant, mut take: impl FnMut(Arrival, f64)) -> io::Result<()> {
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match self.arrivals.recv_timeout(left) {
+                Ok((a, at)) => take(a, at),
+                Err(mpsc::RecvTimeoutError::Timeout) => return Ok(()),
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    let e = self.failure.lock().expect("no panic").take();
+                    return Err(e.unwrap_or_else(|| io::Error::other("the receiving thread stopped")));
+                }
+            }
+        }
+    }
+
+    fn header(&mut self, sender: u16, seq: Option<u32>) -> Header {
+        self.seq = self.seq.wrapping_add(1);
+        Header {
+            run: self.run,
+            sender,
+            seq: seq.unwrap_or(self.seq),
+        }
+    }
+
+    fn send(&self, bytes: &[u8], to: SocketAddr) {
+        // A robot not up (yet, or any more) is no reason to stop the world.
+        let _ = self.socket.send_to(bytes, to);
+    }
+
+    /// The lab PC's pose of robot `pose.robot`, to it.
+    pub fn send_pose(&mut self, pose: CameraPose) {
+        let Some(&to) = self.robots.get(pose.robot as usize) else {
+            return;
+        };
+        let h = self.header(LAB, None);
+        self.send(&encode(&Packet::CameraPose(h, pose)), to);
+    }
+
+    /// Robot `sender`'s broadcast `b`, relayed to robot `to` in the sender's name. Its
+    /// sequence number is the broadcast's stamp in tenths of a millisecond: it grows with
+    /// the sender's ticks (as receivers' windows expect) and repeats for a repeated
+    /// broadcast.
+    pub fn send_broadcast(&mut self, to: usize, sender: usize, b: Broadcast) {
+        let Some(&addr) = self.robots.get(to) else { return };
+        let h = self.header(sender as u16, Some((b.stamp.max(0.0) * 1e4) as u32));
+        self.send(&encode(&Packet::Broadcast(h, b)), addr);
+    }
+
+    /// Run control `command` at run time `at` (s), to robot `to`.
+    pub fn send_run(&mut self, to: usize, command: RunCommand, at: f64) {
+        let Some(&addr) = self.robots.get(to) else { return };
+        let h = self.header(LAB, None);
+        self.send(&encode(&Packet::RunControl(h, RunControl { command, at })), addr);
+    }
+
+    /// What the wheels of a body did, back to its controller at `to`.
+    pub fn send_wheel_state(&mut self, to: SocketAddr, state: WheelState) {
+        let h = self.header(LAB, None);
+        self.send(&encode(&Packet::WheelState(h, state)), to);
+    }
+}
+
+impl Drop for WorldSocket {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(r) = self.receiver.take() {
+            let _ = r.join();
+        }
+    }
+}
+
+/// The receiving thread: every datagram through the inbox, timed on arrival; the
+/// accepted wheel commands and broadcasts to the world.
+fn receive(
+    socket: UdpSocket,
+    mut inbox: Inbox,
+    epoch: Instant,
+    to_world: mpsc::Sender<(Arrival, f64)>,
+    counts: Arc<Mutex<DropCounts>>,
+    failure: Arc<Mutex<Option<io::Error>>>,
+    stop: Arc<AtomicBool>,
+) {
+    let mut buf = [0u8; 2048];
+    while !stop.load(Ordering::Relaxed) {
+        let (n, from) = match socket.recv_from(&mut buf) {
+            Ok(r) => r,
+            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => continue,
+            // A send to a robot not listening (yet, or any more) surfaces here on Linux.
+            Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => continue,
+            Err(e) => {
+                *failure.lock().expect("no panic") = Some(e);
+                return;
+            }
+        };
+        let now = epoch.elapsed().as_secs_f64();
+        let arrival = match inbox.accept(&buf[..n], now) {
+            Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
+                robot: h.sender as usize,
+                command,
+                from,
+            }),
+            Some(Packet::Broadcast(h, broadcast)) if h.sender != LAB => Some(Arrival::Broadcast {
+                robot: h.sender as usize,
+                broadcast,
+            }),
+            // Nothing else is for the world: poses, wheel states and run control come
+            // from it.
+            Some(_) => {
+                inbox.counts.unknown_robot += 1;
+                None
+            }
+            None => None,
+        };
+        *counts.lock().expect("no panic") = inbox.counts;
+        if let Some(a) = arrival
+            && to_world.send((a, now)).is_err()
+        {
+            return;
+        }
+    }
+}

@@ -1,0 +1,189 @@
+//! `omnitwin world`: the twin as the lab's world on the wall clock, playing the bodies,
+//! the camera, the lab PC and the network for robots whose controllers run outside it.
+
+use super::lab_ports::LabPorts;
+use omni_runner::external::{ExternalOptions, run_external};
+use omni_runner::runner::RunOptions;
+use omni_scene::Scene;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `omnitwin world`.
+#[derive(Debug, clap::Args)]
+pub struct WorldArgs {
+    /// The scene file (TOML); it runs at full fidelity.
+    pub scene: PathBuf,
+    /// Robots whose controllers run outside (from 1, comma-separated, or `all`): their
+    /// processes take the poses and broadcasts and send wheel commands.
+    #[arg(long, required = true)]
+    pub external: String,
+    /// The lab's addresses and run id (as `omnitwin robot-config` was given them).
+    #[command(flatten)]
+    pub ports: LabPorts,
+    /// A robot silent this long after its first wheel command is taken off the floor (s).
+    #[arg(long, default_value_t = 1.0)]
+    pub body_timeout: f64,
+    /// Simulated (and wall) seconds to run [default: the scene's].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Output folder [default: runs/<scene name>-world].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scene field (`world.network.loss=0.05`); repeatable.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub set: Vec<String>,
+    /// Skip trajectories.png.
+    #[arg(long)]
+    pub no_plot: bool,
+    /// The robot processes run on this machine too: step the world on one core at nice
+    /// 10, so that a robot's tick and a packet's arrival never wait for the world's frame.
+    #[arg(long)]
+    pub share_cpu: bool,
+}
+
+/// The robots of `spec` (from 1, comma-separated, or `all`) as indices from 0.
+pub fn parse_robots(spec: &str, robots: usize) -> Result<Vec<usize>, String> {
+    if spec.trim() == "all" {
+        return Ok((0..robots).collect());
+    }
+    let mut out = Vec::new();
+    for part in spec.split(',') {
+        let k: usize = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("--external: `{part}` is not a robot number (robots count from 1)"))?;
+        if k == 0 || k > robots {
+            return Err(format!(
+                "--external: robot {k} is not in the scene, which has robots 1 to {robots}"
+            ));
+        }
+        if !out.contains(&(k - 1)) {
+            out.push(k - 1);
+        }
+    }
+    Ok(out)
+}
+
+/// Runs the world; exit 2 for a bad scene or flag, 1 when the run failed.
+pub fn world_main(args: WorldArgs) -> ExitCode {
+    let fail = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    let overrides = match args
+        .set
+        .iter()
+        .map(|a| omni_scene::SceneOverride::parse(a))
+        .collect::<Result<Vec<_>, _>>()
+    {
+        Ok(o) => o,
+        Err(e) => return fail(e.to_string()),
+    };
+    let mut scene = match Scene::load_with(&args.scene, &overrides) {
+        Ok(s) => s,
+        Err(e) => return fail(e.to_string()),
+    };
+    if let Some(d) = args.duration
+        && let Err(why) = scene.set_duration(d)
+    {
+        return fail(format!("--duration: {why}"));
+    }
+    let n = scene.robots.len();
+    let robots = match parse_robots(&args.external, n) {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    let robot_addresses = match args.ports.robots(n) {
+        Ok(a) => a,
+        Err(e) => return fail(e),
+    };
+    if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, omni_scene::Fidelity::Full) {
+        return fail(why);
+    }
+    let ext = ExternalOptions {
+        robots,
+        listen: args.ports.twin(),
+        robot_addresses,
+        run: args.ports.run_of(&scene),
+        body_timeout_s: args.body_timeout,
+        share_cpu: args.share_cpu,
+    };
+    let out_dir = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-world", scene.name)));
+    let opts = RunOptions {
+        fidelity: omni_scene::Fidelity::Full,
+        out_dir: out_dir.clone(),
+        progress: false,
+        plot: !args.no_plot,
+        video: None,
+        window: false,
+    };
+    println!(
+        "world: {} on {} for {:.0} s, robots {} outside (run {})",
+        scene.name,
+        ext.listen,
+        scene.duration,
+        ext.robots
+            .iter()
+            .map(|r| (r + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+        ext.run
+    );
+    let started = || {
+        use std::io::Write;
+        println!("world: started");
+        let _ = std::io::stdout().flush();
+    };
+    match run_external(&scene, &opts, &ext, started) {
+        Ok(report) => {
+            crate::output::run_summary::print_report(&report.summary);
+            if let Some(x) = &report.summary.external {
+                for r in &x.robots {
+                    println!(
+                        "  robot {} outside: {} wheel commands, {} broadcasts, {} poses sent{}",
+                        r.robot,
+                        r.commands,
+                        r.broadcasts,
+                        r.poses_sent,
+                        r.removed_s
+                            .map(|t| format!(", silent and taken off the floor at {t:.2} s"))
+                            .unwrap_or_default()
+                    );
+                }
+                let [m, p99, _, max] = x.command_transit_ms;
+                let [lm, lp, lmax] = x.step_lateness_ms;
+                println!(
+                    "  wheel command transit {m:.3} / {p99:.3} / {max:.3} ms (median / p99 / max); step lateness {lm:.3} / {lp:.3} / {lmax:.3} ms; packets dropped {}",
+                    x.packets.dropped()
+                );
+            }
+            println!("wrote {}", out_dir.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robots_are_counted_from_one_and_a_bad_one_is_named() {
+        assert_eq!(parse_robots("1,3", 4), Ok(vec![0, 2]));
+        assert_eq!(parse_robots("all", 3), Ok(vec![0, 1, 2]));
+        assert_eq!(parse_robots("2, 2", 4), Ok(vec![1]));
+        assert!(
+            parse_robots("0", 4)
+                .unwrap_err()
+                .contains("robot 0 is not in the scene")
+        );
+        assert!(parse_robots("5", 4).unwrap_err().contains("robots 1 to 4"));
+        assert!(parse_robots("x", 4).unwrap_err().contains("`x` is not a robot number"));
+    }
+}

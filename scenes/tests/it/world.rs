@@ -1,0 +1,372 @@
+//! The twin as the world of robot processes outside it, on loopback and the wall clock:
+//! four `omnitwin-robot` processes run 4.7 against `omnitwin world`; a robot killed is
+//! taken off the floor and kept clear of, a robot started late joins, a flood of strays is
+//! counted and changes nothing, and robots whose twin is killed stop their wheels.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SCENE: &str = "scenes/thesis/4.7-four-robot-square-lab.toml";
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn omnitwin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
+    c.current_dir(repo());
+    c
+}
+
+/// The robot program, built beside `omnitwin` by the workspace's test build.
+fn robot_program() -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_omnitwin")).with_file_name("omnitwin-robot")
+}
+
+/// A lab on loopback ports from `base`: the robots' configurations written, processes
+/// started as asked, every one killed when the test ends however it ends.
+struct Lab {
+    dir: tempfile::TempDir,
+    scene: &'static str,
+    base: u16,
+    children: Vec<Child>,
+}
+
+impl Lab {
+    fn new(base: u16) -> Self {
+        Self::of(SCENE, base)
+    }
+
+    fn of(scene: &'static str, base: u16) -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let out = omnitwin()
+            .args(["robot-config", scene, "--base-port", &base.to_string(), "--out"])
+            .arg(dir.path().join("robots"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        Self {
+            dir,
+            scene,
+            base,
+            children: Vec::new(),
+        }
+    }
+
+    fn path(&self, p: &str) -> PathBuf {
+        self.dir.path().join(p)
+    }
+
+    /// Starts robot `k` (from 1); returns its index in `children`.
+    fn robot(&mut self, k: usize, extra: &[&str]) -> usize {
+        let child = Command::new(robot_program())
+            .arg("--config")
+            .arg(self.path(&format!("robots/robot-{k}.json")))
+            .arg("--out")
+            .arg(self.path(&format!("robot-{k}")))
+            .args(["--start-wait", "30"])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("omnitwin-robot is built with the workspace's tests");
+        self.children.push(child);
+        self.children.len() - 1
+    }
+
+    /// Starts the world for `seconds` with every robot outside.
+    fn world(&mut self, seconds: f64, extra: &[&str]) -> usize {
+        let child = omnitwin()
+            .args(["world", self.scene, "--external", "all", "--no-plot", "--base-port"])
+            .arg(self.base.to_string())
+            .args(["--duration", &seconds.to_string(), "--out"])
+            .arg(self.path("world"))
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        self.children.push(child);
+        self.children.len() - 1
+    }
+
+    /// Waits until world process `i` says its run began (its run time 0).
+    fn started(&mut self, i: usize) -> Instant {
+        use std::io::BufRead;
+        let stdout = self.children[i].stdout.take().unwrap();
+        let mut lines = std::io::BufReader::new(stdout).lines();
+        for line in lines.by_ref() {
+            if line.unwrap() == "world: started" {
+                let at = Instant::now();
+                // The rest of its output, drained so that it never blocks on a full pipe.
+                std::thread::spawn(move || lines.for_each(drop));
+                return at;
+            }
+        }
+        panic!("the world ended before its run began");
+    }
+
+    /// Waits for process `i` (at most `limit`), returning its exit code, stdout, stderr.
+    fn wait(&mut self, i: usize, limit: Duration) -> (Option<i32>, String, String) {
+        let begun = Instant::now();
+        let child = &mut self.children[i];
+        while child.try_wait().unwrap().is_none() {
+            assert!(begun.elapsed() < limit, "process {i} still running after {limit:?}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let out = std::mem::replace(child, Command::new("true").spawn().unwrap())
+            .wait_with_output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+
+    fn summary(&self) -> Value {
+        serde_json::from_str(&std::fs::read_to_string(self.path("world/summary.json")).unwrap()).unwrap()
+    }
+}
+
+impl Drop for Lab {
+    fn drop(&mut self) {
+        for c in &mut self.children {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// A robot's JSON report from its stdout.
+fn report(stdout: &str) -> Value {
+    serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
+}
+
+/// `poses.csv` rows as (t, robot, x, y).
+fn poses(path: &Path) -> Vec<(f64, usize, f64, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (t, r, x, y) = (col("t"), col("robot"), col("x"), col("y"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[t].parse().unwrap(),
+                f[r].parse().unwrap(),
+                f[x].parse().unwrap(),
+                f[y].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn four_robot_processes_run_the_square_against_the_world() {
+    let mut lab = Lab::new(47200);
+    let robots: Vec<usize> = (1..=4).map(|k| lab.robot(k, &[])).collect();
+    std::thread::sleep(Duration::from_millis(300));
+    let world = lab.world(6.0, &[]);
+    let (code, out, err) = lab.wait(world, Duration::from_secs(60));
+    assert_eq!(code, Some(0), "{out}\n{err}");
+    let s = lab.summary();
+    let x = &s["external"];
+    for (k, r) in x["robots"].as_array().unwrap().iter().enumerate() {
+        // 10 Hz for 6 s, and a pose from each of 24 frames (a few missed detections).
+        assert_eq!(r["robot"], k + 1);
+        assert!(r["commands"].as_u64().unwrap() >= 50, "{r}");
+        assert!(r["broadcasts"].as_u64().unwrap() >= 50, "{r}");
+        assert!(r["poses_sent"].as_u64().unwrap() >= 15, "{r}");
+        assert!(r["first_command_s"].as_f64().unwrap() < 0.5, "{r}");
+        assert!(r["removed_s"].is_null(), "{r}");
+    }
+    assert_eq!(x["packets"]["malformed"], 0, "{x}");
+    assert_eq!(x["ignored"], 0, "{x}");
+    assert_eq!(s["contacts"]["robot_robot"], 0, "{s}");
+    let closest = s["min_robot_distance"]["distance_m"].as_f64().unwrap();
+    assert!(
+        closest > 0.25,
+        "closest robots {closest} m: {}",
+        s["min_robot_distance"]
+    );
+    let truth = poses(&lab.path("world/poses.csv"));
+    for (k, i) in robots.into_iter().enumerate() {
+        let (code, out, err) = lab.wait(i, Duration::from_secs(10));
+        assert_eq!(code, Some(0), "robot {}: {err}", k + 1);
+        let r = report(&out);
+        assert_eq!(r["ending"], "stopped", "{r}");
+        assert!(r["ticks"].as_u64().unwrap() >= 55, "{r}");
+        assert_eq!(r["pose_timeouts"], 0, "{r}");
+        assert!(r["poses"].as_u64().unwrap() >= 15, "{r}");
+        assert!(r["broadcasts"].as_u64().unwrap() >= 150, "three others at 10 Hz: {r}");
+        // The robot's own log: its estimate at its last row against the twin's truth then.
+        let log = std::fs::read_to_string(lab.path(&format!("robot-{}/agents.csv", k + 1))).unwrap();
+        let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+        let last: Vec<&str> = log.lines().last().unwrap().split(',').collect();
+        let get = |n: &str| -> f64 { last[header.iter().position(|h| *h == n).unwrap()].parse().unwrap() };
+        let t = get("t");
+        let (_, _, tx, ty) = *truth
+            .iter()
+            .filter(|p| p.1 == k + 1)
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .unwrap();
+        let gap = (get("est_x") - tx).hypot(get("est_y") - ty);
+        assert!(
+            gap < 0.03,
+            "robot {}: estimate {gap:.3} m from the truth at {t} s",
+            k + 1
+        );
+    }
+    // The robots moved: the truth at the end is not where they began.
+    let start = &truth[..4];
+    let end = &truth[truth.len() - 4..];
+    let moved: f64 = start.iter().zip(end).map(|(a, b)| (a.2 - b.2).hypot(a.3 - b.3)).sum();
+    assert!(moved > 0.05, "the robots moved {moved:.3} m in all");
+}
+
+#[test]
+fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change_nothing() {
+    let mut lab = Lab::of("scenes/tests/it/data/4.7-square-lab-avoiding.toml", 47300);
+    let early: Vec<usize> = [1, 2, 4].iter().map(|&k| lab.robot(k, &[])).collect();
+    std::thread::sleep(Duration::from_millis(300));
+    let world = lab.world(7.0, &[]);
+    let begun = lab.started(world);
+    let until = |t: f64| std::thread::sleep(Duration::from_secs_f64(t).saturating_sub(begun.elapsed()));
+    // Once the world is up, a stray process floods its port: malformed packets, and a
+    // wheel command of another run repeated.
+    until(0.5);
+    let stray = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let twin = format!("127.0.0.1:{}", lab.base);
+    // 10^4 at 10^5 a second: 100 a millisecond.
+    for i in 0..10_000u32 {
+        let _ = stray.send_to(&i.to_le_bytes(), &twin);
+        if i % 100 == 99 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    let other_run = omni_protocol::encode(&omni_protocol::Packet::WheelCommand(
+        omni_protocol::Header {
+            run: 0xDEAD_BEEF,
+            sender: 0,
+            seq: 1,
+        },
+        omni_protocol::WheelCommand {
+            stamp: 1.0,
+            wheel_speeds: [9.0; 3],
+            servo_commands: [20.0; 3],
+        },
+    ));
+    for _ in 0..100 {
+        let _ = stray.send_to(&other_run, &twin);
+    }
+    until(1.5);
+    let late = lab.robot(3, &[]);
+    until(3.0);
+    let killed_at = begun.elapsed().as_secs_f64();
+    lab.children[early[1]].kill().unwrap();
+    let (code, out, err) = lab.wait(world, Duration::from_secs(60));
+    assert_eq!(code, Some(0), "{out}\n{err}");
+    assert!(err.contains("robot 2: no wheel command for 1.0 s"), "{err}");
+    let s = lab.summary();
+    let x = &s["external"];
+    // Counted, bar what the kernel drops when the receiving thread waits for a core.
+    assert!(
+        x["packets"]["malformed"].as_u64().unwrap() >= 9_500,
+        "the strays counted: {x}"
+    );
+    assert_eq!(x["packets"]["other_run"], 100, "{x}");
+    let removed = x["robots"][1]["removed_s"]
+        .as_f64()
+        .expect("robot 2 taken off the floor");
+    assert!(
+        removed > killed_at + 0.8 && removed < killed_at + 1.3,
+        "killed at {killed_at:.2} s, lifted at {removed:.2} s (1 s of silence)"
+    );
+    let joined = x["robots"][2]["first_command_s"].as_f64().unwrap();
+    assert!(
+        joined > 1.5 && joined < 2.2,
+        "robot 3 started at 1.5 s joins at the next start (every 0.5 s): first command at {joined} s"
+    );
+    assert!(x["robots"][2]["commands"].as_u64().unwrap() >= 30, "{x}");
+    assert_eq!(s["contacts"]["robot_robot"], 0, "{s}");
+    // The others keep d_c to where robot 2 was lifted (its last broadcast).
+    let d_c = s["min_robot_distance"]["safety_distance_m"].as_f64().unwrap();
+    let truth = poses(&lab.path("world/poses.csv"));
+    let lifted = *truth.iter().rfind(|p| p.1 == 2 && p.0 <= removed).unwrap();
+    let closest = truth
+        .iter()
+        .filter(|p| p.0 > removed && p.1 != 2)
+        .map(|p| (p.2 - lifted.2).hypot(p.3 - lifted.3))
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest > d_c - 0.01, "{closest:.3} m from the lifted robot, d_c {d_c}");
+    let (code, out, _) = lab.wait(late, Duration::from_secs(10));
+    assert_eq!(code, Some(0));
+    assert_eq!(report(&out)["ending"], "stopped");
+}
+
+#[test]
+fn robots_whose_twin_is_killed_stop_their_wheels_and_say_why() {
+    let mut lab = Lab::new(47400);
+    let robot = lab.robot(1, &["--duration", "5"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let world = lab.world(30.0, &[]);
+    let begun = lab.started(world);
+    std::thread::sleep(Duration::from_secs(2).saturating_sub(begun.elapsed()));
+    lab.children[world].kill().unwrap();
+    let killed_at = begun.elapsed().as_secs_f64();
+    let (code, out, err) = lab.wait(robot, Duration::from_secs(20));
+    assert_eq!(code, Some(0), "{err}");
+    let r = report(&out);
+    assert_eq!(r["ending"], "duration", "{r}");
+    assert!(r["pose_timeouts"].as_u64().unwrap() >= 10, "{r}");
+    assert!(err.contains("no camera pose for"), "{err}");
+    // The last tick that drove the wheels came within the pose timeout and a period.
+    let log = std::fs::read_to_string(lab.path("robot-1/agents.csv")).unwrap();
+    let last: f64 = log.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(
+        last > killed_at - 0.5 && last < killed_at + 1.0 + 0.1 + 0.05,
+        "killed at {killed_at:.2} s, last driving tick at {last} s"
+    );
+}
+
+#[test]
+fn the_python_robot_drives_its_body_in_the_world() {
+    let mut lab = Lab::of("scenes/thesis/3.7-single-robot-obstacle-lab.toml", 47500);
+    let python = Command::new("python3")
+        .arg(repo().join("examples/python/robot.py"))
+        .arg("--config")
+        .arg(lab.path("robots/robot-1.json"))
+        .args(["--goal=-0.6,0.3", "--start-wait", "30"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python3 runs the example client");
+    lab.children.push(python);
+    std::thread::sleep(Duration::from_millis(300));
+    let world = lab.world(10.0, &[]);
+    let (code, out, err) = lab.wait(world, Duration::from_secs(60));
+    assert_eq!(code, Some(0), "{out}\n{err}");
+    let (code, out, err) = lab.wait(0, Duration::from_secs(10));
+    assert_eq!(code, Some(0), "{err}");
+    let r = report(&out);
+    assert_eq!(r["ending"], "stopped", "{r}");
+    assert!(r["ticks"].as_u64().unwrap() >= 80, "{r}");
+    assert!(r["poses"].as_u64().unwrap() >= 30, "{r}");
+    let x = &lab.summary()["external"];
+    assert_eq!(x["packets"]["malformed"], 0, "its packets are the protocol's: {x}");
+    assert!(x["robots"][0]["commands"].as_u64().unwrap() >= 80, "{x}");
+    // 0.42 m at the top speed of 0.085 m/s, then the proportional approach.
+    let truth = poses(&lab.path("world/poses.csv"));
+    let last = truth.last().unwrap();
+    let miss = (last.2 + 0.6).hypot(last.3 - 0.3);
+    assert!(
+        miss < 0.05,
+        "ended {miss:.3} m from the goal at ({:.3}, {:.3})",
+        last.2,
+        last.3
+    );
+}
