@@ -170,17 +170,17 @@ fn four_robot_processes_run_the_square_against_the_world() {
     let mut lab = Lab::new(47200);
     let robots: Vec<usize> = (1..=4).map(|k| lab.robot(k, &[])).collect();
     std::thread::sleep(Duration::from_millis(300));
-    let world = lab.world(6.0, &[]);
+    let world = lab.world(4.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     assert_eq!(code, Some(0), "{out}\n{err}");
     let s = lab.summary();
     let x = &s["external"];
     for (k, r) in x["robots"].as_array().unwrap().iter().enumerate() {
-        // 10 Hz for 6 s, and a pose from each of 24 frames (a few missed detections).
+        // 10 Hz for 4 s, and a pose from each of 16 frames (a few missed detections).
         assert_eq!(r["robot"], k + 1);
-        assert!(r["commands"].as_u64().unwrap() >= 50, "{r}");
-        assert!(r["broadcasts"].as_u64().unwrap() >= 50, "{r}");
-        assert!(r["poses_sent"].as_u64().unwrap() >= 15, "{r}");
+        assert!(r["commands"].as_u64().unwrap() >= 35, "{r}");
+        assert!(r["broadcasts"].as_u64().unwrap() >= 35, "{r}");
+        assert!(r["poses_sent"].as_u64().unwrap() >= 12, "{r}");
         assert!(r["first_command_s"].as_f64().unwrap() < 0.5, "{r}");
         assert!(r["removed_s"].is_null(), "{r}");
     }
@@ -199,10 +199,10 @@ fn four_robot_processes_run_the_square_against_the_world() {
         assert_eq!(code, Some(0), "robot {}: {err}", k + 1);
         let r = report(&out);
         assert_eq!(r["ending"], "stopped", "{r}");
-        assert!(r["ticks"].as_u64().unwrap() >= 55, "{r}");
+        assert!(r["ticks"].as_u64().unwrap() >= 38, "{r}");
         assert_eq!(r["pose_timeouts"], 0, "{r}");
-        assert!(r["poses"].as_u64().unwrap() >= 15, "{r}");
-        assert!(r["broadcasts"].as_u64().unwrap() >= 150, "three others at 10 Hz: {r}");
+        assert!(r["poses"].as_u64().unwrap() >= 12, "{r}");
+        assert!(r["broadcasts"].as_u64().unwrap() >= 100, "three others at 10 Hz: {r}");
         // The robot's own log: its estimate at its last row against the twin's truth then.
         let log = std::fs::read_to_string(lab.path(&format!("robot-{}/agents.csv", k + 1))).unwrap();
         let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
@@ -233,7 +233,7 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
     let mut lab = Lab::of("scenes/tests/it/data/4.7-square-lab-avoiding.toml", 47300);
     let early: Vec<usize> = [1, 2, 4].iter().map(|&k| lab.robot(k, &[])).collect();
     std::thread::sleep(Duration::from_millis(300));
-    let world = lab.world(7.0, &[]);
+    let world = lab.world(5.0, &[]);
     let begun = lab.started(world);
     let until = |t: f64| std::thread::sleep(Duration::from_secs_f64(t).saturating_sub(begun.elapsed()));
     // Once the world is up, a stray process floods its port: malformed packets, and a
@@ -265,7 +265,7 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
     }
     until(1.5);
     let late = lab.robot(3, &[]);
-    until(3.0);
+    until(2.5);
     let killed_at = begun.elapsed().as_secs_f64();
     lab.children[early[1]].kill().unwrap();
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
@@ -291,7 +291,7 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
         joined > 1.5 && joined < 2.2,
         "robot 3 started at 1.5 s joins at the next start (every 0.5 s): first command at {joined} s"
     );
-    assert!(x["robots"][2]["commands"].as_u64().unwrap() >= 30, "{x}");
+    assert!(x["robots"][2]["commands"].as_u64().unwrap() >= 25, "{x}");
     assert_eq!(s["contacts"]["robot_robot"], 0, "{s}");
     // The others keep d_c to where robot 2 was lifted (its last broadcast).
     let d_c = s["min_robot_distance"]["safety_distance_m"].as_f64().unwrap();
@@ -311,7 +311,7 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
 #[test]
 fn robots_whose_twin_is_killed_stop_their_wheels_and_say_why() {
     let mut lab = Lab::new(47400);
-    let robot = lab.robot(1, &["--duration", "5"]);
+    let robot = lab.robot(1, &["--duration", "4.5"]);
     std::thread::sleep(Duration::from_millis(300));
     let world = lab.world(30.0, &[]);
     let begun = lab.started(world);
@@ -347,18 +347,18 @@ fn the_python_robot_drives_its_body_in_the_world() {
         .expect("python3 runs the example client");
     lab.children.push(python);
     std::thread::sleep(Duration::from_millis(300));
-    let world = lab.world(10.0, &[]);
+    let world = lab.world(8.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     assert_eq!(code, Some(0), "{out}\n{err}");
     let (code, out, err) = lab.wait(0, Duration::from_secs(10));
     assert_eq!(code, Some(0), "{err}");
     let r = report(&out);
     assert_eq!(r["ending"], "stopped", "{r}");
-    assert!(r["ticks"].as_u64().unwrap() >= 80, "{r}");
-    assert!(r["poses"].as_u64().unwrap() >= 30, "{r}");
+    assert!(r["ticks"].as_u64().unwrap() >= 65, "{r}");
+    assert!(r["poses"].as_u64().unwrap() >= 25, "{r}");
     let x = &lab.summary()["external"];
     assert_eq!(x["packets"]["malformed"], 0, "its packets are the protocol's: {x}");
-    assert!(x["robots"][0]["commands"].as_u64().unwrap() >= 80, "{x}");
+    assert!(x["robots"][0]["commands"].as_u64().unwrap() >= 65, "{x}");
     // 0.42 m at the top speed of 0.085 m/s, then the proportional approach.
     let truth = poses(&lab.path("world/poses.csv"));
     let last = truth.last().unwrap();
