@@ -1,7 +1,7 @@
 //! The twin as the world of robot processes outside it, on loopback and the wall clock:
 //! four `omnitwin-robot` processes run 4.7 against `omnitwin world`; a robot killed is
-//! taken off the floor and kept clear of, a robot started late joins, a flood of strays is
-//! counted and changes nothing, and robots whose twin is killed stop their wheels.
+//! taken off the floor and kept clear of, a robot started late joins, a flood of 10^5
+//! strays in a second is counted and changes nothing (nor the world's memory), and robots whose twin is killed stop their wheels.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -140,6 +140,13 @@ impl Drop for Lab {
     }
 }
 
+/// The resident memory of process `pid` (KiB), from `/proc`.
+fn resident_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
 /// A robot's JSON report from its stdout.
 fn report(stdout: &str) -> Value {
     serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
@@ -236,47 +243,58 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
     let world = lab.world(5.0, &[]);
     let begun = lab.started(world);
     let until = |t: f64| std::thread::sleep(Duration::from_secs_f64(t).saturating_sub(begun.elapsed()));
-    // Once the world is up, a stray process floods its port: malformed packets, and a
-    // wheel command of another run repeated.
     until(0.5);
-    let stray = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let world_pid = lab.children[world].id();
     let twin = format!("127.0.0.1:{}", lab.base);
-    // 10^4 at 10^5 a second: 100 a millisecond.
-    for i in 0..10_000u32 {
-        let _ = stray.send_to(&i.to_le_bytes(), &twin);
-        if i % 100 == 99 {
-            std::thread::sleep(Duration::from_millis(1));
+    // A stray process floods the world's port on a thread of its own: 10^5 malformed
+    // packets in a second (100 a millisecond), then a wheel command of another run 100
+    // times; the world's memory before and after.
+    let flood = std::thread::spawn(move || {
+        let stray = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let before = resident_kib(world_pid);
+        for i in 0..100_000u32 {
+            let _ = stray.send_to(&i.to_le_bytes(), &twin);
+            if i % 100 == 99 {
+                std::thread::sleep(Duration::from_millis(1));
+            }
         }
-    }
-    let other_run = omni_protocol::encode(&omni_protocol::Packet::WheelCommand(
-        omni_protocol::Header {
-            run: 0xDEAD_BEEF,
-            sender: 0,
-            seq: 1,
-        },
-        omni_protocol::WheelCommand {
-            stamp: 1.0,
-            wheel_speeds: [9.0; 3],
-            servo_commands: [20.0; 3],
-        },
-    ));
-    for _ in 0..100 {
-        let _ = stray.send_to(&other_run, &twin);
-    }
+        let other_run = omni_protocol::encode(&omni_protocol::Packet::WheelCommand(
+            omni_protocol::Header {
+                run: 0xDEAD_BEEF,
+                sender: 0,
+                seq: 1,
+            },
+            omni_protocol::WheelCommand {
+                stamp: 1.0,
+                wheel_speeds: [9.0; 3],
+                servo_commands: [20.0; 3],
+            },
+        ));
+        for _ in 0..100 {
+            let _ = stray.send_to(&other_run, &twin);
+        }
+        (before, resident_kib(world_pid))
+    });
     until(1.5);
     let late = lab.robot(3, &[]);
     until(2.5);
     let killed_at = begun.elapsed().as_secs_f64();
     lab.children[early[1]].kill().unwrap();
+    let (rss_before, rss_after) = flood.join().unwrap();
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     assert_eq!(code, Some(0), "{out}\n{err}");
     assert!(err.contains("robot 2: no wheel command for 1.0 s"), "{err}");
     let s = lab.summary();
     let x = &s["external"];
-    // Counted, bar what the kernel drops when the receiving thread waits for a core.
+    // Counted, bar what the kernel drops when the receiving thread waits for a core; the
+    // inbox keeps no state for them.
     assert!(
-        x["packets"]["malformed"].as_u64().unwrap() >= 9_500,
+        x["packets"]["malformed"].as_u64().unwrap() >= 90_000,
         "the strays counted: {x}"
+    );
+    assert!(
+        rss_after < rss_before + 4096,
+        "the world's memory grew from {rss_before} to {rss_after} KiB under the flood"
     );
     assert_eq!(x["packets"]["other_run"], 100, "{x}");
     let removed = x["robots"][1]["removed_s"]
