@@ -160,7 +160,6 @@ struct Bridge {
     body_timeout: Duration,
     ignored: u64,
     lateness: Vec<f64>,
-    transit: Vec<f64>,
 }
 
 impl Bridge {
@@ -200,7 +199,6 @@ impl Bridge {
             body_timeout: Duration::from_secs_f64(ext.body_timeout_s),
             ignored: 0,
             lateness: Vec::new(),
-            transit: Vec::new(),
         }
     }
 
@@ -258,8 +256,7 @@ impl Bridge {
                 o.stats.commands += 1;
                 o.stats.first_command_s.get_or_insert(now);
                 o.last_heard = Some(Instant::now());
-                if self.transit.len() < MAX_SAMPLES {
-                    self.transit.push(now - command.stamp);
+                if o.transit.len() < MAX_SAMPLES {
                     o.transit.push(now - command.stamp);
                 }
                 if let Some(mut c) = world.get_mut::<BaseCommand>(self.entities[robot]) {
@@ -367,6 +364,13 @@ impl Bridge {
 
     fn report(&mut self) -> ExternalReport {
         let to_ms = |s: f64| s * 1000.0;
+        // The run's figure from every robot's samples, each kept once.
+        let mut all: Vec<f64> = self
+            .outside
+            .iter()
+            .flatten()
+            .flat_map(|o| o.transit.iter().copied())
+            .collect();
         ExternalReport(
             ExternalStats {
                 listen: self.listen.clone(),
@@ -382,7 +386,7 @@ impl Bridge {
                 packets: self.socket.counts(),
                 ignored: self.ignored,
                 step_lateness_ms: quantiles(&mut self.lateness, [0.5, 0.99, 1.0], 0.0).map(to_ms),
-                command_transit_ms: quantiles(&mut self.transit, TRANSIT_QUANTILES, 0.0).map(to_ms),
+                command_transit_ms: quantiles(&mut all, TRANSIT_QUANTILES, 0.0).map(to_ms),
             },
             std::mem::take(&mut self.leader_states),
         )
