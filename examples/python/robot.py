@@ -176,6 +176,7 @@ def main():
             elif kind == RUN_CONTROL and sender == LAB and fields[0] == RESET:
                 started, pose, newest = time.monotonic(), None, -math.inf
                 last_pose_at, k = 0.0, 1
+                due = k * period  # the next tick on the new clock, not the old one's
         t = now()
         k = max(k + 1, math.floor(t / period) + 1)
         if pose is None or t - last_pose_at > args.pose_timeout:

@@ -29,30 +29,7 @@ pub enum Command {
         scenes: Vec<PathBuf>,
     },
     /// Render what the overhead camera sees during a run: PNG frames and truth.jsonl.
-    Render {
-        /// The scene file (TOML).
-        scene: PathBuf,
-        /// Camera calibration (JSON, OpenCV conventions) [default: the built-in lab camera].
-        #[arg(long)]
-        calib: Option<PathBuf>,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
-        /// Number of frames, evenly spaced over the run, the first at t = 0.
-        #[arg(long, default_value_t = 10)]
-        frames: usize,
-        /// Fidelity of the run that moves the robots.
-        #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
-        fidelity: Fidelity,
-        /// Camera degradations: a preset (clean, lab, dim, bright, warm, glare, defocus,
-        /// motion, noisy, jpeg, dropped, latency) or a TOML file of `Degradations`.
-        #[arg(long, default_value = "clean")]
-        degrade: String,
-        /// Also encode the frames into this video (Motion-JPEG AVI, OpenCV's encoder), at
-        /// the frames' rate over the run: what `omnitwin lab --video` tracks.
-        #[arg(long)]
-        video: Option<PathBuf>,
-    },
+    Render(crate::camera::render_command::RenderArgs),
     /// Render random placements through a degraded camera, track them, and print the error
     /// statistics against ground truth per preset; writes error maps and vision_check.json.
     VisionCheck {
@@ -254,23 +231,7 @@ pub fn main() -> ExitCode {
             out,
             frames,
         } => crate::camera::track_frames::track(calib.as_deref(), config.as_deref(), &out, &frames),
-        Command::Render {
-            scene,
-            calib,
-            out,
-            frames,
-            fidelity,
-            degrade,
-            video,
-        } => render(
-            &scene,
-            calib.as_deref(),
-            &out,
-            frames,
-            fidelity,
-            &degrade,
-            video.as_deref(),
-        ),
+        Command::Render(args) => crate::camera::render_command::render_main(&args),
         Command::VisionCheck {
             calib,
             config,
@@ -350,68 +311,6 @@ fn list(dir: &std::path::Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn render(
-    path: &std::path::Path,
-    calib: Option<&std::path::Path>,
-    out: &std::path::Path,
-    frames: usize,
-    fidelity: Fidelity,
-    degrade: &str,
-    video: Option<&std::path::Path>,
-) -> ExitCode {
-    let scene = match Scene::load(path) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let calib = match calib.map(omni_twin::camera_calibration::CameraCalibration::load) {
-        None => omni_twin::camera_calibration::CameraCalibration::default_lab(),
-        Some(Ok(c)) => c,
-        Some(Err(e)) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if frames == 0 {
-        eprintln!("error: --frames must be at least 1");
-        return ExitCode::from(2);
-    }
-    let degradations = match omni_twin::degradation::Degradations::named_or_file(degrade) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: --degrade: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    match omni_runner::frame_writer::render_run(&scene, fidelity, &calib, &degradations, frames, out) {
-        Ok(files) => {
-            println!(
-                "wrote {} frames ({} dropped) and truth.jsonl to {}",
-                files.len() - 1,
-                frames + 1 - files.len(),
-                out.display()
-            );
-            match video.map(|v| encode_frames(v, &files[..files.len() - 1], frames, scene.duration)) {
-                Some(Err(e)) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-                Some(Ok(rate)) => {
-                    println!("wrote {} at {rate:.3} frames/s", video.unwrap_or(out).display());
-                    ExitCode::SUCCESS
-                }
-                None => ExitCode::SUCCESS,
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
 fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
     let scene = match Scene::load(path) {
         Ok(s) => s,
@@ -455,32 +354,13 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
 }
 
 fn run(args: RunArgs) -> ExitCode {
-    let overrides = match args
-        .set
-        .iter()
-        .map(|a| omni_scene::SceneOverride::parse(a))
-        .chain(args.fault.iter().map(|f| omni_scene::SceneOverride::fault(f)))
-        .collect::<Result<Vec<_>, _>>()
-    {
-        Ok(o) => o,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let mut scene = match Scene::load_with(&args.scene, &overrides) {
+    let mut scene = match crate::scene_args::load_scene(&args.scene, &args.set, &args.fault, args.duration) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    if let Some(d) = args.duration
-        && let Err(why) = scene.set_duration(d)
-    {
-        eprintln!("error: --duration: {why}");
-        return ExitCode::from(2);
-    }
     if let Some(s) = args.seed {
         scene.seed = s;
     }
@@ -569,23 +449,4 @@ fn run(args: RunArgs) -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Encodes the PNG `frames` of a render of `count` frames evenly spaced over `duration`
-/// (s) into the video `path`; returns its rate (frames/s).
-fn encode_frames(path: &std::path::Path, frames: &[PathBuf], count: usize, duration: f64) -> Result<f64, String> {
-    let mut rgb = Vec::with_capacity(frames.len());
-    let mut size = (0, 0);
-    for f in frames {
-        let img = image::open(f).map_err(|e| format!("{}: {e}", f.display()))?.to_rgb8();
-        size = img.dimensions();
-        rgb.push(img.into_raw());
-    }
-    let rate = if count > 1 && duration > 0.0 {
-        (count - 1) as f64 / duration
-    } else {
-        1.0
-    };
-    crate::lab::video::write_video(path, &rgb, size.0, size.1, rate)?;
-    Ok(rate)
 }

@@ -8,6 +8,7 @@ pub mod lab;
 pub mod lab_log;
 pub mod output;
 pub mod process_memory;
+pub mod scene_args;
 pub mod soak;
 pub mod stress;
 pub mod sweep;

@@ -125,7 +125,8 @@ pub struct WheelState {
 /// What a [`RunControl`] asks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RunCommand {
-    /// Start (or join) the run: run time 0 is when this was sent, plus `at`.
+    /// Start (or join) the run: it was sent at run time `at`, so that a robot started
+    /// late takes the run time of those already going.
     Start = 1,
     /// Stop: wheels to zero, logs closed.
     Stop = 2,

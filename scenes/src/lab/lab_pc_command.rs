@@ -1,23 +1,19 @@
 //! `omnitwin lab`: the lab PC. Frames from a camera, a video file or an image sequence
 //! through OpenCV's video input, the tracker (fast or reference) with the camera's
-//! calibration, and each robot's pose sent over the lab protocol at the camera's rate.
+//! calibration, and each robot's pose sent over the lab protocol at the camera's rate:
+//! to the robots, or to the twin (`--world`) whose robots it then sees for.
 
+use super::lab_pc::{LabPc, LabPcPlan};
 use super::lab_ports::LabPorts;
 use super::video::{SourceSpec, VideoSource};
-use omni_logs::csv_writer::CsvWriter;
-use omni_protocol::{CameraPose, InboxLimits, RunCommand};
+use omni_protocol::InboxLimits;
 use omni_runner::external::WorldSocket;
 use omni_runner::runner::lab_tracker::LabTracker;
 use omni_scene::Scene;
-use omni_vision::tracker::PixelFormat;
-use serde::Serialize;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
-
-/// Header of the lab PC's `tracker.csv`: one row per robot per frame tracked.
-pub const LAB_TRACKER_HEADER: &str = "frame,exposed_at,sent_at,robot,x,y,psi";
+use std::time::Instant;
 
 /// Which tracker the lab PC runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -63,21 +59,14 @@ pub struct LabArgs {
     /// Folder for `tracker.csv` and `lab.json`.
     #[arg(long, default_value = "runs/lab")]
     pub out: PathBuf,
-}
-
-/// What `omnitwin lab` reports at its end (`lab.json`, and printed).
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct LabReport {
-    /// Frames read.
-    pub frames: u64,
-    /// Frames the tracker refused.
-    pub refused: u64,
-    /// Poses sent, per robot (from 1).
-    pub poses_sent: Vec<u64>,
-    /// The frame rate used (Hz).
-    pub rate_hz: f64,
-    /// Mean wall time of tracking one frame (ms).
-    pub track_ms_mean: f64,
+    /// The lab PC of `omnitwin world --camera outside`: listen on the port after the last
+    /// robot's, take run time from the world's start, send every pose to the world, and
+    /// end at its stop (its reset rewinds the source for the next start).
+    #[arg(long, conflicts_with_all = ["start", "no_pace"])]
+    pub world: bool,
+    /// With `--world`: how long to wait for the world's start (s).
+    #[arg(long, default_value_t = 30.0)]
+    pub wait: f64,
 }
 
 /// Runs the lab PC; exit 2 for a bad scene, flag or source, 1 when it failed on the way.
@@ -102,15 +91,25 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         TrackerChoice::Reference => scene.camera.fast_tracker = false,
     }
     let n = scene.robots.len();
-    let robots = match args.ports.robots(n) {
+    // With the world, every pose goes to the twin, which passes it to the robot.
+    let addresses = if args.world {
+        args.ports.lab_pc(n).map(|pc| (pc, vec![args.ports.twin(); n]))
+    } else {
+        args.ports.robots(n).map(|r| (SocketAddr::new(args.ports.host, 0), r))
+    };
+    let (listen, robots) = match addresses {
         Ok(a) => a,
         Err(e) => return fail(e),
     };
-    let mut tracker = match LabTracker::new(&scene) {
+    if !(args.wait.is_finite() && args.wait > 0.0 && args.wait <= 86_400.0) {
+        return fail(format!("--wait {}: give seconds in (0, 86400]", args.wait));
+    }
+    let tracker = match LabTracker::new(&scene) {
         Ok(t) => t,
         Err(e) => return fail(e),
     };
-    let mut source = match VideoSource::open(&SourceSpec::parse(&args.video)) {
+    let spec = SourceSpec::parse(&args.video);
+    let mut source = match VideoSource::open(&spec) {
         Ok(s) => s,
         Err(e) => return fail(format!("--video {e}")),
     };
@@ -133,21 +132,22 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         max_age_s: 5.0,
         max_ahead_s: 0.5,
     };
-    let mut socket = match WorldSocket::bind(
-        SocketAddr::new(args.ports.host, 0),
-        robots,
-        limits,
-        Instant::now(),
-        false,
-    ) {
+    let socket = match WorldSocket::bind(listen, robots, limits, Instant::now(), false) {
         Ok(s) => s,
-        Err(e) => return fail(format!("{}: {e}", args.ports.host)),
+        Err(e) => return fail(format!("{listen}: {e}")),
     };
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         return fail(format!("{}: {e}", args.out.display()));
     }
     let pace = !(args.no_pace || source.live);
-    match track_and_send(&mut source, &mut tracker, &mut socket, &args, rate, pace, n) {
+    let plan = LabPcPlan {
+        world: args.world,
+        start: args.start,
+        frames: args.frames,
+        wait_s: args.wait,
+        log: args.out.join("tracker.csv"),
+    };
+    match LabPc::new(tracker, socket, rate, pace, n).run(&mut source, &spec, &plan) {
         Ok(report) => {
             let json = serde_json::to_string_pretty(&report).expect("the report serialises");
             let path = args.out.join("lab.json");
@@ -163,88 +163,4 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Reads, tracks and sends until the source ends (or `args.frames`), each frame exposed at
-/// its index over `rate` (a file) or when it was read (a camera).
-fn track_and_send(
-    source: &mut VideoSource,
-    tracker: &mut LabTracker,
-    socket: &mut WorldSocket,
-    args: &LabArgs,
-    rate: f64,
-    pace: bool,
-    robots: usize,
-) -> Result<LabReport, String> {
-    let path = args.out.join("tracker.csv");
-    let named = |e: std::io::Error| format!("{}: {e}", path.display());
-    let mut log = CsvWriter::create(&path, LAB_TRACKER_HEADER).map_err(named)?;
-    let mut report = LabReport {
-        poses_sent: vec![0; robots],
-        rate_hz: rate,
-        ..Default::default()
-    };
-    let started = Instant::now();
-    let now = || started.elapsed().as_secs_f64();
-    if args.start {
-        (0..robots).for_each(|r| socket.send_run(r, RunCommand::Start, 0.0));
-    }
-    let mut tracking_s = 0.0;
-    while args.frames.is_none_or(|max| report.frames < max) {
-        let k = report.frames;
-        let due = k as f64 / rate;
-        if pace {
-            std::thread::sleep(Duration::from_secs_f64(due).saturating_sub(started.elapsed()));
-        }
-        let live = source.live;
-        let Some((bgr, w, h)) = source.next_frame()? else { break };
-        let exposed_at = if live { now() } else { due };
-        report.frames += 1;
-        let began = Instant::now();
-        let seen = tracker.poses(bgr, w, h, PixelFormat::Bgr8);
-        tracking_s += began.elapsed().as_secs_f64();
-        let Ok(seen) = seen else {
-            report.refused += 1;
-            continue;
-        };
-        for (i, pose) in seen.iter().enumerate() {
-            let Some(p) = pose else { continue };
-            let sent_at = now();
-            socket.send_pose(CameraPose {
-                robot: i as u16,
-                frame: k.min(u32::MAX as u64) as u32,
-                exposed_at,
-                x: p.x,
-                y: p.y,
-                psi: p.psi,
-                sent_at,
-            });
-            report.poses_sent[i] += 1;
-            log_pose(&mut log, k, exposed_at, sent_at, i, p).map_err(named)?;
-        }
-    }
-    if args.start {
-        (0..robots).for_each(|r| socket.send_run(r, RunCommand::Stop, now()));
-    }
-    log.finish().map_err(named)?;
-    report.track_ms_mean = 1000.0 * tracking_s / report.frames.max(1) as f64;
-    Ok(report)
-}
-
-fn log_pose(
-    log: &mut CsvWriter,
-    frame: u64,
-    exposed_at: f64,
-    sent_at: f64,
-    robot: usize,
-    p: &omni_controllers::Pose2,
-) -> std::io::Result<()> {
-    log.u(frame);
-    log.f(exposed_at);
-    log.f(sent_at);
-    log.u(robot as u64 + 1);
-    log.f(p.x);
-    log.f(p.y);
-    log.f(p.psi);
-    log.end()
 }

@@ -1,5 +1,6 @@
-//! Where the lab's programs find each other: one host, the twin on a base port and robot k
-//! on the base port + k, and the run id they all take, as every lab command is told them.
+//! Where the lab's programs find each other: one host, the twin on a base port, robot k
+//! on the base port + k and the lab PC after the last robot, and the run id they all
+//! take, as every lab command is told them.
 
 use omni_scene::Scene;
 use std::net::{IpAddr, SocketAddr};
@@ -33,14 +34,25 @@ impl LabPorts {
 
     /// Where each of `robots` robots listens (from robot 1).
     pub fn robots(&self, robots: usize) -> Result<Vec<SocketAddr>, String> {
-        if self.base_port as usize + robots > u16::MAX as usize {
-            return Err(format!(
-                "--base-port {}: robot {robots}'s port would pass 65535; give a lower one",
-                self.base_port
-            ));
-        }
+        self.port(robots, &format!("robot {robots}'s"))?;
         Ok((1..=robots)
             .map(|k| SocketAddr::new(self.host, self.base_port + k as u16))
             .collect())
+    }
+
+    /// Where the lab PC (`omnitwin lab --world`) of a scene of `robots` robots listens
+    /// for the world's start and stop: the port after the last robot's.
+    pub fn lab_pc(&self, robots: usize) -> Result<SocketAddr, String> {
+        Ok(SocketAddr::new(self.host, self.port(robots + 1, "the lab PC's")?))
+    }
+
+    /// The base port + `k`, or what to do when it passes the last port.
+    fn port(&self, k: usize, whose: &str) -> Result<u16, String> {
+        u16::try_from(self.base_port as usize + k).map_err(|_| {
+            format!(
+                "--base-port {}: {whose} port would pass 65535; give a lower one",
+                self.base_port
+            )
+        })
     }
 }

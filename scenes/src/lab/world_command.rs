@@ -1,10 +1,11 @@
 //! `omnitwin world`: the twin as the lab's world on the wall clock, playing the bodies,
-//! the camera, the lab PC and the network for robots whose controllers run outside it.
+//! the camera, the lab PC and the network for robots whose controllers run outside it,
+//! or taking a real lab PC's poses; started, stopped and reset by the lab if it asks.
 
 use super::lab_ports::LabPorts;
-use omni_runner::external::{ExternalOptions, run_external};
-use omni_runner::runner::RunOptions;
-use omni_scene::Scene;
+use omni_runner::external::{ExternalOptions, WorldEvent, run_external};
+use omni_runner::runner::external_stats::{Ending, ExternalStats};
+use omni_runner::runner::{RunOptions, RunReport};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -13,10 +14,19 @@ use std::process::ExitCode;
 pub struct WorldArgs {
     /// The scene file (TOML); it runs at full fidelity.
     pub scene: PathBuf,
-    /// Robots whose controllers run outside (from 1, comma-separated, or `all`): their
-    /// processes take the poses and broadcasts and send wheel commands.
-    #[arg(long, required = true)]
+    /// Robots whose controllers run outside (from 1, comma-separated, `all` or `none`):
+    /// their processes take the poses and broadcasts and send wheel commands.
+    #[arg(long, default_value = "none")]
     pub external: String,
+    /// The camera and lab PC: the twin's own, or an `omnitwin lab --world` outside that
+    /// listens on the port after the last robot's and sends its poses to the twin.
+    #[arg(long, value_enum, default_value_t = CameraSide::Twin)]
+    pub camera: CameraSide,
+    /// Wait for the lab's start (run control to the twin's port, as
+    /// `examples/python/operator.py start` sends it) before running; stop and reset are
+    /// heard either way.
+    #[arg(long)]
+    pub hold: bool,
     /// The lab's addresses and run id (as `omnitwin robot-config` was given them).
     #[command(flatten)]
     pub ports: LabPorts,
@@ -41,10 +51,21 @@ pub struct WorldArgs {
     pub share_cpu: bool,
 }
 
-/// The robots of `spec` (from 1, comma-separated, or `all`) as indices from 0.
+/// Where the world's camera and lab PC are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CameraSide {
+    /// The twin renders and tracks its own camera.
+    Twin,
+    /// A lab PC outside the twin tracks a camera (or a video) and sends the poses.
+    Outside,
+}
+
+/// The robots of `spec` (from 1, comma-separated, `all` or `none`) as indices from 0.
 pub fn parse_robots(spec: &str, robots: usize) -> Result<Vec<usize>, String> {
-    if spec.trim() == "all" {
-        return Ok((0..robots).collect());
+    match spec.trim() {
+        "all" => return Ok((0..robots).collect()),
+        "none" => return Ok(Vec::new()),
+        _ => {}
     }
     let mut out = Vec::new();
     for part in spec.split(',') {
@@ -70,24 +91,10 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
-    let overrides = match args
-        .set
-        .iter()
-        .map(|a| omni_scene::SceneOverride::parse(a))
-        .collect::<Result<Vec<_>, _>>()
-    {
-        Ok(o) => o,
-        Err(e) => return fail(e.to_string()),
-    };
-    let mut scene = match Scene::load_with(&args.scene, &overrides) {
+    let scene = match crate::scene_args::load_scene(&args.scene, &args.set, &[], args.duration) {
         Ok(s) => s,
-        Err(e) => return fail(e.to_string()),
+        Err(e) => return fail(e),
     };
-    if let Some(d) = args.duration
-        && let Err(why) = scene.set_duration(d)
-    {
-        return fail(format!("--duration: {why}"));
-    }
     let n = scene.robots.len();
     let robots = match parse_robots(&args.external, n) {
         Ok(r) => r,
@@ -100,18 +107,28 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
     if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, omni_scene::Fidelity::Full) {
         return fail(why);
     }
-    let ext = ExternalOptions {
+    let lab_pc = match args.camera {
+        CameraSide::Twin => None,
+        CameraSide::Outside => match args.ports.lab_pc(n) {
+            Ok(a) => Some(a),
+            Err(e) => return fail(e),
+        },
+    };
+    let mut ext = ExternalOptions {
         robots,
         listen: args.ports.twin(),
         robot_addresses,
         run: args.ports.run_of(&scene),
         body_timeout_s: args.body_timeout,
         share_cpu: args.share_cpu,
+        hold: args.hold,
+        lab_pc,
+        episode: 1,
     };
     let out_dir = args
         .out
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-world", scene.name)));
-    let opts = RunOptions {
+    let mut opts = RunOptions {
         fidelity: omni_scene::Fidelity::Full,
         out_dir: out_dir.clone(),
         progress: false,
@@ -120,53 +137,97 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         window: false,
     };
     println!(
-        "world: {} on {} for {:.0} s, robots {} outside (run {})",
+        "world: {} on {} for {:.0} s, robots {} outside, camera {} (run {})",
         scene.name,
         ext.listen,
         scene.duration,
-        ext.robots
-            .iter()
-            .map(|r| (r + 1).to_string())
-            .collect::<Vec<_>>()
-            .join(","),
+        numbered(&ext.robots),
+        lab_pc.map_or_else(|| "the twin's".to_string(), |a| format!("outside (lab PC at {a})")),
         ext.run
     );
-    let started = || {
-        use std::io::Write;
-        println!("world: started");
-        let _ = std::io::stdout().flush();
-    };
-    match run_external(&scene, &opts, &ext, started) {
-        Ok(report) => {
-            crate::output::run_summary::print_report(&report.summary);
-            if let Some(x) = &report.summary.external {
-                for r in &x.robots {
-                    println!(
-                        "  robot {} outside: {} wheel commands, {} broadcasts, {} poses sent{}",
-                        r.robot,
-                        r.commands,
-                        r.broadcasts,
-                        r.poses_sent,
-                        r.removed_s
-                            .map(|t| format!(", silent and taken off the floor at {t:.2} s"))
-                            .unwrap_or_default()
-                    );
-                }
-                let [m, p99, _, max] = x.command_transit_ms;
-                let [lm, lp, lmax] = x.step_lateness_ms;
-                println!(
-                    "  wheel command transit {m:.3} / {p99:.3} / {max:.3} ms (median / p99 / max); step lateness {lm:.3} / {lp:.3} / {lmax:.3} ms; packets dropped {}",
-                    x.packets.dropped()
-                );
+    // Each reset ends an episode; the next runs the scene anew into `episode-K/`.
+    loop {
+        let report = match run_external(&scene, &opts, &ext, say) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
             }
-            println!("wrote {}", out_dir.display());
-            ExitCode::SUCCESS
+        };
+        print_world_report(&report);
+        println!("wrote {}", opts.out_dir.display());
+        if report
+            .summary
+            .external
+            .as_ref()
+            .is_none_or(|x| x.ended_by != Ending::Reset)
+        {
+            return ExitCode::SUCCESS;
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
+        ext.episode += 1;
+        opts.out_dir = out_dir.join(format!("episode-{}", ext.episode));
     }
+}
+
+/// Robots from 0 as the user counts them, from 1.
+fn numbered(robots: &[usize]) -> String {
+    if robots.is_empty() {
+        return "none".into();
+    }
+    robots.iter().map(|r| (r + 1).to_string()).collect::<Vec<_>>().join(",")
+}
+
+/// Tells whoever watches the world's output (a script starting robots) where it is.
+fn say(event: WorldEvent) {
+    use std::io::Write;
+    match event {
+        WorldEvent::Holding => println!("world: holding for the lab's start"),
+        WorldEvent::Started => println!("world: started"),
+    }
+    let _ = std::io::stdout().flush();
+}
+
+fn print_world_report(report: &RunReport) {
+    crate::output::run_summary::print_report(&report.summary);
+    let Some(x) = &report.summary.external else { return };
+    for r in &x.robots {
+        println!(
+            "  robot {} outside: {} wheel commands, {} broadcasts, {} poses sent{}",
+            r.robot,
+            r.commands,
+            r.broadcasts,
+            r.poses_sent,
+            r.removed_s
+                .map(|t| format!(", silent and taken off the floor at {t:.2} s"))
+                .unwrap_or_default()
+        );
+    }
+    let [m, p99, _, max] = x.command_transit_ms;
+    let [lm, lp, lmax] = x.step_lateness_ms;
+    println!(
+        "  wheel command transit {m:.3} / {p99:.3} / {max:.3} ms (median / p99 / max); step lateness {lm:.3} / {lp:.3} / {lmax:.3} ms; packets dropped {}",
+        x.packets.dropped()
+    );
+    println!("  {}", ending(x));
+}
+
+fn ending(x: &ExternalStats) -> String {
+    let held = if x.held_s > 0.0 {
+        format!(", held {:.2} s for the lab's start", x.held_s)
+    } else {
+        String::new()
+    };
+    let pc = if x.lab_pc_poses > 0 {
+        format!(", {} poses from the lab PC", x.lab_pc_poses)
+    } else {
+        String::new()
+    };
+    let how = match x.ended_by {
+        Ending::End => "ran its duration",
+        Ending::Stop => "stopped by the lab",
+        Ending::Reset => "reset by the lab: the next episode starts",
+    };
+    format!("episode {} {how}{held}{pc}", x.episode)
 }
 
 #[cfg(test)]
@@ -178,6 +239,7 @@ mod tests {
         assert_eq!(parse_robots("1,3", 4), Ok(vec![0, 2]));
         assert_eq!(parse_robots("all", 3), Ok(vec![0, 1, 2]));
         assert_eq!(parse_robots("2, 2", 4), Ok(vec![1]));
+        assert_eq!(parse_robots("none", 4), Ok(vec![]));
         assert!(
             parse_robots("0", 4)
                 .unwrap_err()

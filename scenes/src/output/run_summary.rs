@@ -49,8 +49,12 @@ pub fn print_report(s: &Summary) {
             c.first.as_ref().map(|f| format!(" (first: {f})")).unwrap_or_default()
         );
     }
-    if let Some(t) = &s.tracker {
-        println!(
+    match &s.tracker {
+        Some(t) if t.frames_exposed == 0 => println!(
+            "  tracker: the twin's camera exposed no frame (a lab PC outside it sent {} poses)",
+            s.external.as_ref().map_or(0, |x| x.lab_pc_poses)
+        ),
+        Some(t) => println!(
             "  tracker: {} of {} frames tracked ({} dropped), {:.1} % of robots found, error median {:.1} mm, max {:.1} mm, heading median {:.2} deg",
             t.frames_tracked,
             t.frames_exposed,
@@ -59,7 +63,8 @@ pub fn print_report(s: &Summary) {
             t.position_error_m[0] * 1e3,
             t.position_error_m[1] * 1e3,
             t.heading_error_rad[0].to_degrees()
-        );
+        ),
+        None => {}
     }
     if let Some(n) = &s.network {
         println!(

@@ -5,9 +5,11 @@ mod cli;
 #[cfg(any(feature = "render", feature = "window"))]
 mod common;
 mod lab_pc;
+mod lab_processes;
 #[cfg(feature = "render")]
 mod offscreen_render;
 mod sweep;
 #[cfg(feature = "window")]
 mod window_render;
 mod world;
+mod world_control;

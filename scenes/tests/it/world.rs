@@ -3,174 +3,8 @@
 //! taken off the floor and kept clear of, a robot started late joins, a flood of 10^5
 //! strays in a second is counted and changes nothing (nor the world's memory), and robots whose twin is killed stop their wheels.
 
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-const SCENE: &str = "scenes/thesis/4.7-four-robot-square-lab.toml";
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn omnitwin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
-    c.current_dir(repo());
-    c
-}
-
-/// The robot program, built beside `omnitwin` by the workspace's test build.
-fn robot_program() -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_omnitwin")).with_file_name("omnitwin-robot")
-}
-
-/// A lab on loopback ports from `base`: the robots' configurations written, processes
-/// started as asked, every one killed when the test ends however it ends.
-struct Lab {
-    dir: tempfile::TempDir,
-    scene: &'static str,
-    base: u16,
-    children: Vec<Child>,
-}
-
-impl Lab {
-    fn new(base: u16) -> Self {
-        Self::of(SCENE, base)
-    }
-
-    fn of(scene: &'static str, base: u16) -> Self {
-        let dir = tempfile::tempdir().unwrap();
-        let out = omnitwin()
-            .args(["robot-config", scene, "--base-port", &base.to_string(), "--out"])
-            .arg(dir.path().join("robots"))
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        Self {
-            dir,
-            scene,
-            base,
-            children: Vec::new(),
-        }
-    }
-
-    fn path(&self, p: &str) -> PathBuf {
-        self.dir.path().join(p)
-    }
-
-    /// Starts robot `k` (from 1); returns its index in `children`.
-    fn robot(&mut self, k: usize, extra: &[&str]) -> usize {
-        let child = Command::new(robot_program())
-            .arg("--config")
-            .arg(self.path(&format!("robots/robot-{k}.json")))
-            .arg("--out")
-            .arg(self.path(&format!("robot-{k}")))
-            .args(["--start-wait", "30"])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("omnitwin-robot is built with the workspace's tests");
-        self.children.push(child);
-        self.children.len() - 1
-    }
-
-    /// Starts the world for `seconds` with every robot outside.
-    fn world(&mut self, seconds: f64, extra: &[&str]) -> usize {
-        let child = omnitwin()
-            .args(["world", self.scene, "--external", "all", "--no-plot", "--base-port"])
-            .arg(self.base.to_string())
-            .args(["--duration", &seconds.to_string(), "--out"])
-            .arg(self.path("world"))
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        self.children.push(child);
-        self.children.len() - 1
-    }
-
-    /// Waits until world process `i` says its run began (its run time 0).
-    fn started(&mut self, i: usize) -> Instant {
-        use std::io::BufRead;
-        let stdout = self.children[i].stdout.take().unwrap();
-        let mut lines = std::io::BufReader::new(stdout).lines();
-        for line in lines.by_ref() {
-            if line.unwrap() == "world: started" {
-                let at = Instant::now();
-                // The rest of its output, drained so that it never blocks on a full pipe.
-                std::thread::spawn(move || lines.for_each(drop));
-                return at;
-            }
-        }
-        panic!("the world ended before its run began");
-    }
-
-    /// Waits for process `i` (at most `limit`), returning its exit code, stdout, stderr.
-    fn wait(&mut self, i: usize, limit: Duration) -> (Option<i32>, String, String) {
-        let begun = Instant::now();
-        let child = &mut self.children[i];
-        while child.try_wait().unwrap().is_none() {
-            assert!(begun.elapsed() < limit, "process {i} still running after {limit:?}");
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let out = std::mem::replace(child, Command::new("true").spawn().unwrap())
-            .wait_with_output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    }
-
-    fn summary(&self) -> Value {
-        serde_json::from_str(&std::fs::read_to_string(self.path("world/summary.json")).unwrap()).unwrap()
-    }
-}
-
-impl Drop for Lab {
-    fn drop(&mut self) {
-        for c in &mut self.children {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-/// The resident memory of process `pid` (KiB), from `/proc`.
-fn resident_kib(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    let line = status.lines().find(|l| l.starts_with("VmRSS:")).unwrap();
-    line.split_whitespace().nth(1).unwrap().parse().unwrap()
-}
-
-/// A robot's JSON report from its stdout.
-fn report(stdout: &str) -> Value {
-    serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"))
-}
-
-/// `poses.csv` rows as (t, robot, x, y).
-fn poses(path: &Path) -> Vec<(f64, usize, f64, f64)> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (t, r, x, y) = (col("t"), col("robot"), col("x"), col("y"));
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (
-                f[t].parse().unwrap(),
-                f[r].parse().unwrap(),
-                f[x].parse().unwrap(),
-                f[y].parse().unwrap(),
-            )
-        })
-        .collect()
-}
+use super::lab_processes::{Lab, poses, report, resident_kib};
+use std::time::Duration;
 
 #[test]
 fn four_robot_processes_run_the_square_against_the_world() {
@@ -211,17 +45,7 @@ fn four_robot_processes_run_the_square_against_the_world() {
         assert!(r["poses"].as_u64().unwrap() >= 12, "{r}");
         assert!(r["broadcasts"].as_u64().unwrap() >= 100, "three others at 10 Hz: {r}");
         // The robot's own log: its estimate at its last row against the twin's truth then.
-        let log = std::fs::read_to_string(lab.path(&format!("robot-{}/agents.csv", k + 1))).unwrap();
-        let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
-        let last: Vec<&str> = log.lines().last().unwrap().split(',').collect();
-        let get = |n: &str| -> f64 { last[header.iter().position(|h| *h == n).unwrap()].parse().unwrap() };
-        let t = get("t");
-        let (_, _, tx, ty) = *truth
-            .iter()
-            .filter(|p| p.1 == k + 1)
-            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-            .unwrap();
-        let gap = (get("est_x") - tx).hypot(get("est_y") - ty);
+        let (t, gap, _, _) = lab.belief_gap(k + 1, &truth);
         assert!(
             gap < 0.03,
             "robot {}: estimate {gap:.3} m from the truth at {t} s",
@@ -354,16 +178,7 @@ fn robots_whose_twin_is_killed_stop_their_wheels_and_say_why() {
 #[test]
 fn the_python_robot_drives_its_body_in_the_world() {
     let mut lab = Lab::of("scenes/thesis/3.7-single-robot-obstacle-lab.toml", 47500);
-    let python = Command::new("python3")
-        .arg(repo().join("examples/python/robot.py"))
-        .arg("--config")
-        .arg(lab.path("robots/robot-1.json"))
-        .args(["--goal=-0.6,0.3", "--start-wait", "30"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python3 runs the example client");
-    lab.children.push(python);
+    lab.python_robot(&["--goal=-0.6,0.3", "--start-wait", "30"]);
     std::thread::sleep(Duration::from_millis(300));
     let world = lab.world(8.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));

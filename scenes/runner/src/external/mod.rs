@@ -1,23 +1,26 @@
 //! The twin as the lab's world for robots outside it: chosen robots' controllers run as
 //! their own processes (`omnitwin-robot`, or any program speaking the lab protocol) and
-//! the twin plays their bodies, the camera and lab PC, and the network, on the wall clock.
+//! the twin plays their bodies, the camera and lab PC (or takes a real lab PC's poses),
+//! and the network, on the wall clock; the lab (an operator) may start, stop and reset it.
 
+mod arrivals;
 mod cpu_share;
 mod world_socket;
 
 use crate::run::{open_app, prepare};
 use crate::runner::clock::SimClock;
 use crate::runner::dynamic_plant::DynamicWorld;
-use crate::runner::external_stats::{ExternalReport, ExternalRobotStats, ExternalStats};
-use crate::runner::lab_network::{AgentOutbox, ExternalMail, Packet};
-use crate::runner::robot::{BaseCommand, Controller, ExternalBody, Removed, RobotIndex};
+use crate::runner::external_stats::{Ending, ExternalReport, ExternalRobotStats, ExternalStats};
+use crate::runner::lab_camera::LabCamera;
+use crate::runner::lab_network::{ExternalMail, Packet};
+use crate::runner::robot::{BaseCommand, Controller, ExternalBody, RobotIndex};
 use crate::runner::{Fidelity, RunError, RunOptions, RunReport, finish_run};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use omni_controllers::mission::MissionState;
 use omni_logs::quantiles::quantiles;
-use omni_protocol::{CameraPose, InboxLimits, RunCommand, WheelState};
-use omni_robot::wire::{broadcast_of, message_of, state_of};
+use omni_protocol::{CameraPose, InboxLimits, RunCommand};
+use omni_robot::wire::broadcast_of;
 use omni_scene::Scene;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
@@ -42,14 +45,36 @@ pub struct ExternalOptions {
     /// priority, its socket's thread on the others, so that a robot's tick and a
     /// packet's arrival never wait for the world's frame (`cpu_share`).
     pub share_cpu: bool,
+    /// Wait for the lab's start (run control from an operator at the twin's socket)
+    /// before run time 0, instead of starting at once.
+    pub hold: bool,
+    /// A lab PC outside the twin (`omnitwin lab --world`) listening here: it hears the
+    /// run's start and stop, tracks its own camera and sends the poses to the twin, whose
+    /// camera is then off. Its poses pass the twin's network model like the twin's own.
+    pub lab_pc: Option<SocketAddr>,
+    /// The episode (from 1). Each reset ends one; the next is a new run of the scene,
+    /// and the robots outside and the lab PC hear the reset before its start.
+    pub episode: u32,
+}
+
+/// What the world tells its caller as a run goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WorldEvent {
+    /// Its socket is bound and it waits for the lab's start ([`ExternalOptions::hold`]).
+    Holding,
+    /// Run time 0.
+    Started,
 }
 
 /// The twin repeats its start this often (s of run time), so that a robot started late
 /// joins the run.
 const START_EVERY_S: f64 = 0.5;
 
-/// Stop is sent this many times at the end (UDP may lose one).
+/// Stop and reset are sent this many times (UDP may lose one).
 const STOP_REPEATS: usize = 3;
+
+/// How often a held world looks whether it should go on waiting.
+const HOLD_POLL: Duration = Duration::from_millis(20);
 
 /// Median, p99, p99.5 and max: the p99.5s of the two halves bound the round trip's p99.
 const TRANSIT_QUANTILES: [f64; 4] = [0.5, 0.99, 0.995, 1.0];
@@ -59,13 +84,14 @@ const MAX_SAMPLES: usize = 10_000_000;
 
 /// Runs `scene` at full fidelity on the wall clock with `ext.robots` outside the twin, and
 /// writes the same files as [`crate::run_scene`] (the external robots' agents write their
-/// own `agents.csv`); `summary.json` gains an `external` section. `on_start` is called
-/// at run time 0, once the socket is bound and the world built.
+/// own `agents.csv`); `summary.json` gains an `external` section, whose `ended_by` says
+/// whether the lab stopped or reset it. `on_event` hears when the world holds for the
+/// lab's start and when run time 0 comes, once the socket is bound and the world built.
 pub fn run_external(
     scene: &Scene,
     opts: &RunOptions,
     ext: &ExternalOptions,
-    on_start: impl FnOnce(),
+    mut on_event: impl FnMut(WorldEvent),
 ) -> Result<RunReport, RunError> {
     check(scene, opts, ext)?;
     let scene = prepare(scene, opts)?;
@@ -81,21 +107,31 @@ pub fn run_external(
         path: ext.listen.to_string().into(),
         source,
     };
-    let started = Instant::now();
+    let mut started = Instant::now();
     let socket =
         WorldSocket::bind(ext.listen, ext.robot_addresses.clone(), limits, started, ext.share_cpu).map_err(io)?;
+    if ext.lab_pc.is_some()
+        && let Some(mut camera) = app.world_mut().get_resource_mut::<LabCamera>()
+    {
+        camera.outside = true;
+    }
     let mut bridge = Bridge::new(&mut app, scene, ext, socket);
     if ext.share_cpu {
         cpu_share::step_on_the_first_core();
     }
-    on_start();
+    if ext.hold {
+        on_event(WorldEvent::Holding);
+        started = bridge.hold().map_err(io)?;
+    }
+    if ext.episode > 1 {
+        bridge.tell_all(RunCommand::Reset, 0.0);
+    }
+    on_event(WorldEvent::Started);
     let result = bridge.run(&mut app, started);
-    // Whatever ended the run, the robots outside hear that it is over.
-    for _ in 0..STOP_REPEATS {
-        for &r in &ext.robots {
-            let at = started.elapsed().as_secs_f64();
-            bridge.socket.send_run(r, RunCommand::Stop, at);
-        }
+    // Whatever ended the run (but a reset, after which the next episode starts), the
+    // robots outside and the lab PC hear that it is over.
+    if bridge.ended_by != Ending::Reset {
+        bridge.tell_all(RunCommand::Stop, started.elapsed().as_secs_f64());
     }
     result.map_err(io)?;
     let wall = started.elapsed().as_secs_f64();
@@ -116,9 +152,6 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
         return refuse("robots outside the twin run on the wall clock: no --render".into());
     }
     let n = scene.robots.len();
-    if ext.robots.is_empty() {
-        return refuse("no external robot given (robots count from 1)".into());
-    }
     if let Some(r) = ext.robots.iter().find(|&&r| r >= n) {
         return refuse(format!("robot {} is not in the scene, which has {n}", r + 1));
     }
@@ -137,10 +170,22 @@ struct Outside {
     stats: ExternalRobotStats,
     /// Wall time of its last wheel command.
     last_heard: Option<Instant>,
+    /// Its newest wheel command's stamp (s of its run time).
+    newest_stamp: Option<f64>,
     /// Wheel angles since the start (rad), for its wheel states.
     angles: [f64; 3],
     /// Each wheel command's travel (s).
     transit: Vec<f64>,
+}
+
+/// What the lab (an operator, a lab PC) did to the run, for the summary.
+#[derive(Clone, Copy, Debug, Default)]
+struct LabSide {
+    lab_pc: Option<SocketAddr>,
+    held_s: f64,
+    run_control: u64,
+    lab_pc_poses: u64,
+    episode: u32,
 }
 
 /// The twin's side of the link: the socket, the robots outside and what it measured.
@@ -160,6 +205,8 @@ struct Bridge {
     body_timeout: Duration,
     ignored: u64,
     lateness: Vec<f64>,
+    lab: LabSide,
+    ended_by: Ending,
 }
 
 impl Bridge {
@@ -199,6 +246,51 @@ impl Bridge {
             body_timeout: Duration::from_secs_f64(ext.body_timeout_s),
             ignored: 0,
             lateness: Vec::new(),
+            lab: LabSide {
+                lab_pc: ext.lab_pc,
+                episode: ext.episode,
+                ..Default::default()
+            },
+            ended_by: Ending::End,
+        }
+    }
+
+    /// Waits for the lab's start; returns the run's epoch (its run time 0), from the
+    /// start's own run time. What else arrives meanwhile is ignored: nothing runs yet.
+    fn hold(&mut self) -> std::io::Result<Instant> {
+        let began = Instant::now();
+        loop {
+            let mut start = None;
+            let mut ignored = 0;
+            self.socket.receive_until(Instant::now() + HOLD_POLL, |a, _| match a {
+                Arrival::Run { control } if control.command == RunCommand::Start && start.is_none() => {
+                    start = Some((Instant::now(), control.at));
+                }
+                _ => ignored += 1,
+            })?;
+            self.ignored += ignored;
+            if let Some((heard, at)) = start {
+                self.lab.run_control += 1;
+                self.lab.held_s = began.elapsed().as_secs_f64();
+                let epoch = heard
+                    .checked_sub(Duration::from_secs_f64(at.clamp(0.0, 1e6)))
+                    .unwrap_or(heard);
+                self.socket.restart_clock(epoch);
+                return Ok(epoch);
+            }
+        }
+    }
+
+    /// Sends `command` (at run time `at`) to every robot outside and to the lab PC,
+    /// [`STOP_REPEATS`] times.
+    fn tell_all(&mut self, command: RunCommand, at: f64) {
+        for _ in 0..STOP_REPEATS {
+            for r in self.outside_robots() {
+                self.socket.send_run(r, command, at);
+            }
+            if let Some(pc) = self.lab.lab_pc {
+                self.socket.send_run_to(pc, command, at);
+            }
         }
     }
 
@@ -209,7 +301,7 @@ impl Bridge {
         let start_every = ((START_EVERY_S / self.step_s).round() as u64).max(1);
         loop {
             let clock = *app.world().resource::<SimClock>();
-            if clock.tick > clock.end {
+            if clock.tick > clock.end || self.ended_by != Ending::End {
                 return Ok(());
             }
             let due = started + Duration::from_secs_f64(clock.time());
@@ -227,6 +319,9 @@ impl Bridge {
                 for r in self.outside_robots() {
                     self.socket.send_run(r, RunCommand::Start, run_time());
                 }
+                if let Some(pc) = self.lab.lab_pc {
+                    self.socket.send_run_to(pc, RunCommand::Start, run_time());
+                }
             }
             self.note_inside_headings(app.world_mut());
             app.update();
@@ -236,80 +331,6 @@ impl Bridge {
 
     fn outside_robots(&self) -> Vec<usize> {
         (0..self.outside.len()).filter(|&r| self.outside[r].is_some()).collect()
-    }
-
-    /// Acts on what came from outside at run time `now` (s).
-    fn take(&mut self, world: &mut World, arrival: Arrival, now: f64) {
-        let robot = match arrival {
-            Arrival::Command { robot, .. } | Arrival::Broadcast { robot, .. } => robot,
-        };
-        let Some(Some(o)) = self.outside.get_mut(robot) else {
-            self.ignored += 1;
-            return;
-        };
-        if o.stats.removed_s.is_some() {
-            self.ignored += 1;
-            return;
-        }
-        match arrival {
-            Arrival::Command { command, from, .. } => {
-                o.stats.commands += 1;
-                o.stats.first_command_s.get_or_insert(now);
-                o.last_heard = Some(Instant::now());
-                if o.transit.len() < MAX_SAMPLES {
-                    o.transit.push(now - command.stamp);
-                }
-                if let Some(mut c) = world.get_mut::<BaseCommand>(self.entities[robot]) {
-                    *c = BaseCommand {
-                        velocity: [0.0; 2],
-                        yaw_rate: 0.0,
-                        wheel_speeds: command.wheel_speeds,
-                        servo_commands: command.servo_commands,
-                    };
-                }
-                let wheels = world.resource::<DynamicWorld>().world.wheels(robot);
-                let state = WheelState {
-                    stamp: now,
-                    shaft_speeds: wheels.map(|w| w.actuator.shaft_speed),
-                    angles: o.angles,
-                };
-                self.socket.send_wheel_state(from, state);
-            }
-            Arrival::Broadcast { broadcast, .. } => {
-                let Some(message) = message_of(robot, &broadcast) else {
-                    self.ignored += 1;
-                    return;
-                };
-                o.stats.broadcasts += 1;
-                self.heading[robot] = (broadcast.heading, broadcast.yaw_rate);
-                if let Some(state) = broadcast.mission.and_then(|m| state_of(m.state))
-                    && self.leader_states.last().is_none_or(|l| l.0 != state)
-                {
-                    self.leader_states.push((state, message.stamp));
-                }
-                world.resource_mut::<AgentOutbox>().0.push(message);
-            }
-        }
-    }
-
-    /// Takes off the floor each robot outside that commanded its body and then fell
-    /// silent for the body timeout (its process killed, its computer gone).
-    fn lift_the_silent(&mut self, world: &mut World, t: f64) {
-        for (robot, o) in self.outside.iter_mut().enumerate() {
-            let Some(o) = o else { continue };
-            let silent = o.last_heard.is_some_and(|h| h.elapsed() > self.body_timeout);
-            if !silent || o.stats.removed_s.is_some() {
-                continue;
-            }
-            o.stats.removed_s = Some(t);
-            eprintln!(
-                "robot {}: no wheel command for {:.1} s at t = {t:.2} s: taken off the floor (robot-removed)",
-                robot + 1,
-                self.body_timeout.as_secs_f64()
-            );
-            world.entity_mut(self.entities[robot]).insert(Removed);
-            world.resource_mut::<DynamicWorld>().world.lift_robot(robot);
-        }
     }
 
     /// The estimated heading and commanded yaw rate of every robot inside, which their
@@ -374,6 +395,11 @@ impl Bridge {
         ExternalReport(
             ExternalStats {
                 listen: self.listen.clone(),
+                episode: self.lab.episode,
+                ended_by: self.ended_by,
+                held_s: self.lab.held_s,
+                run_control: self.lab.run_control,
+                lab_pc_poses: self.lab.lab_pc_poses,
                 robots: self
                     .outside
                     .iter_mut()

@@ -1,6 +1,7 @@
 //! The twin's one UDP socket toward the robots outside it: what arrives (wheel commands,
-//! broadcasts) passes an [`Inbox`] on a thread of its own; what leaves (camera poses, relayed broadcasts, run
-//! control, wheel states) is framed here with the run's header.
+//! broadcasts, a lab PC's poses, an operator's run control) passes an [`Inbox`] on a
+//! thread of its own; what leaves (camera poses, relayed broadcasts, run control, wheel
+//! states) is framed here with the run's header.
 
 use omni_protocol::{
     Broadcast, CameraPose, DropCounts, Header, Inbox, InboxLimits, LAB, Packet, RunCommand, RunControl, WheelCommand,
@@ -32,6 +33,16 @@ pub enum Arrival {
         /// The broadcast.
         broadcast: Broadcast,
     },
+    /// The lab PC's pose of a robot (an `omnitwin lab` outside the twin).
+    Pose {
+        /// The pose, with its exposure time in run time.
+        pose: CameraPose,
+    },
+    /// Run control from the lab (an operator, or the world for a lab PC).
+    Run {
+        /// Start, stop or reset.
+        control: RunControl,
+    },
 }
 
 /// The socket, the robots' addresses, and the thread that receives.
@@ -43,6 +54,7 @@ pub struct WorldSocket {
     run: u32,
     seq: u32,
     arrivals: mpsc::Receiver<(Arrival, f64)>,
+    epoch: Arc<Mutex<Instant>>,
     counts: Arc<Mutex<DropCounts>>,
     failure: Arc<Mutex<Option<io::Error>>>,
     stop: Arc<AtomicBool>,
@@ -72,8 +84,9 @@ impl WorldSocket {
         let counts = Arc::new(Mutex::new(DropCounts::default()));
         let failure = Arc::new(Mutex::new(None));
         let stop = Arc::new(AtomicBool::new(false));
+        let epoch = Arc::new(Mutex::new(epoch));
         let receiver = {
-            let (counts, failure, stop) = (counts.clone(), failure.clone(), stop.clone());
+            let (counts, failure, stop, epoch) = (counts.clone(), failure.clone(), stop.clone(), epoch.clone());
             std::thread::Builder::new().name("lab-socket".into()).spawn(move || {
                 if spare_first_core {
                     super::cpu_share::keep_off_the_first_core();
@@ -87,6 +100,7 @@ impl WorldSocket {
             run: limits.run,
             seq: 0,
             arrivals,
+            epoch,
             counts,
             failure,
             stop,
@@ -97,6 +111,13 @@ impl WorldSocket {
     /// The address it is bound to.
     pub fn local_addr(&self) -> io::Result<SocketAddr> {
         self.socket.local_addr()
+    }
+
+    /// Run time counts from `epoch` from now on (a run held for its start, or a lab PC
+    /// that joins a run already going): arrivals are timed and checked for sanity
+    /// against it.
+    pub fn restart_clock(&self, epoch: Instant) {
+        *self.epoch.lock().expect("the receiving thread does not panic") = epoch;
     }
 
     /// Packets by what the inbox made of them.
@@ -156,8 +177,13 @@ impl WorldSocket {
     /// Run control `command` at run time `at` (s), to robot `to`.
     pub fn send_run(&mut self, to: usize, command: RunCommand, at: f64) {
         let Some(&addr) = self.robots.get(to) else { return };
+        self.send_run_to(addr, command, at);
+    }
+
+    /// Run control `command` at run time `at` (s), to whoever listens at `to` (a lab PC).
+    pub fn send_run_to(&mut self, to: SocketAddr, command: RunCommand, at: f64) {
         let h = self.header(LAB, None);
-        self.send(&encode(&Packet::RunControl(h, RunControl { command, at })), addr);
+        self.send(&encode(&Packet::RunControl(h, RunControl { command, at })), to);
     }
 
     /// What the wheels of a body did, back to its controller at `to`.
@@ -177,11 +203,11 @@ impl Drop for WorldSocket {
 }
 
 /// The receiving thread: every datagram through the inbox, timed on arrival; the
-/// accepted wheel commands and broadcasts to the world.
+/// accepted wheel commands, broadcasts, poses and run control to the world.
 fn receive(
     socket: UdpSocket,
     mut inbox: Inbox,
-    epoch: Instant,
+    epoch: Arc<Mutex<Instant>>,
     to_world: mpsc::Sender<(Arrival, f64)>,
     counts: Arc<Mutex<DropCounts>>,
     failure: Arc<Mutex<Option<io::Error>>>,
@@ -199,7 +225,7 @@ fn receive(
                 return;
             }
         };
-        let now = epoch.elapsed().as_secs_f64();
+        let now = epoch.lock().expect("no panic").elapsed().as_secs_f64();
         let arrival = match inbox.accept(&buf[..n], now) {
             Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
                 robot: h.sender as usize,
@@ -210,8 +236,10 @@ fn receive(
                 robot: h.sender as usize,
                 broadcast,
             }),
-            // Nothing else is for the world: poses, wheel states and run control come
-            // from it.
+            Some(Packet::CameraPose(h, pose)) if h.sender == LAB => Some(Arrival::Pose { pose }),
+            Some(Packet::RunControl(h, control)) if h.sender == LAB => Some(Arrival::Run { control }),
+            // Nothing else is for the world: wheel states come from it, and only the lab
+            // sends poses and run control.
             Some(_) => {
                 inbox.counts.unknown_robot += 1;
                 None

@@ -18,9 +18,25 @@ pub struct ExternalRobotStats {
     /// Run time at which it had been silent for the body timeout and was taken off the
     /// floor as a `robot-removed` fault (s).
     pub removed_s: Option<f64>,
+    /// Its wheel commands older than one already taken (overtaken on the way): not
+    /// applied, so that the body never goes back to an earlier command.
+    pub out_of_order: u64,
     /// Its wheel commands' travel from its tick to the twin (ms): median, p99, p99.5, max.
     /// Its own report's `pose_transit_ms` is the other half of its round trip.
     pub command_transit_ms: [f64; 4],
+}
+
+/// What ended a run of the twin as the lab's world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Ending {
+    /// It ran its duration.
+    #[default]
+    End,
+    /// The lab's stop (an operator's run control).
+    Stop,
+    /// The lab's reset: the world starts the scene anew as the next episode.
+    Reset,
 }
 
 /// The external robots, the packets that came from outside, and the twin's pacing.
@@ -28,6 +44,18 @@ pub struct ExternalRobotStats {
 pub struct ExternalStats {
     /// The twin's socket (the bodies' and the relay's address).
     pub listen: String,
+    /// The episode (from 1): each reset starts the next.
+    pub episode: u32,
+    /// What ended it.
+    pub ended_by: Ending,
+    /// Wall time the world waited for the lab's start before its run time 0 (s; 0 unless
+    /// held).
+    pub held_s: f64,
+    /// Run control packets from the lab (an operator) that the world acted on.
+    pub run_control: u64,
+    /// Poses from a lab PC outside the twin that the world passed into its network model
+    /// (0 when the twin's own camera and lab PC run).
+    pub lab_pc_poses: u64,
     /// Each external robot, in robot order.
     pub robots: Vec<ExternalRobotStats>,
     /// Packets that arrived at the twin, by what its inbox made of them.

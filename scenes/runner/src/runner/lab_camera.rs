@@ -26,6 +26,9 @@ pub struct LabCamera {
     pub dropped: u64,
     /// Wall time spent rendering and degrading (s), for performance reports only.
     pub wall_s: f64,
+    /// The lab PC outside the twin (`omnitwin lab`) tracks a camera of its own: this one
+    /// exposes nothing.
+    pub outside: bool,
 }
 
 impl LabCamera {
@@ -39,6 +42,7 @@ impl LabCamera {
             exposed: 0,
             dropped: 0,
             wall_s: 0.0,
+            outside: false,
             scene,
         }
     }
@@ -62,6 +66,9 @@ fn expose(
     mut arrived: ResMut<ArrivedFrames>,
     robots: Query<(&RobotIndex, &TrueState, Has<super::robot::Removed>)>,
 ) {
+    if camera.outside {
+        return;
+    }
     let started = std::time::Instant::now();
     if camera.due(&clock) && faults.as_mut().is_some_and(|f| f.frame_lost()) {
         camera.stream.lose_next();
