@@ -64,6 +64,13 @@ pub struct RobotReport {
     /// A camera pose's travel from the lab PC to this process (ms, its `sent_at` against
     /// this robot's clock, both counted from the start packet): median, p99, p99.5, max.
     pub pose_transit_ms: [f64; 4],
+    /// Each tick that took a fresh pose, the round trip camera pose -> this robot ->
+    /// wheel command -> body: the pose's transit plus the command's to the body (its
+    /// arrival stamp in the body's wheel state; the start's travel, which offsets the
+    /// two clocks, cancels in the sum) (ms): median, p99, max. Zeros for a body that
+    /// sends no wheel states (servos without feedback). The wait for the tick is the
+    /// controller's period, not the link's, and is not in it.
+    pub round_trip_ms: [f64; 3],
     /// Camera poses accepted for this robot.
     pub poses: u64,
     /// Broadcasts accepted from the others.
@@ -84,8 +91,14 @@ pub struct RobotProcess {
     log: Option<CsvWriter>,
     /// The newest broadcast of each robot.
     heard: Vec<Option<AgentMessage>>,
-    /// The freshest camera pose since the last tick, with its exposure time (s).
-    pose: Option<(Pose2, f64)>,
+    /// The freshest camera pose since the last tick, with its exposure time and its
+    /// transit (s).
+    pose: Option<(Pose2, f64, f64)>,
+    /// The last tick's wheel command's stamp and its pose's transit (s), until the body's
+    /// wheel state tells when the command arrived.
+    awaiting_body: Option<(f64, f64)>,
+    /// Each such round trip (s).
+    round_trip: Vec<f64>,
     /// The exposure time of the freshest pose taken so far.
     newest_exposure: Option<f64>,
     /// Run time at which the last pose arrived (s).
@@ -132,6 +145,7 @@ impl RobotProcess {
                 pose_timeouts: 0,
                 tick_lateness_ms: [0.0; 3],
                 pose_transit_ms: [0.0; 4],
+                round_trip_ms: [0.0; 3],
                 poses: 0,
                 broadcasts: 0,
                 packets: DropCounts::default(),
@@ -144,6 +158,8 @@ impl RobotProcess {
             inbox,
             log: Some(log),
             pose: None,
+            awaiting_body: None,
+            round_trip: Vec::new(),
             newest_exposure: None,
             last_pose_at: 0.0,
             seq: 0,
@@ -177,6 +193,7 @@ impl RobotProcess {
         self.report.tick_lateness_ms = quantiles(&mut self.lateness, [0.5, 0.99, 1.0], 0.0).map(|s| s * 1000.0);
         self.report.pose_transit_ms =
             quantiles(&mut self.pose_transit, [0.5, 0.99, 0.995, 1.0], 0.0).map(|s| s * 1000.0);
+        self.report.round_trip_ms = quantiles(&mut self.round_trip, [0.5, 0.99, 1.0], 0.0).map(|s| s * 1000.0);
         (self.report.packets, self.report.before_start) = (self.inbox.counts, self.before_start);
         Ok(self.report)
     }
@@ -302,7 +319,7 @@ impl RobotProcess {
                     && self.newest_exposure.is_none_or(|e| p.exposed_at > e) =>
             {
                 self.newest_exposure = Some(p.exposed_at);
-                self.pose = Some((Pose2::new(p.x, p.y, p.psi), p.exposed_at));
+                self.pose = Some((Pose2::new(p.x, p.y, p.psi), p.exposed_at, now - p.sent_at));
                 self.last_pose_at = now;
                 self.report.poses += 1;
                 if self.pose_transit.len() < MAX_LATENESS_SAMPLES {
@@ -337,6 +354,21 @@ impl RobotProcess {
         self.started = Some(Instant::now());
         self.heard.iter_mut().for_each(|h| *h = None);
         (self.pose, self.newest_exposure, self.last_pose_at) = (None, None, 0.0);
+        self.awaiting_body = None;
+    }
+
+    /// The last tick's round trip, once the body's wheel state says when its command
+    /// arrived: a state stamped before the command (answering an earlier one, the
+    /// command lost) or a period after it (a later one's) is no answer.
+    fn note_round_trip(&mut self) {
+        let Some((stamp, pose_transit)) = self.awaiting_body.take() else {
+            return;
+        };
+        let Some(state) = self.drive.state() else { return };
+        let command_transit = state.stamp - stamp;
+        if (0.0..self.cfg.agent.period).contains(&command_transit) && self.round_trip.len() < MAX_LATENESS_SAMPLES {
+            self.round_trip.push(pose_transit + command_transit);
+        }
     }
 
     /// One controller tick at run time `now` (s).
@@ -356,6 +388,7 @@ impl RobotProcess {
             self.drive.stop()?;
             return Ok(());
         }
+        self.note_round_trip();
         let camera = self.pose.take();
         let neighbours: Vec<AgentMessage> = self.heard.iter().flatten().copied().collect();
         let out = self.agent.tick(&AgentInput {
@@ -385,6 +418,7 @@ impl RobotProcess {
             wheel_speeds: out.wheel_speeds,
             servo_commands: out.servo_commands,
         })?;
+        self.awaiting_body = camera.map(|c| (now, c.2));
         if let Some(log) = self.log.as_mut() {
             write_agent(log, &out.record, camera.map(|c| c.1)).map_err(|source| RobotError::Io {
                 what: "agents.csv".into(),

@@ -44,6 +44,10 @@ fn four_robot_processes_run_the_square_against_the_world() {
         assert_eq!(r["pose_timeouts"], 0, "{r}");
         assert!(r["poses"].as_u64().unwrap() >= 12, "{r}");
         assert!(r["broadcasts"].as_u64().unwrap() >= 100, "three others at 10 Hz: {r}");
+        // Measured per fresh pose through the twin's wheel states: more than nothing, less
+        // than a period (which no answer may take).
+        let [median, p99, max] = [0, 1, 2].map(|i| r["round_trip_ms"][i].as_f64().unwrap());
+        assert!(median > 0.0 && median <= p99 && p99 <= max && max < 100.0, "{r}");
         // The robot's own log: its estimate at its last row against the twin's truth then.
         let (t, gap, _, _) = lab.belief_gap(k + 1, &truth);
         assert!(
