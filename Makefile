@@ -13,9 +13,10 @@ FEATURES = --features omni-scenes/window
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
 # GPU), the X11 client libraries winit loads for `--render window`, and Xvfb (the window
-# test's X server). Installed with apt when missing; the plots use a bundled font.
+# test's X server), FFmpeg (`video.mp4`). Installed with apt when missing; the plots use
+# a bundled font.
 SYSTEM_PACKAGES = libopencv-core-dev libopencv-imgproc-dev libopencv-calib3d-dev libopencv-videoio-dev clang libclang-dev \
-	mesa-vulkan-drivers libvulkan1 libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb
+	ffmpeg mesa-vulkan-drivers libvulkan1 libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0 xvfb
 
 setup:
 	@command -v cargo >/dev/null || { echo "cargo not found: install Rust (rustup) first"; exit 1; }

@@ -441,6 +441,14 @@ fn run(args: RunArgs) -> ExitCode {
                     .map(|f| f.to_string_lossy().into_owned())
                     .collect();
                 println!("wrote {}/{{{}}}", out_dir.display(), names.join(", "));
+                for (video, seconds) in &report.encoded {
+                    let bytes = video.metadata().map_or(0, |m| m.len());
+                    println!(
+                        "  {}: {:.2} MB, encoded in {seconds:.2} s",
+                        video.file_name().unwrap_or_default().to_string_lossy(),
+                        bytes as f64 / 1e6
+                    );
+                }
             }
             ExitCode::SUCCESS
         }

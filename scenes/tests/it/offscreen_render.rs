@@ -34,6 +34,44 @@ fn four_robots_are_drawn_where_they_are() {
     assert!(dir.path().join("video.gif").metadata().unwrap().len() > 1000);
     common::robots_drawn_where_they_are(&scene, dir.path(), 1.0, 640, 480);
     assert!(report.files.iter().any(|f| f.ends_with("video.gif")));
+    // H.264 through FFmpeg: every frame of the GIF, and byte for byte the same from a
+    // second run of the same scene and seed.
+    let mp4 = std::fs::read(dir.path().join("video.mp4")).expect("make setup installs ffmpeg");
+    let probe = |file: &str| {
+        let out = std::process::Command::new("ffprobe")
+            .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+            .args([
+                "-show_entries",
+                "stream=codec_name,nb_read_frames,width,height",
+                "-of",
+                "csv=p=0",
+            ])
+            .arg(dir.path().join(file))
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&out.stdout).trim().to_string()
+    };
+    let (gif, h264) = (probe("video.gif"), probe("video.mp4"));
+    let frames = gif.rsplit(',').next().unwrap().to_string();
+    assert!(frames.parse::<u32>().unwrap() >= 5, "{gif}");
+    assert_eq!(h264, format!("h264,640,480,{frames}"), "the GIF: {gif}");
+    let again = tempfile::tempdir().unwrap();
+    run_scene(
+        &scene,
+        &RunOptions {
+            fidelity: Fidelity::Full,
+            out_dir: again.path().to_path_buf(),
+            progress: false,
+            plot: false,
+            video: Some(video),
+            window: false,
+        },
+    )
+    .unwrap();
+    assert!(
+        std::fs::read(again.path().join("video.mp4")).unwrap() == mp4,
+        "video.mp4 differs between two runs"
+    );
 }
 
 /// Marker patterns: the top view draws each robot's dots, not only its centre colour.

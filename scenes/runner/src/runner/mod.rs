@@ -125,6 +125,9 @@ pub struct RunReport {
     pub files: Vec<PathBuf>,
     /// Each robot's path at the log period, for figures.
     pub tracks: Vec<Vec<recorder::TrackPoint>>,
+    /// Each video written and the wall time its encoding took (s), for the user and the
+    /// docs' figures (not in `summary.json`, which a run's seed fixes).
+    pub encoded: Vec<(PathBuf, f64)>,
 }
 
 pub use omni_scene::Fidelity;
@@ -405,16 +408,15 @@ pub(crate) fn finish_run(
     files.push(summary_path);
 
     #[cfg(feature = "render")]
-    if let (Some(frames), Some(v)) = (frames, opts.video) {
-        let delay = (v.every * 1000.0).round() as u32;
-        let written = crate::output::video::write(dir, &frames, v.size[0], v.size[1], delay).map_err(io(dir))?;
-        if written.is_empty() {
-            return Err(RunError::Render("no frame came back from the renderer".into()));
-        }
-        files.extend(written);
-    }
+    let encoded = match (frames, opts.video) {
+        (Some(frames), Some(v)) => write_videos(dir, &frames, v, &mut files)?,
+        _ => Vec::new(),
+    };
     #[cfg(not(feature = "render"))]
-    drop(frames);
+    let encoded = {
+        drop(frames);
+        Vec::new()
+    };
     if opts.plot {
         let path = dir.join("trajectories.png");
         trajectory_plot::draw(&path, scene, &recorder.tracks, &summary)?;
@@ -425,14 +427,47 @@ pub(crate) fn finish_run(
         summary,
         files,
         tracks: std::mem::take(&mut recorder.tracks),
+        encoded,
     })
+}
+
+/// `last_frame.png`, `video.gif` and (with FFmpeg) `video.mp4` of the frames captured at
+/// `v`'s settings, added to `files`; returns each video with its encoding time (s).
+#[cfg(feature = "render")]
+fn write_videos(
+    dir: &Path,
+    frames: &[Vec<u8>],
+    v: VideoSettings,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<(PathBuf, f64)>, RunError> {
+    let io = |source| RunError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let delay = (v.every * 1000.0).round() as u32;
+    let began = std::time::Instant::now();
+    let written = crate::output::video::write(dir, frames, v.size[0], v.size[1], delay).map_err(io)?;
+    if written.is_empty() {
+        return Err(RunError::Render("no frame came back from the renderer".into()));
+    }
+    let mut encoded = vec![(dir.join("video.gif"), began.elapsed().as_secs_f64())];
+    files.extend(written);
+    let began = std::time::Instant::now();
+    match crate::output::mp4::write(dir, frames, v.size[0], v.size[1], 1.0 / v.every).map_err(io)? {
+        Some(mp4) => {
+            encoded.push((mp4.clone(), began.elapsed().as_secs_f64()));
+            files.push(mp4);
+        }
+        None => eprintln!("video.mp4 not written: no ffmpeg on the PATH (`make setup` installs it)"),
+    }
+    Ok(encoded)
 }
 
 /// Every file a run may write into its folder. A run removes those of them it did not
 /// write this time, so that a folder holds one run (a `--no-plot` kinematic run over a
 /// dynamic one leaves no `wheels.csv` or `trajectories.png` of the older run); other
 /// files in the folder are the user's and are left alone.
-pub const RUN_FILES: [&str; 10] = [
+pub const RUN_FILES: [&str; 11] = [
     "poses.csv",
     "agents.csv",
     "contacts.csv",
@@ -442,6 +477,7 @@ pub const RUN_FILES: [&str; 10] = [
     "summary.json",
     "trajectories.png",
     "video.gif",
+    "video.mp4",
     "last_frame.png",
 ];
 
