@@ -143,6 +143,17 @@ pub struct RunControl {
     pub at: f64,
 }
 
+impl RunControl {
+    /// The sender's run time 0, for a start heard at `heard`: `at` earlier (clamped to
+    /// [0, 10^6] s, so a hostile `at` cannot move the clock before the machine's boot).
+    /// A process that takes it counts run time as the lab does, however late it joined.
+    pub fn epoch(&self, heard: std::time::Instant) -> std::time::Instant {
+        heard
+            .checked_sub(std::time::Duration::from_secs_f64(self.at.clamp(0.0, 1e6)))
+            .unwrap_or(heard)
+    }
+}
+
 /// One packet: its header and its message.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Packet {

@@ -246,8 +246,7 @@ impl RobotProcess {
                     if h.run == self.cfg.run && h.sender == LAB && r.command == RunCommand::Start =>
                 {
                     // Run time starts when the lab's did: a robot started late joins at `at`.
-                    let since = Duration::from_secs_f64(r.at.clamp(0.0, 1e6));
-                    self.started = Some(Instant::now() - since);
+                    self.started = Some(r.epoch(Instant::now()));
                     self.last_pose_at = self.now();
                     return Ok(true);
                 }

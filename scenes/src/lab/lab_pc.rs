@@ -132,14 +132,11 @@ impl LabPc {
                     if let Arrival::Run { control } = a
                         && control.command == RunCommand::Start
                     {
-                        start.get_or_insert((Instant::now(), control.at));
+                        start.get_or_insert(control.epoch(Instant::now()));
                     }
                 })
                 .map_err(|e| format!("{listen}: {e}"))?;
-            if let Some((heard, at)) = start {
-                let epoch = heard
-                    .checked_sub(Duration::from_secs_f64(at.clamp(0.0, 1e6)))
-                    .unwrap_or(heard);
+            if let Some(epoch) = start {
                 self.socket.restart_clock(epoch);
                 self.report.episodes += 1;
                 return Ok(epoch);

@@ -264,17 +264,14 @@ impl Bridge {
             let mut ignored = 0;
             self.socket.receive_until(Instant::now() + HOLD_POLL, |a, _| match a {
                 Arrival::Run { control } if control.command == RunCommand::Start && start.is_none() => {
-                    start = Some((Instant::now(), control.at));
+                    start = Some(control.epoch(Instant::now()));
                 }
                 _ => ignored += 1,
             })?;
             self.ignored += ignored;
-            if let Some((heard, at)) = start {
+            if let Some(epoch) = start {
                 self.lab.run_control += 1;
                 self.lab.held_s = began.elapsed().as_secs_f64();
-                let epoch = heard
-                    .checked_sub(Duration::from_secs_f64(at.clamp(0.0, 1e6)))
-                    .unwrap_or(heard);
                 self.socket.restart_clock(epoch);
                 return Ok(epoch);
             }

@@ -46,8 +46,8 @@ pub fn write(dir: &Path, frames: &[Vec<u8>], w: u32, h: u32, fps: f64) -> io::Re
         frames.iter().try_for_each(|f| stdin.write_all(f))
     };
     let out = child.wait_with_output()?;
+    // Dropped uncommitted, the partial file goes with the error.
     if !out.status.success() || fed.is_err() {
-        let _ = std::fs::remove_file(partial.partial());
         return Err(io::Error::other(format!(
             "{}: ffmpeg failed ({}): {}",
             path.display(),
