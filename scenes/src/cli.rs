@@ -96,6 +96,12 @@ pub enum Command {
         /// metrics.json). Give it the runs the parameters were calibrated on.
         #[arg(long = "train", value_name = "LOG")]
         train: Vec<PathBuf>,
+        /// Replay every run this many times more, each with the robot drawn from the
+        /// profile's floor spreads (`floor.load_spread`, `floor.grip_spread`, which
+        /// `calibrate` fits): `coverage` in metrics.json is the share of lab end points
+        /// inside the predicted 50 % and 90 % regions (0: the deterministic twin only).
+        #[arg(long, default_value_t = 0, value_name = "N")]
+        samples: usize,
         /// Log files.
         #[arg(required = true)]
         logs: Vec<PathBuf>,
@@ -268,6 +274,7 @@ pub fn main() -> ExitCode {
             camera_params,
             out,
             train,
+            samples,
             logs,
         } => crate::lab_log::compare_command::compare_main(
             &profile,
@@ -276,6 +283,7 @@ pub fn main() -> ExitCode {
             &out,
             &logs,
             &train,
+            samples,
         ),
         Command::Calibrate {
             profile,

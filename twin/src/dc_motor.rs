@@ -5,10 +5,12 @@
 //! electrical part is integrated exactly over each internal substep (it is stiff: L/R is
 //! 1.5 ms for the Robotino), the mechanical part semi-implicitly. A command reaches the
 //! loop `command_delay` after it is set (the Robotino's logs show about 0.13 s from a
-//! set-speed change to the first motion).
+//! set-speed change to the first motion), in the drive's own set-speed steps
+//! (`set_speed_step`, [`crate::speed_setpoint`]).
 
 use crate::actuator::{ActuatorState, WheelActuator};
 use crate::profile::DcMotorParams;
+use crate::speed_setpoint::{SetpointSteps, SpeedSetpoint};
 use std::collections::VecDeque;
 
 /// Internal substeps per physics step; the loop is stiff at the motor side.
@@ -48,6 +50,10 @@ impl DcMotorActuator {
 impl WheelActuator for DcMotorActuator {
     fn set_command(&mut self, command: f64) {
         let command = command.clamp(-self.p.max_shaft_speed, self.p.max_shaft_speed);
+        let steps = SetpointSteps {
+            step: self.p.set_speed_step,
+        };
+        let command = steps.regulated(command * self.p.gear_ratio) / self.p.gear_ratio;
         if self.p.command_delay > 0.0 {
             self.pending.push_back((self.clock + self.p.command_delay, command));
         } else {
@@ -118,16 +124,20 @@ mod tests {
     #[test]
     fn speed_loop_reaches_the_set_speed_without_load_and_under_load() {
         let mut m = robotino();
+        // The drive holds the set-speed step below 10 rad/s: 56 steps of 27 rpm at the motor.
+        let held = 56.0 * m.p.set_speed_step / m.p.gear_ratio;
+        assert!(held < 10.0 && held > 10.0 - m.p.set_speed_step / m.p.gear_ratio);
         m.set_command(10.0);
+        assert_eq!(m.state().command, held);
         for _ in 0..1000 {
             m.step(0.001, 0.0);
         }
-        assert!((m.state().shaft_speed - 10.0).abs() < 1e-3, "{:?}", m.state());
+        assert!((m.state().shaft_speed - held).abs() < 1e-3, "{:?}", m.state());
         // The integrator removes the steady error under a constant load as well.
         for _ in 0..3000 {
             m.step(0.001, 0.5);
         }
-        assert!((m.state().shaft_speed - 10.0).abs() < 1e-3, "{:?}", m.state());
+        assert!((m.state().shaft_speed - held).abs() < 1e-3, "{:?}", m.state());
         assert!(
             m.state().current > 0.5 / 16.0 / 0.0514 * 0.9,
             "current carries the load: {:?}",

@@ -17,6 +17,7 @@ pub mod profile;
 pub mod seed;
 pub mod servo_actuator;
 pub mod servo_table;
+pub mod speed_setpoint;
 pub mod traction;
 pub mod world;
 

@@ -65,6 +65,20 @@ pub struct Floor {
     /// Dry rolling resistance of the rollers: force over normal load ([0, 1]; default 0). Being independent of speed, it costs a slow robot more.
     #[serde(default)]
     pub rolling_resistance: f64,
+    /// The drive force the slip curve bends toward, `F = G tanh(C s / G)`, at a wheel
+    /// carrying a third of the weight (N, [0, 1e4]; default 0: linear up to `mu N`); each
+    /// wheel's scales with its normal load.
+    #[serde(default)]
+    pub grip_force: f64,
+    /// What does not repeat from run to run, drawn once per robot and run from the seed
+    /// ([`RobotProfile::drawn`]): the standard deviation of the centre of mass's offset in
+    /// each axis (m, [0, 0.05]; default 0), which turns the robot as it drives.
+    #[serde(default)]
+    pub load_spread: f64,
+    /// The relative standard deviation of the slip stiffness, drawn likewise ([0, 0.5];
+    /// default 0): how far a run gets.
+    #[serde(default)]
+    pub grip_spread: f64,
 }
 
 /// `[contact]`: chassis contacts with robots, obstacles and walls.
@@ -115,6 +129,11 @@ pub struct DcMotorParams {
     /// Time from a set speed to the speed loop (s, 0..=1; default 0): the command path.
     #[serde(default)]
     pub command_delay: f64,
+    /// The drive controller's set-speed step at the motor (rad/s, 0..=100; default 0, any
+    /// speed): set speeds are taken in whole steps toward zero
+    /// ([`crate::speed_setpoint::SetpointSteps`]).
+    #[serde(default)]
+    pub set_speed_step: f64,
     /// Supply voltage, the PI output limit (V, > 0).
     pub supply_voltage: f64,
     /// Proportional gain (V per rad/s, >= 0).
@@ -204,6 +223,25 @@ fn check(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), Pro
 }
 
 impl RobotProfile {
+    /// This robot as one run meets the floor: its centre of mass moved by `load_spread`
+    /// and its slip stiffness scaled by `grip_spread`, each a normal draw from `rng`
+    /// (always three draws, so the stream stays in step whatever the sizes). With both
+    /// spreads 0 it is the profile itself.
+    pub fn drawn(&self, rng: &mut crate::seed::SplitMix64) -> Self {
+        let (dx, dy, dc) = (rng.normal(), rng.normal(), rng.normal());
+        let mut p = self.clone();
+        let f = &mut p.floor;
+        if f.load_spread > 0.0 {
+            p.chassis.centre_of_mass[0] += f.load_spread * dx;
+            p.chassis.centre_of_mass[1] += f.load_spread * dy;
+        }
+        if f.grip_spread > 0.0 {
+            // Kept positive: a draw three spreads below would stop the robot.
+            f.slip_stiffness *= (1.0 + f.grip_spread * dc).max(0.1);
+        }
+        p
+    }
+
     /// The names of the built-in profiles.
     pub fn built_in_names() -> Vec<&'static str> {
         BUILT_IN.iter().map(|(n, _)| *n).collect()
@@ -286,6 +324,9 @@ impl RobotProfile {
         check("floor.mu", self.floor.mu, 0.0, 2.0, true)?;
         check("floor.slip_stiffness", self.floor.slip_stiffness, 0.0, 1e6, true)?;
         check("floor.roller_resistance", self.floor.roller_resistance, 0.0, 1e4, false)?;
+        check("floor.grip_force", self.floor.grip_force, 0.0, 1e4, false)?;
+        check("floor.load_spread", self.floor.load_spread, 0.0, 0.05, false)?;
+        check("floor.grip_spread", self.floor.grip_spread, 0.0, 0.5, false)?;
         check(
             "floor.rolling_resistance",
             self.floor.rolling_resistance,
@@ -313,6 +354,7 @@ impl RobotProfile {
                     ("dc_motor.viscous_friction", d.viscous_friction, 0.0, 10.0, false),
                     ("dc_motor.coulomb_friction", d.coulomb_friction, 0.0, 10.0, false),
                     ("dc_motor.command_delay", d.command_delay, 0.0, 1.0, false),
+                    ("dc_motor.set_speed_step", d.set_speed_step, 0.0, 100.0, false),
                     ("dc_motor.supply_voltage", d.supply_voltage, 0.0, 1e3, true),
                     ("dc_motor.speed_kp", d.speed_kp, 0.0, 1e3, false),
                     ("dc_motor.speed_feedforward", d.speed_feedforward, 0.0, 10.0, false),
@@ -361,6 +403,34 @@ mod tests {
         let ntnu = RobotProfile::built_in("ntnu-omni").unwrap();
         assert!((ntnu.footprint_radius() - 0.15).abs() < 1e-3);
         assert!((ntnu.wheels.radius * ntnu.max_shaft_speed() - 0.085).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_drawn_robot_moves_its_load_and_grip_by_the_spreads_and_repeats_by_seed() {
+        let mut p = RobotProfile::built_in("robotino").unwrap();
+        let mut rng = crate::seed::SplitMix64::new(3);
+        assert_eq!(p.drawn(&mut rng), p, "no spread, no change");
+        p.floor.load_spread = 0.01;
+        p.floor.grip_spread = 0.2;
+        let draws: Vec<RobotProfile> = {
+            let mut rng = crate::seed::SplitMix64::new(3);
+            (0..400).map(|_| p.drawn(&mut rng)).collect()
+        };
+        let again = p.drawn(&mut crate::seed::SplitMix64::new(3));
+        assert_eq!(again, draws[0], "the same seed draws the same robot");
+        // Sample standard deviations within 15 % of the spreads (400 draws: about 3.5 %).
+        let sd = |f: &dyn Fn(&RobotProfile) -> f64| {
+            let m = draws.iter().map(f).sum::<f64>() / 400.0;
+            (draws.iter().map(|d| (f(d) - m).powi(2)).sum::<f64>() / 399.0).sqrt()
+        };
+        let com_x = sd(&|d| d.chassis.centre_of_mass[0]);
+        let grip = sd(&|d| d.floor.slip_stiffness) / p.floor.slip_stiffness;
+        assert!((com_x / 0.01 - 1.0).abs() < 0.15, "{com_x}");
+        assert!((grip / 0.2 - 1.0).abs() < 0.15, "{grip}");
+        assert!(
+            draws.iter().all(|d| d.floor.slip_stiffness > 0.0),
+            "the grip stays positive"
+        );
     }
 
     fn with(replace: &str, by: &str) -> Result<RobotProfile, ProfileError> {

@@ -5,7 +5,10 @@
 //! through the chassis): in one 3 x 3 product while last step's rows at their limits stay
 //! there (steady driving), else by projected Gauss-Seidel:
 //! - along the drive direction `d_i` the floor pushes with `F = C s` (slip stiffness `C`,
-//!   slip `s = w_i r - d_i . v_contact`), at most `mu N_i`;
+//!   slip `s = w_i r - d_i . v_contact`), at most `mu N_i`; with a grip force `G` the
+//!   curve bends over as a tyre's does, `F = G tanh(C s / G)`: the linear row then aims at
+//!   the rim speed less `s0 - (G / C) tanh(C s0 / G)` for the step's starting slip `s0`,
+//!   which at steady slip is that curve exactly and keeps the solve implicit and linear;
 //! - across it (along the axle) the rollers resist with `F = -c (a_i . v_contact)`.
 //!
 //! Both are solved implicitly (the force uses the velocity after it acts), so the model is
@@ -161,6 +164,8 @@ pub struct TractionRows {
     /// `(M + sum of J^T J / gamma over the soft rows)^-1`: with no drive or roller row at
     /// its limit and every dry row at its limit, the step's velocity in one product.
     soft_inverse: [[f64; 3]; 3],
+    /// Each wheel's slip stiffness (N s/m) and grip force (N, 0 for a linear curve).
+    curve: [(f64, f64); 3],
 }
 
 impl TractionRows {
@@ -177,6 +182,7 @@ impl TractionRows {
         // wheel's share of the load; an off-centre mass then turns the robot as it drives.
         let mean_load = (loads.iter().sum::<f64>() / 3.0).max(1e-9);
         let share = |k: usize| loads[k % 3].max(0.0) / mean_load;
+        let curve = std::array::from_fn(|k| (floor.slip_stiffness * share(k), floor.grip_force * share(k)));
         let rows = std::array::from_fn(|k| {
             // Drive (0..3), then the axle twice (3..9).
             let w = &wheels[k % 3];
@@ -225,6 +231,19 @@ impl TractionRows {
             inertia,
             jacobian,
             soft_inverse: inverse3(&a),
+            curve,
+        }
+    }
+
+    /// How far below the rim speed (m/s) wheel `k`'s linear row aims so that its force
+    /// follows the bent curve at slip `s0`: `s0 - (G / C) tanh(C s0 / G)`, 0 without a grip
+    /// force.
+    fn curve_offset(&self, k: usize, s0: f64) -> f64 {
+        let (c, g) = self.curve[k];
+        if g > 0.0 && c > 0.0 && s0.is_finite() {
+            s0 - g / c * (c * s0 / g).tanh()
+        } else {
+            0.0
         }
     }
 
@@ -244,9 +263,10 @@ impl TractionRows {
         let v = [c * vx + s * vy, c * vy - s * vx];
         let wz = body.yaw_rate;
         let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
-        let lambda = match self.direct([v[0], v[1], wz], rim_speeds, warm) {
+        let aim: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - self.curve_offset(i, slip0[i]));
+        let lambda = match self.direct([v[0], v[1], wz], aim, warm) {
             Some(l) => l,
-            None => self.sweeps([v[0], v[1], wz], rim_speeds, warm),
+            None => self.sweeps([v[0], v[1], wz], aim, warm),
         };
         *warm = lambda;
         let dt = self.dt;
@@ -386,6 +406,56 @@ mod tests {
             floor: &p.floor,
         };
         TractionRows::new(&set, 1.0 / 1.5, 1.0 / 0.0113, 0.001)
+    }
+
+    #[test]
+    fn with_a_grip_force_the_drive_force_follows_the_bent_curve() {
+        // A chassis so heavy that one step does not change its speed: the drive force is
+        // the curve's at the step's slip, G tanh(C s / G), not the line's C s.
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let wheels = wheel_geometry(&p.wheels);
+        let (c, g) = (100.0, 10.0);
+        let floor = Floor {
+            mu: 2.0,
+            slip_stiffness: c,
+            roller_resistance: 0.0,
+            rolling_resistance: 0.0,
+            grip_force: g,
+            load_spread: 0.0,
+            grip_spread: 0.0,
+        };
+        let set = WheelSet {
+            wheels: &wheels,
+            loads: [5.0; 3],
+            radius: 0.0177,
+            floor: &floor,
+        };
+        let rows = TractionRows::new(&set, 1e-9, 1e-9, 0.001);
+        let at_rest = BodyMotion {
+            velocity: [0.0; 2],
+            yaw_rate: 0.0,
+            psi: 0.0,
+            inv_mass: 1e-9,
+            inv_inertia: 1e-9,
+        };
+        for s in [0.01, 0.05, 0.2, -0.08] {
+            let t = rows.solve(&at_rest, [s, 0.0, 0.0], &mut [0.0; ROWS]);
+            let bent = g * (c * s / g).tanh();
+            assert!(
+                (t[0].drive_force - bent).abs() < 1e-6 * g,
+                "slip {s}: {} against {bent}",
+                t[0].drive_force
+            );
+            assert!(t[1].drive_force.abs() < 1e-6 && t[2].drive_force.abs() < 1e-6);
+        }
+        // Without one, the line.
+        let linear = Floor {
+            grip_force: 0.0,
+            ..floor
+        };
+        let rows = TractionRows::new(&WheelSet { floor: &linear, ..set }, 1e-9, 1e-9, 0.001);
+        let t = rows.solve(&at_rest, [0.05, 0.0, 0.0], &mut [0.0; ROWS]);
+        assert!((t[0].drive_force - c * 0.05).abs() < 1e-6, "{}", t[0].drive_force);
     }
 
     #[test]

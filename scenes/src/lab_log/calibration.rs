@@ -14,6 +14,7 @@
 //! are evaluated in a fixed order.
 
 use super::lab_run::LabRun;
+use super::par_map::par_map;
 use super::replay;
 use super::run_metrics::{commanded_distance, steady_wheel_speed_mse, track_error};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
@@ -46,17 +47,27 @@ const MOTOR: [Bound; 6] = [
     bound("dc_motor.command_delay", 0.0, 0.3, false),
 ];
 
-const FLOOR: [Bound; 7] = [
+const FLOOR: [Bound; 8] = [
     // The first three are gridded before the simplex starts.
     bound("floor.slip_stiffness", 10.0, 1e5, true),
     bound("floor.roller_resistance", 0.1, 1e3, true),
     bound("floor.rolling_resistance", 0.0, 0.3, false),
     bound("floor.mu", 0.05, 1.5, false),
+    // The slip curve's bend: the Robotino's heading drift changes with speed as only a
+    // curve that flattens gives.
+    bound("floor.grip_force", 1.0, 300.0, true),
     bound("chassis.centre_of_mass[1]", -0.06, 0.06, false),
     bound("chassis.centre_of_mass[2]", -0.06, 0.06, false),
     // Refitted here: the drive's dry friction also decides how the robot turns (each wheel
     // falls short by a sign-dependent amount), which only the tracks show.
     bound("dc_motor.coulomb_friction", 1e-4, 0.02, true),
+];
+
+/// Not searched: solved from the fitted twin's misses (`spread_fit`); the ranges are the
+/// profile's.
+const SPREAD: [Bound; 2] = [
+    bound("floor.load_spread", 0.0, 0.05, false),
+    bound("floor.grip_spread", 0.0, 0.5, false),
 ];
 
 impl Bound {
@@ -93,6 +104,9 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
         "floor.slip_stiffness" => Some(&mut p.floor.slip_stiffness),
         "floor.roller_resistance" => Some(&mut p.floor.roller_resistance),
         "floor.rolling_resistance" => Some(&mut p.floor.rolling_resistance),
+        "floor.grip_force" => Some(&mut p.floor.grip_force),
+        "floor.load_spread" => Some(&mut p.floor.load_spread),
+        "floor.grip_spread" => Some(&mut p.floor.grip_spread),
         "chassis.centre_of_mass[1]" => Some(&mut p.chassis.centre_of_mass[0]),
         "chassis.centre_of_mass[2]" => Some(&mut p.chassis.centre_of_mass[1]),
         _ => match &mut p.actuator {
@@ -159,6 +173,14 @@ pub enum FitError {
     /// The optimiser failed.
     #[error("optimiser: {0}")]
     Optimiser(String),
+    /// A stage's cost could not be evaluated anywhere it searched.
+    #[error("the {stage} stage did not converge: {why}; the parameter file was not written")]
+    NotConverged {
+        /// `motor` or `floor`.
+        stage: String,
+        /// What went wrong, and what to try.
+        why: String,
+    },
     /// A log holds too little to fit anything to.
     #[error("{file}: {why}: it cannot identify the parameters; leave it out of the fit")]
     Unidentifiable {
@@ -184,6 +206,13 @@ fn unidentifiable(run: &LabRun) -> Option<String> {
     if run.samples.iter().all(|s| s.shaft_commands.iter().all(|w| *w == 0.0)) {
         return Some("commands no wheel speed at all".into());
     }
+    if let Some(k) = stalled_wheel(run) {
+        return Some(format!(
+            "wheel {} is commanded but its measured speed is 0 throughout: a stalled wheel or a \
+             disconnected encoder, which no speed loop or floor explains",
+            k + 1
+        ));
+    }
     if let Some((_, first)) = run.first_pose() {
         let last = run.samples.iter().rev().find_map(|s| s.camera)?;
         let moved = (last.x - first.x).hypot(last.y - first.y);
@@ -196,6 +225,22 @@ fn unidentifiable(run: &LabRun) -> Option<String> {
         }
     }
     None
+}
+
+/// Shaft speed command (rad/s) above which a wheel that never turns is stalled: the
+/// Robotino's drive turns every wheel set above about 0.35 rad/s.
+const STALL_COMMAND: f64 = 1.0;
+
+/// The first wheel (from 0) commanded above [`STALL_COMMAND`] whose logged speed never
+/// leaves 0, in a log with measured speeds.
+fn stalled_wheel(run: &LabRun) -> Option<usize> {
+    let measured: Vec<[f64; 3]> = run.samples.iter().filter_map(|s| s.shaft_speeds).collect();
+    if measured.is_empty() {
+        return None;
+    }
+    (0..3).find(|&k| {
+        run.samples.iter().any(|s| s.shaft_commands[k].abs() > STALL_COMMAND) && measured.iter().all(|m| m[k] == 0.0)
+    })
 }
 
 /// The fitted parameters that ended within 1 % of an end of their range, with the range:
@@ -272,19 +317,6 @@ fn with(base: &RobotProfile, bounds: &[Bound], x: &[f64]) -> RobotProfile {
     p
 }
 
-/// Evaluates `f` over `items` on up to two threads, results in input order.
-pub fn par_map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(2);
-    let chunk = items.len().div_ceil(threads).max(1);
-    std::thread::scope(|s| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|c| s.spawn(|| c.iter().map(&f).collect::<Vec<_>>()))
-            .collect();
-        handles.into_iter().flat_map(|h| h.join().expect("worker")).collect()
-    })
-}
-
 /// Mean square motor speed error ((rad/s)^2 at the motor) of the twin's replay of `run`
 /// against the logged measured speeds; a run without a camera starts at the origin (the
 /// identification runs turn the robot on the spot).
@@ -317,6 +349,9 @@ pub fn floor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
     (e.final_error_m / d).powi(2) + (e.ate_m / d).powi(2)
 }
 
+/// The cost of parameters under which some run could not be replayed to a finite cost.
+const FAILED_COST: f64 = 1e9;
+
 struct Stage<'a> {
     runs: &'a [LabRun],
     base: &'a RobotProfile,
@@ -329,7 +364,7 @@ impl Stage<'_> {
         let p = with(self.base, self.bounds, x);
         let costs = par_map(self.runs, |r| (self.cost)(r, &p));
         let c = costs.iter().sum::<f64>() / costs.len() as f64;
-        if c.is_finite() { c } else { 1e9 }
+        if c.is_finite() { c } else { FAILED_COST }
     }
 }
 
@@ -394,6 +429,16 @@ fn fit(
     let best = state.get_best_param().cloned().unwrap_or(x0);
     let evaluations = state.get_func_counts().values().sum::<u64>() + grid_evaluations;
     let final_cost = state.get_best_cost();
+    // `mean_cost` stands 1e9 in for a replay that failed or went non-finite.
+    if final_cost.is_nan() || final_cost >= FAILED_COST {
+        return Err(FitError::NotConverged {
+            stage: stage.into(),
+            why: format!(
+                "no parameters it tried replayed all {n_runs} runs to a finite cost (best {final_cost}); \
+                 check the runs with `omnitwin compare` and leave out those it cannot replay"
+            ),
+        });
+    }
     Ok((
         with(base, bounds, &best),
         StageReport {
@@ -468,6 +513,22 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         p = q;
         fit_reports.push(r);
         names.extend(FLOOR.iter());
+        // What the fitted twin still misses on these runs, as seeded spread.
+        if let Some(s) = super::spread_fit::fit_spreads(&tracked, &p, FLOOR.len()) {
+            p.floor.load_spread = s.load_spread;
+            p.floor.grip_spread = s.grip_spread;
+            fit_reports.push(StageReport {
+                stage: "spread".into(),
+                runs: s.runs,
+                initial_cost: s.miss_m2,
+                final_cost: s.spread_m2,
+                evaluations: 4 * s.runs as u64,
+                cost: "mean square end miss of the fitted twin, along plus across its track (m^2, scaled by n/(n-k)), \
+                       against the variance the spreads give"
+                    .into(),
+            });
+            names.extend(SPREAD.iter());
+        }
     }
     let mut values: Vec<(String, f64)> = Vec::new();
     for b in names {
@@ -485,6 +546,27 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stage_whose_runs_never_replay_does_not_converge() {
+        let profile = RobotProfile::built_in("robotino").unwrap();
+        let run = LabRun {
+            file: "never.csv".into(),
+            samples: Vec::new(),
+        };
+        let stage = Stage {
+            runs: std::slice::from_ref(&run),
+            base: &profile,
+            bounds: &FLOOR,
+            cost: |_, _| f64::NAN,
+        };
+        let err = fit("floor", "test", stage, 5, 0).unwrap_err();
+        assert!(
+            matches!(err, FitError::NotConverged { ref stage, .. } if stage == "floor"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("parameter file was not written"), "{err}");
+    }
 
     #[test]
     fn bounds_map_every_real_into_the_physical_range_and_back() {

@@ -1,10 +1,11 @@
 //! `omnitwin compare` and `omnitwin calibrate`: batches of lab logs on both cores, with a
 //! progress bar; a file that cannot be read is reported and the rest still run.
 
-use super::calibration::{CalibratedParams, SETTLE_S, calibrate, par_map};
+use super::calibration::{CalibratedParams, SETTLE_S, calibrate};
 use super::lab_run::LabRun;
 use super::log_error::LogError;
 use super::motor_response::{MotorComparison, MotorSeries, compare_motors};
+use super::par_map::par_map;
 use super::robotino_log::CameraScale;
 use omni_twin::profile::RobotProfile;
 use serde::Serialize;
@@ -193,12 +194,31 @@ pub fn compare_command(
     profile: &RobotProfile,
     files: &[PathBuf],
     train: &[PathBuf],
+    samples: usize,
     scale: CameraScale,
     out: &Path,
 ) -> Result<Comparison, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let (runs, failed) = read_batch(files, scale);
     let mut c = compare(&runs, profile, failed);
+    if samples > 0 {
+        let tracked: Vec<&LabRun> = runs.iter().filter(|r| r.first_pose().is_some()).collect();
+        let spreads: Vec<_> = with_progress(&tracked, "sampling", |r| {
+            super::end_spread::run_spread(r, profile, samples)
+        })
+        .into_iter()
+        .flatten()
+        .collect();
+        if let serde_json::Value::Object(doc) = &mut c.metrics {
+            doc.insert("samples".into(), samples.into());
+            let cov = super::end_spread::coverage(&spreads);
+            doc.insert("coverage".into(), serde_json::to_value(&cov).expect("serialises"));
+            doc.insert(
+                "run_spreads".into(),
+                serde_json::to_value(&spreads).expect("serialises"),
+            );
+        }
+    }
     if !train.is_empty() {
         // The curve fit of the training runs, judged on the same held-out runs as the twin.
         let (train_runs, train_failed) = read_batch(train, scale);
@@ -245,7 +265,14 @@ pub fn calibrate_command(
     out: &Path,
 ) -> Result<(CalibratedParams, Vec<FailedRun>), String> {
     let (runs, failed) = read_batch(files, scale);
-    let params = calibrate(&runs, profile).map_err(|e| e.to_string())?;
+    // A fit that cannot be made says why each unreadable file was left out, too.
+    let params = calibrate(&runs, profile).map_err(|e| {
+        failed
+            .iter()
+            .map(|f| format!("{}\nerror: ", f.error))
+            .chain([e.to_string()])
+            .collect::<String>()
+    })?;
     let json = serde_json::to_string_pretty(&params).expect("serialises");
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -309,8 +336,16 @@ pub fn compare_main(
     out: &Path,
     files: &[PathBuf],
     train: &[PathBuf],
+    samples: usize,
 ) -> std::process::ExitCode {
     use std::process::ExitCode;
+    if (1..super::end_spread::MIN_SAMPLES).contains(&samples) {
+        eprintln!(
+            "error: --samples {samples}: a region needs at least {} samples (0 replays the deterministic twin only)",
+            super::end_spread::MIN_SAMPLES
+        );
+        return ExitCode::from(2);
+    }
     // Every file compare writes, against every file it reads.
     let mut inputs: Vec<&Path> = files.iter().chain(train).map(PathBuf::as_path).collect();
     inputs.extend(params.into_iter().chain(camera));
@@ -336,7 +371,13 @@ pub fn compare_main(
             return ExitCode::from(2);
         }
     }
-    match compare_command(&p, files, train, scale, out) {
+    if samples > 0 && p.floor.load_spread == 0.0 && p.floor.grip_spread == 0.0 {
+        eprintln!(
+            "warning: --samples {samples}: the profile has no floor spread (floor.load_spread, floor.grip_spread are 0), \
+             so every sample is the same robot; give --params from `omnitwin calibrate`, which fits them"
+        );
+    }
+    match compare_command(&p, files, train, samples, scale, out) {
         Ok(c) => {
             report_failures(&c.failed);
             let m = &c.metrics;
@@ -362,6 +403,19 @@ pub fn compare_main(
                     "{}: twin motor speeds {:.2} rad/s RMSE, {:.2} rad/s on steady samples",
                     m.file, m.motor_speed_rmse, m.steady_motor_speed_rmse
                 );
+            }
+            if let Some(cov) = m["coverage"].as_array() {
+                for g in cov {
+                    let speed = g["speed_mps"]
+                        .as_f64()
+                        .map_or("pooled".into(), |v| format!("{v:.2} m/s"));
+                    println!(
+                        "coverage ({speed}, {} runs): {:.0} % inside the 50 % region, {:.0} % inside the 90 % region",
+                        g["runs"],
+                        g["inside_50"].as_f64().unwrap_or(f64::NAN) * 100.0,
+                        g["inside_90"].as_f64().unwrap_or(f64::NAN) * 100.0
+                    );
+                }
             }
             println!("wrote {}/metrics.json and its figures", out.display());
             batch_exit(&c.failed)

@@ -6,14 +6,17 @@ pub mod compare_command;
 pub mod compare_plot;
 pub mod curve_fit_baseline;
 pub mod drive_response;
+pub mod end_spread;
 pub mod lab_run;
 pub mod log_error;
 pub mod motor_response;
+pub mod par_map;
 pub mod replay;
 pub mod robotino_log;
 pub mod run_comparison;
 pub mod run_metrics;
 pub mod speed_figures;
+pub mod spread_fit;
 pub mod twin_log;
 
 pub use lab_run::{LabRun, LabSample};

@@ -274,6 +274,15 @@ impl<'a, 'l> Row<'a, 'l> {
     fn num(&self, i: usize) -> Result<f64, LogError> {
         let (s, name) = (self.fields[i], self.layout.names[i]);
         let at = |why: String| LogError::at(self.path, self.number, Some(name), why);
+        if s.trim().is_empty() {
+            // A column that ends before the others: commanded and measured wheel columns
+            // of different lengths, as a logger that stopped one stream gives.
+            return Err(at(format!(
+                "empty while the line has its other columns: `{name}` ends before them (columns of \
+                 different lengths); cut the log before line {}",
+                self.number
+            )));
+        }
         let v = s
             .parse::<f64>()
             .ok()

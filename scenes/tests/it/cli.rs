@@ -903,6 +903,19 @@ fn track_with_its_defaults_finds_every_robot_of_a_shipped_scene() {
     assert!((off - 0.82 * 0.1 / 2.5).abs() < 0.005, "{target:?}");
 }
 
+/// `omnitwin calibrate --out params log`, which must fail: its stderr.
+fn refused_calibration(params: &std::path::Path, log: &std::path::Path) -> String {
+    let out = omnitwin()
+        .arg("calibrate")
+        .arg("--out")
+        .arg(params)
+        .arg(log)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "calibrate took {}", log.display());
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 #[test]
 fn calibrate_refuses_logs_that_cannot_identify_the_parameters() {
     let dir = tempfile::tempdir().unwrap();
@@ -915,15 +928,7 @@ fn calibrate_refuses_logs_that_cannot_identify_the_parameters() {
     let log = dir.path().join("two-rows.csv");
     std::fs::write(&log, short.join("\n") + "\n").unwrap();
     let params = dir.path().join("params.json");
-    let out = omnitwin()
-        .arg("calibrate")
-        .arg("--out")
-        .arg(&params)
-        .arg(&log)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = refused_calibration(&params, &log);
     assert!(
         err.contains("two-rows.csv") && err.contains("cannot identify the parameters"),
         "{err}"
@@ -992,4 +997,140 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
     assert_eq!(high.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&high.stderr).contains("--base-port 65533"));
     assert!(!dir.path().join("high").exists());
+}
+
+/// The vendored 0.3 m/s run with `edit` applied to each data row's fields (from row 0).
+fn edited_robotino_log(
+    dir: &std::path::Path,
+    name: &str,
+    edit: impl Fn(usize, &mut Vec<String>),
+) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/robotino/exp144.csv"
+    ))
+    .unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i < 3 {
+            out.push_str(line);
+        } else {
+            let mut fields: Vec<String> = line.split(';').map(str::to_string).collect();
+            edit(i - 3, &mut fields);
+            out.push_str(&fields.join(";"));
+        }
+        out.push('\n');
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+#[test]
+fn calibrate_refuses_a_stalled_wheel_and_keeps_the_parameter_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // Wheel 1 is commanded -103.9 rad/s in this run; its logged speed held at 0.
+    let log = edited_robotino_log(dir.path(), "stalled.csv", |_, f| f[10] = "0".into());
+    let params = dir.path().join("params.json");
+    std::fs::write(&params, "{\"kept\": true}").unwrap();
+    let err = refused_calibration(&params, &log);
+    assert!(
+        err.contains("stalled.csv") && err.contains("wheel 1") && err.contains("stalled"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&params).unwrap(), "{\"kept\": true}");
+}
+
+#[test]
+fn a_measured_column_shorter_than_the_commanded_names_its_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    // The measured speed of wheel 3 stops 20 rows before the rest of the log.
+    let rows = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/robotino/exp144.csv"
+    ))
+    .unwrap()
+    .lines()
+    .count()
+        - 3;
+    let log = edited_robotino_log(dir.path(), "short-column.csv", |i, f| {
+        if i >= rows - 20 {
+            f[12] = String::new();
+        }
+    });
+    let first_empty = rows - 20 + 4;
+    let params = dir.path().join("params.json");
+    std::fs::write(&params, "{\"kept\": true}").unwrap();
+    for args in [vec!["calibrate", "--out"], vec!["compare", "--out"]] {
+        let target = if args[0] == "calibrate" {
+            params.clone()
+        } else {
+            dir.path().join("cmp")
+        };
+        let out = omnitwin().args(&args).arg(&target).arg(&log).output().unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("short-column.csv:{first_empty}"))
+                && err.contains("m3vel")
+                && err.contains("ends before"),
+            "{args:?}: {err}"
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&params).unwrap(), "{\"kept\": true}");
+}
+
+#[test]
+fn compare_samples_the_stochastic_twin_and_reports_coverage() {
+    let dir = tempfile::tempdir().unwrap();
+    let logs = ["tests/data/robotino/exp144.csv", "tests/data/robotino/exp156.csv"];
+    let params = dir.path().join("params.json");
+    std::fs::write(
+        &params,
+        r#"{"profile": "robotino", "values": [["floor.load_spread", 0.006], ["floor.grip_spread", 0.1]], "fit": []}"#,
+    )
+    .unwrap();
+    let run = |out: &std::path::Path, samples: &str| {
+        omnitwin()
+            .args(["compare", "--params"])
+            .arg(&params)
+            .args(["--samples", samples, "--out"])
+            .arg(out)
+            .args(logs)
+            .output()
+            .unwrap()
+    };
+    let refused = run(&dir.path().join("few"), "3");
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("at least 4 samples"));
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for out in [&a, &b] {
+        let r = run(out, "8");
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let read = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("metrics.json")).unwrap()).unwrap()
+    };
+    let (ma, mb) = (read(&a), read(&b));
+    assert_eq!(ma["coverage"], mb["coverage"], "seeded: the same samples twice");
+    assert_eq!(ma["run_spreads"], mb["run_spreads"]);
+    let spreads = ma["run_spreads"].as_array().unwrap();
+    assert_eq!(spreads.len(), 2);
+    for s in spreads {
+        let depth = s["lab_depth"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&depth), "{s}");
+        // A centre of mass spread of 6 mm and a grip spread of 10 % move a 1.8 m run's
+        // end by centimetres, along and across.
+        for k in 0..2 {
+            let sd = s["spread_along_across"][k].as_f64().unwrap();
+            assert!(sd > 0.002 && sd < 0.3, "{s}");
+        }
+    }
+    let pooled = &ma["coverage"][0];
+    assert_eq!(pooled["runs"], 2);
+    let (i50, i90) = (
+        pooled["inside_50"].as_f64().unwrap(),
+        pooled["inside_90"].as_f64().unwrap(),
+    );
+    assert!(i50 <= i90, "{pooled}");
 }

@@ -33,6 +33,17 @@ impl VirtualDisplay {
             .trim()
             .parse()
             .unwrap_or_else(|_| panic!("Xvfb did not start: {line:?}"));
+        // Under load the announced server has been seen refusing its first client: wait
+        // (at most 10 s) until its socket takes a connection, as the run's Xlib will.
+        let socket = format!("/tmp/.X11-unix/X{n}");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while std::os::unix::net::UnixStream::connect(&socket).is_err() {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "Xvfb :{n} never accepted a client on {socket}"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
         Self {
             server,
             display: format!(":{n}"),

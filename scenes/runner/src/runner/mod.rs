@@ -294,6 +294,8 @@ fn spawn_robots(
         omni_twin::profile::ActuatorParams::Servo(s) => s.variation,
         omni_twin::profile::ActuatorParams::DcMotor(_) => 0.0,
     };
+    // Each robot's run on the floor, drawn likewise (profile `load_spread`, `grip_spread`).
+    let mut floor_spread = SplitMix64::new(scene.seed ^ 0xF100_5EED);
     let mut messages = Vec::with_capacity(scene.robots.len());
     let mut controller_phase = SplitMix64::new(scene.seed ^ 0x0070_6861_7365);
     for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
@@ -328,7 +330,8 @@ fn spawn_robots(
         match dynamic.as_mut() {
             Some(world) => {
                 let gains = std::array::from_fn(|_| 1.0 + variation * servo_spread.uniform(-1.0, 1.0));
-                world.add_robot(&scene.profile.physical, p.x, p.y, p.psi, gains);
+                let physical = scene.profile.physical.drawn(&mut floor_spread);
+                world.add_robot(&physical, p.x, p.y, p.psi, gains);
             }
             None => {
                 robot.insert(KinematicPlant(KinematicBase::new(p.x, p.y, p.psi, scene.speed_limit)));
