@@ -118,6 +118,11 @@ pub enum Command {
         /// The camera's `camera_params.json` (pixel size) [default: the Robotino study's].
         #[arg(long)]
         camera_params: Option<PathBuf>,
+        /// Also fit K more times, each leaving out one fold (every K-th camera run), and judge the
+        /// twin on the runs each fit did not see (`cross_validation` in the parameter
+        /// file): how to choose between recipes without the held-out runs.
+        #[arg(long, default_value_t = 0, value_name = "K")]
+        cross_validate: usize,
         /// Log files: motor identification logs fit the speed loop, camera runs traction.
         #[arg(required = true)]
         logs: Vec<PathBuf>,
@@ -289,8 +294,15 @@ pub fn main() -> ExitCode {
             profile,
             out,
             camera_params,
+            cross_validate,
             logs,
-        } => crate::lab_log::compare_command::calibrate_main(&profile, camera_params.as_deref(), &out, &logs),
+        } => crate::lab_log::compare_command::calibrate_main(
+            &profile,
+            camera_params.as_deref(),
+            &out,
+            &logs,
+            cross_validate,
+        ),
     }
 }
 

@@ -181,6 +181,9 @@ pub enum FitError {
         /// What went wrong, and what to try.
         why: String,
     },
+    /// Cross-validation cannot be made as asked.
+    #[error("--cross-validate: {0}")]
+    CrossValidation(String),
     /// A log holds too little to fit anything to.
     #[error("{file}: {why}: it cannot identify the parameters; leave it out of the fit")]
     Unidentifiable {

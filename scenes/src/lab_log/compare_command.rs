@@ -2,6 +2,7 @@
 //! progress bar; a file that cannot be read is reported and the rest still run.
 
 use super::calibration::{CalibratedParams, SETTLE_S, calibrate};
+use super::cross_validation::{CrossValidation, cross_validate};
 use super::lab_run::LabRun;
 use super::log_error::LogError;
 use super::motor_response::{MotorComparison, MotorSeries, compare_motors};
@@ -261,9 +262,10 @@ pub fn compare_command(
 pub fn calibrate_command(
     profile: &RobotProfile,
     files: &[PathBuf],
+    folds: usize,
     scale: CameraScale,
     out: &Path,
-) -> Result<(CalibratedParams, Vec<FailedRun>), String> {
+) -> Result<(CalibratedParams, Option<CrossValidation>, Vec<FailedRun>), String> {
     let (runs, failed) = read_batch(files, scale);
     // A fit that cannot be made says why each unreadable file was left out, too.
     let params = calibrate(&runs, profile).map_err(|e| {
@@ -273,12 +275,26 @@ pub fn calibrate_command(
             .chain([e.to_string()])
             .collect::<String>()
     })?;
-    let json = serde_json::to_string_pretty(&params).expect("serialises");
+    let cv = (folds > 0)
+        .then(|| cross_validate(&runs, profile, folds).map_err(|e| e.to_string()))
+        .transpose()?;
+    let json = match &cv {
+        // The file as the fit writes it, the figures after it.
+        Some(cv) => {
+            let mut text = serde_json::to_string_pretty(&params).expect("serialises");
+            let tail = serde_json::to_string_pretty(cv)
+                .expect("serialises")
+                .replace('\n', "\n  ");
+            text.truncate(text.trim_end().len() - 1);
+            format!("{},\n  \"cross_validation\": {tail}\n}}", text.trim_end())
+        }
+        None => serde_json::to_string_pretty(&params).expect("serialises"),
+    };
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     omni_logs::files::write_atomically(out, json.as_bytes()).map_err(|e| format!("{}: {e}", out.display()))?;
-    Ok((params, failed))
+    Ok((params, cv, failed))
 }
 
 /// A built-in profile by name, or a profile TOML file.
@@ -428,7 +444,13 @@ pub fn compare_main(
 }
 
 /// `omnitwin calibrate` from the command line.
-pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &[PathBuf]) -> std::process::ExitCode {
+pub fn calibrate_main(
+    profile: &str,
+    camera: Option<&Path>,
+    out: &Path,
+    files: &[PathBuf],
+    folds: usize,
+) -> std::process::ExitCode {
     use std::process::ExitCode;
     let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     inputs.extend(camera);
@@ -444,8 +466,8 @@ pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &
         }
     };
     let started = std::time::Instant::now();
-    match calibrate_command(&p, files, scale, out) {
-        Ok((params, failed)) => {
+    match calibrate_command(&p, files, folds, scale, out) {
+        Ok((params, cv, failed)) => {
             report_failures(&failed);
             for s in &params.fit {
                 println!(
@@ -459,6 +481,12 @@ pub fn calibrate_main(profile: &str, camera: Option<&Path>, out: &Path, files: &
             for (name, v, lo, hi) in super::calibration::at_bounds(&params) {
                 eprintln!(
                     "warning: `{name}` = {v:.6} ended at an end of its range [{lo}, {hi}]: the logs push it past what the fit allows, so it is not identified by them"
+                );
+            }
+            if let Some(cv) = cv {
+                println!(
+                    "cross-validated ({} folds, {} runs each judged by the fit that left it out): final error {:.4} of the distance median, {:.4} p90",
+                    cv.folds, cv.runs, cv.final_error_median, cv.final_error_p90
                 );
             }
             println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());

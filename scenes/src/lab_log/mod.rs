@@ -4,6 +4,7 @@
 pub mod calibration;
 pub mod compare_command;
 pub mod compare_plot;
+pub mod cross_validation;
 pub mod curve_fit_baseline;
 pub mod drive_response;
 pub mod end_spread;

@@ -905,14 +905,20 @@ fn track_with_its_defaults_finds_every_robot_of_a_shipped_scene() {
 
 /// `omnitwin calibrate --out params log`, which must fail: its stderr.
 fn refused_calibration(params: &std::path::Path, log: &std::path::Path) -> String {
+    refused_calibration_with(params, &[log.to_path_buf()], &[])
+}
+
+/// `omnitwin calibrate ARGS --out params logs`, which must fail: its stderr.
+fn refused_calibration_with(params: &std::path::Path, logs: &[std::path::PathBuf], args: &[&str]) -> String {
     let out = omnitwin()
         .arg("calibrate")
+        .args(args)
         .arg("--out")
         .arg(params)
-        .arg(log)
+        .args(logs)
         .output()
         .unwrap();
-    assert!(!out.status.success(), "calibrate took {}", log.display());
+    assert!(!out.status.success(), "calibrate took {logs:?}");
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -1133,4 +1139,43 @@ fn compare_samples_the_stochastic_twin_and_reports_coverage() {
         pooled["inside_90"].as_f64().unwrap(),
     );
     assert!(i50 <= i90, "{pooled}");
+}
+
+#[test]
+fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/robotino");
+    // Four camera runs: the two vendored ones and a copy of each under another name, in
+    // an order that puts a run and its copy in different folds (every second run).
+    let mut logs = Vec::new();
+    for (k, name) in ["exp144.csv", "exp144.csv", "exp156.csv", "exp156.csv"]
+        .iter()
+        .enumerate()
+    {
+        let to = dir.path().join(format!("{k}-{name}"));
+        std::fs::copy(root.join(name), &to).unwrap();
+        logs.push(to);
+    }
+    let params = dir.path().join("params.json");
+    let err = refused_calibration_with(&params, &logs[..2], &["--cross-validate", "2"]);
+    assert!(err.contains("2 folds of 2 camera runs"), "{err}");
+    assert!(!params.exists(), "no parameter file from a refused cross-validation");
+    let out = omnitwin()
+        .args(["calibrate", "--cross-validate", "2", "--out"])
+        .arg(&params)
+        .args(&logs)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&params).unwrap()).unwrap();
+    let cv = &p["cross_validation"];
+    assert_eq!((cv["folds"].as_u64(), cv["runs"].as_u64()), (Some(2), Some(4)), "{cv}");
+    let (median, p90) = (
+        cv["final_error_median"].as_f64().unwrap(),
+        cv["final_error_p90"].as_f64().unwrap(),
+    );
+    // Each fit saw the same runs' twins (the copies), so the left-out runs are ones it
+    // fitted: small errors, but not the zero of a fit judged on nothing.
+    assert!(median > 0.0 && median <= p90 && p90 < 0.5, "{cv}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("cross-validated (2 folds, 4 runs"));
 }
