@@ -138,6 +138,10 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
         "drive_response".into(),
         serde_json::to_value(super::drive_response::fit(&drive)).expect("serialises"),
     );
+    doc.insert(
+        "drive_steps".into(),
+        serde_json::to_value(super::drive_steps::fit_steps(&drive)).expect("serialises"),
+    );
     doc.insert("runs".into(), serde_json::to_value(&done).expect("serialises"));
     doc.insert(
         "per_speed".into(),

@@ -21,6 +21,8 @@ pub struct DrivePoint {
     pub set: f64,
     /// Mean measured shaft speed once settled (rad/s).
     pub reached: f64,
+    /// Mean magnitude of the motor current once settled (A), where logged.
+    pub current: Option<f64>,
 }
 
 /// The line through the points above [`FIT_FROM_RAD_S`].
@@ -57,12 +59,20 @@ pub fn settled_points(run: &LabRun, settle_s: f64) -> Vec<DrivePoint> {
                 .filter(|x| x.t >= t0 + settle_s)
                 .filter_map(|x| x.shaft_speeds)
                 .collect();
+            let currents: Vec<[f64; 3]> = s[start..=end]
+                .iter()
+                .filter(|x| x.t >= t0 + settle_s)
+                .filter_map(|x| x.motor_currents)
+                .collect();
             if !settled.is_empty() {
                 for k in 0..3 {
                     let reached = settled.iter().map(|v| v[k]).sum::<f64>() / settled.len() as f64;
+                    let current = (!currents.is_empty())
+                        .then(|| currents.iter().map(|c| c[k].abs()).sum::<f64>() / currents.len() as f64);
                     out.push(DrivePoint {
                         set: s[start].shaft_commands[k],
                         reached,
+                        current,
                     });
                 }
             }
@@ -172,6 +182,7 @@ mod tests {
             camera: None,
             wheel_angles: None,
             shaft_speeds: Some([reached, -reached, 0.0]),
+            motor_currents: Some([0.5, 0.5, 0.0]),
         }
     }
 
@@ -213,7 +224,11 @@ mod tests {
     #[test]
     fn too_few_or_degenerate_points_give_no_line() {
         assert_eq!(fit(&[]), None);
-        let same = [DrivePoint { set: 2.0, reached: 1.5 }; 5];
+        let same = [DrivePoint {
+            set: 2.0,
+            reached: 1.5,
+            current: None,
+        }; 5];
         assert_eq!(fit(&same), None);
         let short = LabRun {
             file: "s".into(),

@@ -20,6 +20,8 @@ pub struct LabSample {
     pub wheel_angles: Option<[f64; 3]>,
     /// Measured wheel shaft speeds (rad/s), where logged.
     pub shaft_speeds: Option<[f64; 3]>,
+    /// Motor currents (A), where logged.
+    pub motor_currents: Option<[f64; 3]>,
 }
 
 /// A run read from a lab log.

@@ -85,6 +85,9 @@ const COLUMNS: &[(&str, &str, bool, f64)] = &[
     ("m1vel", "rad/s", false, MAX_MOTOR_SPEED),
     ("m2vel", "rad/s", false, MAX_MOTOR_SPEED),
     ("m3vel", "rad/s", false, MAX_MOTOR_SPEED),
+    ("m1cur", "A", false, MAX_MOTOR_CURRENT),
+    ("m2cur", "A", false, MAX_MOTOR_CURRENT),
+    ("m3cur", "A", false, MAX_MOTOR_CURRENT),
     ("xpos", "pix", false, 1e5),
     ("ypos", "pix", false, 1e5),
     ("ang", "deg", false, 1e5),
@@ -92,6 +95,9 @@ const COLUMNS: &[(&str, &str, bool, f64)] = &[
 
 /// The largest motor speed a log may hold (rad/s, motor side): five times the Robotino's.
 pub const MAX_MOTOR_SPEED: f64 = 1000.0;
+
+/// The largest motor current a log may hold (A): ten times the Robotino's stall current.
+pub const MAX_MOTOR_CURRENT: f64 = 100.0;
 
 /// The longest log (s): an hour, fifty times the study's longest.
 pub const MAX_LOG_SPAN_S: f64 = 3600.0;
@@ -164,6 +170,8 @@ struct Layout<'a> {
     body: Option<[usize; 3]>,
     pos: Option<[usize; 3]>,
     vel: Option<[usize; 3]>,
+    /// Motor currents.
+    cur: Option<[usize; 3]>,
     cam: Option<[usize; 3]>,
 }
 
@@ -213,6 +221,7 @@ impl<'a> Layout<'a> {
         let body = group(["xsetspeed", "ysetspeed", "setvel"])?;
         let pos = group(["m1pos", "m2pos", "m3pos"])?;
         let vel = group(["m1vel", "m2vel", "m3vel"])?;
+        let cur = group(["m1cur", "m2cur", "m3cur"])?;
         let cam = group(["xpos", "ypos", "ang"])?;
         let set = group(["m1setvel", "m2setvel", "m3setvel"])?.expect("required");
         let limits = names
@@ -232,6 +241,7 @@ impl<'a> Layout<'a> {
             body,
             pos,
             vel,
+            cur,
             cam,
         })
     }
@@ -336,6 +346,7 @@ impl RowDecoder {
             std::array::from_fn(|k| (ticks[k] - p0[k]) / per_rad)
         });
         let shaft_speeds = row.maybe_three(layout.vel)?.map(|v| v.map(|w| w / GEAR_RATIO));
+        let motor_currents = row.maybe_three(layout.cur)?;
         let camera = row.maybe_three(layout.cam)?.and_then(|raw| self.camera_pose(raw));
         Ok(LabSample {
             t,
@@ -345,6 +356,7 @@ impl RowDecoder {
             camera,
             wheel_angles,
             shaft_speeds,
+            motor_currents,
         })
     }
 
@@ -372,6 +384,30 @@ t;xsetspeed;ysetspeed;setvel;m1setvel;m2setvel;m3setvel;xpos;ypos;ang;\n";
 
     fn parse_text(body: &str) -> Result<LabRun, LogError> {
         parse(Path::new("exp.csv"), &format!("{HEAD}{body}"))
+    }
+
+    #[test]
+    fn reads_the_motor_currents_where_the_log_has_them() {
+        let head =
+            "Time;a;b;c;d;e;f;g\nms;rad/s;rad/s;rad/s;A;A;A;A\nt;m1setvel;m2setvel;m3setvel;m1cur;m2cur;m3cur;xcur\n";
+        let run = parse(
+            Path::new("cur.csv"),
+            &format!("{head}0;1;2;3;0.5;-0.25;1.125;9\n30;1;2;3;0.5;0.25;1;9\n"),
+        )
+        .unwrap();
+        assert_eq!(run.samples[0].motor_currents, Some([0.5, -0.25, 1.125]));
+        assert_eq!(
+            parse_text("0;0.1;0;0;-34.641;0;34.641;100;200;0;\n30;0.1;0;0;-34.641;0;34.641;100;200;0;\n")
+                .unwrap()
+                .samples[0]
+                .motor_currents,
+            None
+        );
+        // Two of the three: the group is broken.
+        let half =
+            "Time;a;b;c;d;e\nms;rad/s;rad/s;rad/s;A;A\nt;m1setvel;m2setvel;m3setvel;m1cur;m2cur\n0;1;2;3;0.5;0.5\n";
+        let err = parse(Path::new("half.csv"), half).unwrap_err().to_string();
+        assert!(err.contains("m3cur") && err.contains("come together"), "{err}");
     }
 
     #[test]

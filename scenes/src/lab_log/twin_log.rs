@@ -111,6 +111,7 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
             camera,
             wheel_angles: None,
             shaft_speeds: None,
+            motor_currents: None,
         });
     }
     if samples.len() < 2 {
