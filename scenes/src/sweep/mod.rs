@@ -1,6 +1,7 @@
 //! `omnitwin sweep`: one scene run over a grid of field values and seeds, resumable and
 //! shardable, one results row per run.
 
+pub mod slurm_array;
 pub mod sweep_axis;
 pub mod sweep_command;
 pub mod sweep_plan;

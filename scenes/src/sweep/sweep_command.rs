@@ -28,10 +28,11 @@ pub struct SweepArgs {
     /// Runs per combination, each with its own seed derived from the scene's.
     #[arg(long, default_value_t = 1)]
     pub runs: usize,
-    /// Runs at a time (threads).
-    #[arg(long, default_value_t = 2)]
-    pub jobs: usize,
-    /// Run only slice i of N (`i/N`, from 1): every N-th run, for array jobs.
+    /// Runs at a time (threads) [default: `SLURM_CPUS_PER_TASK` inside a Slurm job, else 2].
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only slice i of N (`i/N`, from 1): every N-th run, for array jobs; `slurm`
+    /// takes it from a Slurm array job's environment, as does no `--shard` inside one.
     #[arg(long)]
     pub shard: Option<String>,
     /// Fidelity [default: the scene's].
@@ -52,14 +53,19 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
 
 /// The plan `args` ask for, and the shard of it this process runs; an error says which
 /// argument is wrong and how.
-fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>), String> {
+fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>, usize), String> {
     let axes = args
         .set
         .iter()
         .map(|a| SweepAxis::parse(a))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
-    if args.runs == 0 || args.jobs == 0 {
+    let env = |name: &str| std::env::var(name).ok();
+    let jobs = match args.jobs {
+        Some(j) => j,
+        None => super::slurm_array::jobs_from(env)?.unwrap_or(2),
+    };
+    if args.runs == 0 || jobs == 0 {
         return Err("--runs and --jobs must be at least 1".into());
     }
     let total = axes
@@ -80,7 +86,13 @@ fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>), String> {
             a.field
         ));
     }
-    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    let shard = match args.shard.as_deref() {
+        Some("slurm") => Some(super::slurm_array::shard_from(env)?.ok_or(
+            "--shard slurm: SLURM_ARRAY_TASK_ID is not set, so this is not a Slurm array job: submit it with sbatch --array, or give --shard i/N",
+        )?),
+        Some(s) => Some(Shard::parse(s)?),
+        None => super::slurm_array::shard_from(env)?,
+    };
     let plan = SweepPlan {
         scene: args.scene.clone(),
         axes,
@@ -88,7 +100,7 @@ fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>), String> {
         fidelity: args.fidelity.map(|f| f.name().to_string()),
         duration: args.duration,
     };
-    Ok((plan, shard))
+    Ok((plan, shard, jobs))
 }
 
 /// Every combination of values loaded and checked before any runs: a bad value fails now,
@@ -115,7 +127,7 @@ fn checked_points(
 
 /// Runs the sweep; exit 0, 1 when some runs failed, 2 for bad arguments.
 pub fn sweep_main(args: SweepArgs) -> ExitCode {
-    let (plan, shard) = match plan_from(&args) {
+    let (plan, shard, jobs) = match plan_from(&args) {
         Ok(p) => p,
         Err(e) => return fail(e),
     };
@@ -146,7 +158,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         )),
         mine.len() - todo.len(),
         todo.len(),
-        args.jobs
+        jobs
     );
     let fields: Vec<String> = plan.axes.iter().map(|a| a.field.clone()).collect();
     let bar = indicatif::ProgressBar::new(todo.len() as u64);
@@ -179,7 +191,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
         }
     };
     std::thread::scope(|s| {
-        for _ in 0..args.jobs.min(todo.len().max(1)) {
+        for _ in 0..jobs.min(todo.len().max(1)) {
             s.spawn(worker);
         }
     });

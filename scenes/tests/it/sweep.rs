@@ -13,20 +13,24 @@ fn omnitwin() -> Command {
 }
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
-    omnitwin()
-        .args([
-            "sweep",
-            SCENE,
-            "--set",
-            "controller.collision.distance=0.3:0.5:3",
-            "--runs",
-            "2",
-        ])
-        .args(["--duration", "3", "--out"])
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap()
+    sweep_command(out, extra).output().unwrap()
+}
+
+/// The small sweep's command line (3 points x 2 runs of 3 s).
+fn sweep_command(out: &Path, extra: &[&str]) -> Command {
+    let mut c = omnitwin();
+    c.args([
+        "sweep",
+        SCENE,
+        "--set",
+        "controller.collision.distance=0.3:0.5:3",
+        "--runs",
+        "2",
+    ])
+    .args(["--duration", "3", "--out"])
+    .arg(out)
+    .args(extra);
+    c
 }
 
 /// The results without the wall-clock column (real-time factor), which differs run to run.
@@ -85,6 +89,47 @@ fn shards_together_give_the_whole_sweep() {
         assert!(String::from_utf8_lossy(&out.stdout).contains(&format!("(shard {shard}: 3)")));
     }
     assert_eq!(results(parts.path()), results(whole.path()));
+}
+
+/// [`sweep`] as task `id` of a Slurm array `min-max:step` would run it, with `cpus` CPUs.
+fn slurm_task(out: &Path, id: usize, (min, max, step): (usize, usize, usize), cpus: &str, extra: &[&str]) -> Output {
+    sweep_command(out, extra)
+        .env("SLURM_ARRAY_TASK_ID", id.to_string())
+        .env("SLURM_ARRAY_TASK_MIN", min.to_string())
+        .env("SLURM_ARRAY_TASK_MAX", max.to_string())
+        .env("SLURM_ARRAY_TASK_STEP", step.to_string())
+        .env("SLURM_ARRAY_TASK_COUNT", ((max - min) / step + 1).to_string())
+        .env("SLURM_CPUS_PER_TASK", cpus)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn slurm_array_tasks_shard_the_sweep_from_their_environment() {
+    let (whole, parts) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    assert!(sweep(whole.path(), &["--jobs", "1"]).status.success());
+    // An array 0-4:2 (tasks 0, 2, 4), one with `--shard slurm`, the others with no --shard.
+    for (id, extra) in [(0, &["--shard", "slurm"][..]), (2, &[]), (4, &[])] {
+        let out = slurm_task(parts.path(), id, (0, 4, 2), "1", extra);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            stdout.contains(&format!("(shard {}/3: 2)", id / 2 + 1)) && stdout.contains("to run on 1 jobs"),
+            "{stdout}"
+        );
+    }
+    assert_eq!(results(parts.path()), results(whole.path()));
+    // Variables that make no shard, and --shard slurm outside an array: exit 2, saying why.
+    let other = tempfile::tempdir().unwrap();
+    let out = slurm_task(other.path(), 3, (0, 4, 2), "1", &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is not a task of the array 0-4:2"));
+    let out = slurm_task(other.path(), 0, (0, 4, 2), "none", &[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("SLURM_CPUS_PER_TASK=`none`"));
+    let out = sweep(other.path(), &["--shard", "slurm"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a Slurm array job"));
 }
 
 /// How many runs a sweep's closing line says it ran itself.
