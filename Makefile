@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check
+.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check slurm-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -107,3 +107,10 @@ calibration-check: setup
 	  "$$dir"/dc_motor_identification/data_for_identification_with_integral.csv $$train
 	cmp runs/calibration.json docs/calibration/robotino-gray-surface.json
 	@echo "docs/calibration/robotino-gray-surface.json is what calibrate gives today"
+
+# A real single-node Slurm (Debian's slurm-wlm and munge, installed when missing), started
+# in a private folder, runs sweeps as 4-shard array jobs with a cancelled task, a task
+# killed with SIGKILL and two sweeps at once; every daemon it started is stopped again.
+slurm-check: setup
+	cargo test --workspace $(FEATURES) --no-run
+	OMNITWIN=$(CARGO_TARGET_DIR)/debug/omnitwin scripts/slurm-check
