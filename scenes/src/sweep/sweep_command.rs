@@ -169,22 +169,25 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     );
     let next = AtomicUsize::new(0);
     let ran = AtomicUsize::new(0);
-    // results.csv is rebuilt from every row.json; at most every CSV_EVERY, so that a large
-    // sweep does not reread all its rows after each run (the rows are what counts).
-    let csv_written = Mutex::new(Instant::now());
+    // This process's rows go to its own file in `shards/` (at most every CSV_EVERY, and at
+    // the end), never rereading the others' rows while it runs: on a network file system
+    // a thousand-run sweep would otherwise read every row.json every few seconds.
+    let own = ShardResults::new(&args.out);
+    let mine_done: Mutex<(Vec<SweepRow>, Instant)> = Mutex::new((Vec::new(), Instant::now()));
     let started = Instant::now();
     let worker = || {
         while let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
             match claim_and_run(&args.out, run, &scenes, &failed_before) {
-                Ok(true) => {
+                Ok(Some(row)) => {
                     ran.fetch_add(1, Ordering::Relaxed);
-                    let mut last = csv_written.lock().unwrap_or_else(|p| p.into_inner());
-                    if last.elapsed() >= CSV_EVERY {
-                        write_results(&args.out, &fields, &all);
-                        *last = Instant::now();
+                    let mut done = mine_done.lock().unwrap_or_else(|p| p.into_inner());
+                    done.0.push(row);
+                    if done.1.elapsed() >= CSV_EVERY {
+                        own.write(&done.0);
+                        done.1 = Instant::now();
                     }
                 }
-                Ok(false) => {}
+                Ok(None) => {}
                 Err(e) => bar.println(format!("error: {e}")),
             }
             bar.inc(1);
@@ -197,6 +200,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     });
     bar.finish_and_clear();
     let minutes = started.elapsed().as_secs_f64() / 60.0;
+    own.write(&mine_done.lock().unwrap_or_else(|p| p.into_inner()).0);
     let rows = write_results(&args.out, &fields, &all);
     let plot = args.out.join("sweep.png");
     if let Err(e) = super::sweep_plot::draw(&plot, fields.first().map(String::as_str), &rows) {
@@ -258,7 +262,7 @@ pub const MAX_RUNS: usize = 100_000;
 /// How often a running sweep refreshes `results.csv`; it is always written at the end.
 const CSV_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 
-/// Runs `run` if this process can claim it and nobody has done it meanwhile; `Ok(true)`
+/// Runs `run` if this process can claim it and nobody has done it meanwhile; its row
 /// when it ran here. The claim is a lock on the run's own file: another process (another
 /// shard, a second sweep into this folder) holding it runs it, and the lock goes when its
 /// process ends, however it ends, so a killed sweep's runs are free for a rerun. A `failed`
@@ -268,12 +272,12 @@ fn claim_and_run(
     run: &PlannedRun,
     scenes: &BTreeMap<usize, (Scene, Fidelity)>,
     failed_before: &std::collections::BTreeSet<&str>,
-) -> Result<bool, String> {
+) -> Result<Option<SweepRow>, String> {
     let Some(_claim) = RunClaim::take(out, run)? else {
-        return Ok(false);
+        return Ok(None);
     };
     if read_row(out, run).is_some_and(|row| row.outcome != "failed" || !failed_before.contains(run.id.as_str())) {
-        return Ok(false);
+        return Ok(None);
     }
     let (base, fidelity) = &scenes[&run.point];
     let mut scene = base.clone();
@@ -294,7 +298,7 @@ fn claim_and_run(
     let json = serde_json::to_string_pretty(&row).expect("row serialises");
     let path = row_path(out, run);
     write_atomically(&path, json.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(true)
+    Ok(Some(row))
 }
 
 fn row_path(out: &Path, run: &PlannedRun) -> PathBuf {
@@ -352,9 +356,11 @@ impl RunClaim {
     }
 }
 
-/// Rewrites `results.csv` from every finished run's row (any shard's), in run order. The
-/// rows are read and the file replaced under a lock on `results.lock`, so that of several
-/// processes finishing together the last to write has read every row the others wrote.
+/// Rewrites `results.csv` from every finished run's row (any shard's), in run order: the
+/// rows of every process's file in `shards/` (a handful of files, however many runs), and
+/// `runs/<id>/row.json` only for planned runs those lack (a process killed between a row
+/// and its shard file). Under a lock on `results.lock`, so that of several processes
+/// finishing together the last to write has every row the others wrote.
 fn write_results(out: &Path, fields: &[String], all: &[PlannedRun]) -> Vec<SweepRow> {
     let lock_path = out.join("results.lock");
     let lock = omni_logs::files::lock_file(&lock_path).and_then(|f| f.lock().map(|()| f));
@@ -364,11 +370,82 @@ fn write_results(out: &Path, fields: &[String], all: &[PlannedRun]) -> Vec<Sweep
             lock_path.display()
         );
     }
-    let rows: Vec<SweepRow> = all.iter().filter_map(|r| read_row(out, r)).collect();
+    let mut by_id: BTreeMap<String, SweepRow> = BTreeMap::new();
+    for row in ShardResults::read_all(out) {
+        // A run retried after a failure has both rows: the one that did not fail counts.
+        let keep = by_id.get(&row.run).is_none_or(|old| old.outcome == "failed");
+        if keep {
+            by_id.insert(row.run.clone(), row);
+        }
+    }
+    let rows: Vec<SweepRow> = all
+        .iter()
+        .filter_map(|r| by_id.remove(&r.id).or_else(|| read_row(out, r)))
+        .collect();
     let path = out.join("results.csv");
     if let Err(e) = write_atomically(&path, results_csv(fields, &rows).as_bytes()) {
         eprintln!("error: {}: {e}", path.display());
     }
     drop(lock);
     rows
+}
+
+/// One process's rows, in `shards/<host>-<pid>-<start>.json`: written whole and
+/// atomically by that process alone, read by whichever process merges `results.csv`.
+struct ShardResults {
+    path: PathBuf,
+}
+
+impl ShardResults {
+    /// This process's file in `out`.
+    fn new(out: &Path) -> Self {
+        let start = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let name = format!("{}-{}-{start}.json", omni_logs::files::host_name(), std::process::id());
+        Self {
+            path: out.join("shards").join(name),
+        }
+    }
+
+    /// Replaces the file with `rows` (nothing when there are none).
+    fn write(&self, rows: &[SweepRow]) {
+        if rows.is_empty() {
+            return;
+        }
+        let json = serde_json::to_string(rows).expect("rows serialise");
+        let written = self
+            .path
+            .parent()
+            .map_or(Ok(()), std::fs::create_dir_all)
+            .and_then(|()| write_atomically(&self.path, json.as_bytes()));
+        if let Err(e) = written {
+            // results.csv then falls back to the runs' own row.json.
+            eprintln!("warning: {}: {e}", self.path.display());
+        }
+    }
+
+    /// Every process's rows in `out` (unreadable files said and skipped).
+    fn read_all(out: &Path) -> Vec<SweepRow> {
+        let dir = out.join("shards");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        let mut rows = Vec::new();
+        for f in files {
+            match std::fs::read_to_string(&f)
+                .map_err(|e| e.to_string())
+                .and_then(|t| serde_json::from_str::<Vec<SweepRow>>(&t).map_err(|e| e.to_string()))
+            {
+                Ok(r) => rows.extend(r),
+                Err(e) => eprintln!("warning: {}: {e}; its runs' row.json are read instead", f.display()),
+            }
+        }
+        rows
+    }
 }

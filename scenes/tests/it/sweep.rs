@@ -373,3 +373,31 @@ fn run_set_changes_a_field_and_names_a_bad_one() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn results_come_from_the_shard_files_and_fall_back_to_each_run_s_row() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(sweep(dir.path(), &["--jobs", "2"]).status.success());
+    let whole = results(dir.path());
+    let shards: Vec<_> = std::fs::read_dir(dir.path().join("shards"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(shards.len(), 1, "one file for the one process");
+    // A row.json the merge does not need: results.csv is built from the shard file.
+    let runs: Vec<_> = std::fs::read_dir(dir.path().join("runs")).unwrap().flatten().collect();
+    let spoiled = runs[0].path().join("row.json");
+    std::fs::write(&spoiled, "not a row").unwrap();
+    assert!(sweep(dir.path(), &[]).status.success());
+    assert_eq!(results(dir.path()), whole);
+    // No shard files (a process killed between its rows and its file): the rows are read.
+    std::fs::remove_dir_all(dir.path().join("shards")).unwrap();
+    std::fs::remove_file(&spoiled).unwrap();
+    let out = sweep(dir.path(), &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        results(dir.path()),
+        whole,
+        "the removed row's run ran again, the rest read from their rows"
+    );
+}
