@@ -282,18 +282,19 @@ pub fn calibrate_command(
     let cv = (folds > 0)
         .then(|| cross_validate(&runs, profile, folds).map_err(|e| e.to_string()))
         .transpose()?;
-    let json = match &cv {
-        // The file as the fit writes it, the figures after it.
-        Some(cv) => {
-            let mut text = serde_json::to_string_pretty(&params).expect("serialises");
-            let tail = serde_json::to_string_pretty(cv)
-                .expect("serialises")
-                .replace('\n', "\n  ");
-            text.truncate(text.trim_end().len() - 1);
-            format!("{},\n  \"cross_validation\": {tail}\n}}", text.trim_end())
-        }
-        None => serde_json::to_string_pretty(&params).expect("serialises"),
-    };
+    /// The file as the fit writes it, the cross-validation's figures after its fields.
+    #[derive(Serialize)]
+    struct WithFigures<'a> {
+        #[serde(flatten)]
+        params: &'a CalibratedParams,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cross_validation: Option<&'a CrossValidation>,
+    }
+    let json = serde_json::to_string_pretty(&WithFigures {
+        params: &params,
+        cross_validation: cv.as_ref(),
+    })
+    .expect("serialises");
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }

@@ -20,16 +20,21 @@ pub struct EndDisplacement {
     pub displacement: [f64; 2],
 }
 
+/// Where `b` lies in the frame of `a` (m): the displacement from `a` turned by `-a.psi`.
+pub fn displacement_in_frame(a: &omni_controllers::Pose2, b: &omni_controllers::Pose2) -> [f64; 2] {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let (s, c) = a.psi.sin_cos();
+    [c * dx + s * dy, -s * dx + c * dy]
+}
+
 /// The run's end displacement, `None` without a camera pose.
 pub fn end_displacement(run: &LabRun) -> Option<EndDisplacement> {
     let first = run.samples.iter().find_map(|s| s.camera)?;
     let last = run.samples.iter().rev().find_map(|s| s.camera)?;
-    let (dx, dy) = (last.x - first.x, last.y - first.y);
-    let (s, c) = first.psi.sin_cos();
     Some(EndDisplacement {
         direction_deg: run.direction_deg(),
         speed_mps: run.speed(),
-        displacement: [c * dx + s * dy, -s * dx + c * dy],
+        displacement: displacement_in_frame(&first, &last),
     })
 }
 

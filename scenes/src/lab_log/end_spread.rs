@@ -6,7 +6,9 @@
 //! covariance (Mahalanobis), than that share of the samples: it follows the spread's
 //! shape (long along the track when the grip varies, across it when the heading does).
 
-use super::curve_fit_baseline::{EndDisplacement, SAME_SPEED_MPS, distinct_speeds, end_displacement};
+use super::curve_fit_baseline::{
+    EndDisplacement, SAME_SPEED_MPS, displacement_in_frame, distinct_speeds, end_displacement,
+};
 use super::lab_run::LabRun;
 use super::replay;
 use omni_twin::profile::RobotProfile;
@@ -59,9 +61,13 @@ pub fn twin_end(run: &LabRun, profile: &RobotProfile) -> Option<[f64; 2]> {
     let last = run.samples.iter().rposition(|s| s.camera.is_some())?;
     let track = replay::twin(run, profile).ok()?;
     let (a, b) = (track.poses.first()?, track.poses.get(last.checked_sub(track.start)?)?);
-    let (dx, dy) = (b.x - a.x, b.y - a.y);
-    let (s, c) = a.psi.sin_cos();
-    Some([c * dx + s * dy, -s * dx + c * dy])
+    Some(displacement_in_frame(a, b))
+}
+
+/// `v` along and across the direction of `track` (both m).
+pub fn along_across(track: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    let (s, c) = track[1].atan2(track[0]).sin_cos();
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
 /// `samples` replays of `run`, each with the robot drawn from `profile`'s spreads, and the
@@ -101,11 +107,9 @@ pub fn run_spread(run: &LabRun, profile: &RobotProfile, samples: usize) -> Optio
     };
     let lab_d = distance([lab.displacement[0] - mean[0], lab.displacement[1] - mean[1]]);
     let nearer = d.iter().filter(|v| distance(**v) < lab_d).count();
-    // Along and across the mean track.
-    let heading = mean[1].atan2(mean[0]);
-    let (s, c) = heading.sin_cos();
-    let along = d.iter().map(|v| (c * v[0] + s * v[1]).powi(2)).sum::<f64>() / n;
-    let across = d.iter().map(|v| (-s * v[0] + c * v[1]).powi(2)).sum::<f64>() / n;
+    let split: Vec<[f64; 2]> = d.iter().map(|v| along_across(mean, *v)).collect();
+    let along = split.iter().map(|v| v[0] * v[0]).sum::<f64>() / n;
+    let across = split.iter().map(|v| v[1] * v[1]).sum::<f64>() / n;
     Some(RunSpread {
         file,
         speed_mps: lab.speed_mps,

@@ -10,7 +10,7 @@
 //! the same `n` runs (an in-sample miss is smaller than a new run's).
 
 use super::curve_fit_baseline::end_displacement;
-use super::end_spread::twin_end;
+use super::end_spread::{along_across, twin_end};
 use super::lab_run::LabRun;
 use omni_twin::profile::RobotProfile;
 
@@ -49,9 +49,7 @@ fn run_effects(run: &LabRun, p: &RobotProfile) -> Option<[[f64; 2]; 4]> {
     let lx = moved(&|q| q.chassis.centre_of_mass[0] += LOAD_STEP_M)?;
     let ly = moved(&|q| q.chassis.centre_of_mass[1] += LOAD_STEP_M)?;
     let g = moved(&|q| q.floor.slip_stiffness *= 1.0 + GRIP_STEP)?;
-    let heading = base[1].atan2(base[0]);
-    let (s, c) = heading.sin_cos();
-    let split = |v: [f64; 2]| [c * v[0] + s * v[1], -s * v[0] + c * v[1]];
+    let split = |v: [f64; 2]| along_across(base, v);
     let diff = |a: [f64; 2], k: f64| split([(a[0] - base[0]) / k, (a[1] - base[1]) / k]);
     Some([
         split([lab[0] - base[0], lab[1] - base[1]]),
