@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check slurm-check
+.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check slurm-check break-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -114,3 +114,8 @@ calibration-check: setup
 slurm-check: setup
 	cargo test --workspace $(FEATURES) --no-run
 	OMNITWIN=$(CARGO_TARGET_DIR)/debug/omnitwin scripts/slurm-check
+
+# The code broken on purpose, one edit at a time (tests/breaks/*.txt), each break's failing
+# tests listed; exits 1 if a break passes every test. About 4 minutes on a warm test build.
+break-check: setup
+	@status=0; for list in tests/breaks/*.txt; do echo "== $$list"; scripts/break-check $$list || status=1; done; exit $$status

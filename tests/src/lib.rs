@@ -45,6 +45,102 @@ pub struct RunArtifacts {
     pub poses: Vec<PoseRow>,
 }
 
+/// The number at `path` (dot-separated keys or array indices, e.g. `final_formation.error_m`,
+/// `tracker.position_error_m.1`) of a run's
+/// `summary.json`: a missing field, a `null` (how a NaN or an infinity is written) or a
+/// non-number fails the test, so no check is skipped when a figure goes missing.
+pub fn figure(summary: &Value, path: &str) -> f64 {
+    let value = path.split('.').fold(summary, |v, key| match (v, key.parse::<usize>()) {
+        (Value::Array(items), Ok(i)) => items.get(i).unwrap_or(&Value::Null),
+        _ => &v[key],
+    });
+    match value.as_f64() {
+        Some(x) if x.is_finite() => x,
+        _ => panic!("summary.json has no finite {path}: {value} in {summary}"),
+    }
+}
+
+/// With a `bound`, the figure `section.key` of `summary` must be at most it (returned);
+/// without one the scene has no such outcome and `section` must be `null`, not a figure
+/// nobody checks. `what` names the run in the message.
+pub fn assert_at_most(summary: &Value, section: &str, key: &str, bound: Option<f64>, what: &str) -> Option<f64> {
+    match bound {
+        Some(bound) => {
+            let x = figure(summary, &format!("{section}.{key}"));
+            assert!(x <= bound, "{what}: {section}.{key} {x}, at most {bound}");
+            Some(x)
+        }
+        None => {
+            assert!(summary[section].is_null(), "{what}: {section} {}", summary[section]);
+            None
+        }
+    }
+}
+
+/// The lowest margins (m) a lab experiment must keep to its safety distances: the closest
+/// robot pair less `d_c`, the closest robot-obstacle approach less `d_o`; `None` where the
+/// scene has no such distance (its summary must then have no margin either).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SafetyMargins {
+    /// Least margin to `d_c` (m).
+    pub robots: Option<f64>,
+    /// Least margin to `d_o` (m).
+    pub obstacles: Option<f64>,
+}
+
+/// Fails unless `summary` keeps `margins` (naming `what` and the measured margin).
+pub fn assert_margins(summary: &Value, margins: SafetyMargins, what: &str) {
+    for (key, least) in [
+        ("min_robot_distance", margins.robots),
+        ("min_obstacle_distance", margins.obstacles),
+    ] {
+        match least {
+            Some(least) => {
+                let margin = figure(summary, &format!("{key}.margin_m"));
+                assert!(
+                    margin >= least,
+                    "{what}: {key} margin {margin:.4} m, at least {least} m expected: {}",
+                    summary[key]
+                );
+            }
+            None => assert!(
+                summary[key]["margin_m"].is_null(),
+                "{what}: {key} has a margin where the scene has no safety distance: {}",
+                summary[key]
+            ),
+        }
+    }
+}
+
+/// The least margins of each lab experiment: `(scene, to d_c, to d_o)` (m).
+pub type MarginTable = [(&'static str, Option<f64>, Option<f64>); 4];
+
+/// The margins every thesis lab experiment keeps at dynamic and at full fidelity (camera at
+/// 4 or 30 Hz, network ideal or 50 ms with 5 % loss). Measured, least over those runs:
+/// 3.7 +0.3 mm to `d_o`; 5.4 +8.1 mm to `d_c`; 5.8 +54.7 mm to `d_c` and +1.4 mm to `d_o`.
+/// The obstacle task holds a robot on its `d_o` circle, so it may sit a millimetre inside;
+/// the collision margins are held to about half of what is measured.
+pub const LAB_MARGINS: MarginTable = [
+    ("3.7-single-robot-obstacle-lab", None, Some(-0.001)),
+    ("4.7-four-robot-square-lab", None, None),
+    ("5.4-two-robot-collision-lab", Some(0.004), None),
+    ("5.8-two-robots-obstacle-target-lab", Some(0.04), Some(-0.001)),
+];
+
+/// `stem`'s row of `table`.
+pub fn margins_in(table: &MarginTable, stem: &str) -> SafetyMargins {
+    let &(_, robots, obstacles) = table
+        .iter()
+        .find(|(s, ..)| *s == stem)
+        .unwrap_or_else(|| panic!("{stem} is not a lab experiment"));
+    SafetyMargins { robots, obstacles }
+}
+
+/// `stem`'s row of [`LAB_MARGINS`].
+pub fn lab_margins(stem: &str) -> SafetyMargins {
+    margins_in(&LAB_MARGINS, stem)
+}
+
 impl RunArtifacts {
     /// Path of a file in the run folder.
     pub fn file(&self, name: &str) -> PathBuf {
@@ -141,4 +237,45 @@ pub fn min_obstacle_distance(poses: &[PoseRow], obstacles: &[[f64; 2]]) -> f64 {
         .iter()
         .flat_map(|r| obstacles.iter().map(move |o| (r.x - o[0]).hypot(r.y - o[1])))
         .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_figure_is_read_through_keys_and_indices() {
+        let s: Value = serde_json::json!({"tracker": {"position_error_m": [0.001, 0.004]}, "a": {"b": 2}});
+        assert_eq!(figure(&s, "tracker.position_error_m.1"), 0.004);
+        assert_eq!(figure(&s, "a.b"), 2.0);
+    }
+
+    #[test]
+    #[should_panic(expected = "no finite final_formation.error_m")]
+    fn a_missing_figure_fails() {
+        figure(&serde_json::json!({"final_formation": {}}), "final_formation.error_m");
+    }
+
+    #[test]
+    #[should_panic(expected = "no finite final_formation.error_m")]
+    fn a_nan_written_as_null_fails() {
+        figure(
+            &serde_json::json!({"final_formation": {"error_m": null}}),
+            "final_formation.error_m",
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "margin")]
+    fn a_margin_below_the_least_fails() {
+        let s = serde_json::json!({"min_robot_distance": {"margin_m": 0.001}, "min_obstacle_distance": null});
+        assert_margins(
+            &s,
+            SafetyMargins {
+                robots: Some(0.004),
+                obstacles: None,
+            },
+            "test",
+        );
+    }
 }

@@ -6,7 +6,9 @@
 //! 1.5 ms for the Robotino), the mechanical part semi-implicitly. A command reaches the
 //! loop `command_delay` after it is set (the Robotino's logs show about 0.13 s from a
 //! set-speed change to the first motion), in the drive's own set-speed steps
-//! (`set_speed_step`, [`crate::speed_setpoint`]).
+//! (`set_speed_step`, [`crate::speed_setpoint`]), less `current_droop` times the motor
+//! current (low-passed over 20 ms): the Robotino's wheels fall short under load in
+//! proportion to the current, by more than its P loop alone leaves (docs/lab-logs.md).
 
 use crate::actuator::{ActuatorState, WheelActuator};
 use crate::profile::DcMotorParams;
@@ -16,6 +18,9 @@ use std::collections::VecDeque;
 /// Internal substeps per physics step; the loop is stiff at the motor side.
 const SUBSTEPS: usize = 10;
 
+/// The low-pass of the current the set-speed droop acts through (s).
+const DROOP_TIME_CONSTANT: f64 = 0.02;
+
 /// A DC motor drive commanded in wheel shaft speed (rad/s).
 #[derive(Debug, Clone)]
 pub struct DcMotorActuator {
@@ -23,6 +28,8 @@ pub struct DcMotorActuator {
     command: f64,
     motor_speed: f64,
     current: f64,
+    /// The current low-passed for the set-speed droop (A).
+    droop_current: f64,
     voltage: f64,
     integral: f64,
     /// Time since the drive was made (s).
@@ -39,6 +46,7 @@ impl DcMotorActuator {
             command: 0.0,
             motor_speed: 0.0,
             current: 0.0,
+            droop_current: 0.0,
             voltage: 0.0,
             integral: 0.0,
             clock: 0.0,
@@ -66,6 +74,7 @@ impl WheelActuator for DcMotorActuator {
         let h = dt / SUBSTEPS as f64;
         let load = load_torque / p.gear_ratio;
         let decay = (-h * p.resistance / p.inductance).exp();
+        let droop_gain = (h / DROOP_TIME_CONSTANT).min(1.0);
         for _ in 0..SUBSTEPS {
             self.clock += h;
             while let Some(&(due, c)) = self.pending.front() {
@@ -75,7 +84,9 @@ impl WheelActuator for DcMotorActuator {
                 self.command = c;
                 self.pending.pop_front();
             }
-            let target = self.command * p.gear_ratio;
+            self.droop_current += (self.current - self.droop_current) * droop_gain;
+            let sag = (p.current_droop * self.droop_current.abs()).min((self.command * p.gear_ratio).abs());
+            let target = self.command * p.gear_ratio - sag * self.command.signum();
             let e = target - self.motor_speed;
             let raw = p.speed_feedforward * target + p.speed_kp * e + p.speed_ki * (self.integral + e * h);
             let u = raw.clamp(-p.supply_voltage, p.supply_voltage);
@@ -143,6 +154,33 @@ mod tests {
             "current carries the load: {:?}",
             m.state()
         );
+    }
+
+    #[test]
+    fn under_load_a_drooping_drive_holds_its_set_speed_less_the_droop_times_the_current() {
+        // The profile's PI loop removes any steady error, so what is left under load is the
+        // droop: the set speed less `current_droop * i` at the motor.
+        let mut m = robotino();
+        m.p.current_droop = 8.0;
+        m.set_command(10.0);
+        let held = m.state().command * m.p.gear_ratio;
+        for _ in 0..6000 {
+            m.step(0.001, 0.5);
+        }
+        let s = m.state();
+        let expected = (held - 8.0 * s.current) / m.p.gear_ratio;
+        assert!(s.current > 0.5, "{s:?}");
+        assert!(
+            (s.shaft_speed - expected).abs() < 1e-3,
+            "{} rad/s against {expected} rad/s",
+            s.shaft_speed
+        );
+        // Never past zero, however large the droop.
+        m.p.current_droop = 100.0;
+        for _ in 0..3000 {
+            m.step(0.001, 0.5);
+        }
+        assert!(m.state().shaft_speed.is_finite() && m.state().command == held / m.p.gear_ratio);
     }
 
     #[test]

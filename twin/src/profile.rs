@@ -134,6 +134,11 @@ pub struct DcMotorParams {
     /// ([`crate::speed_setpoint::SetpointSteps`]).
     #[serde(default)]
     pub set_speed_step: f64,
+    /// How far the drive's set speed sags under load (rad/s at the motor per A of motor
+    /// current, 0..=100; default 0, none). Acts through the current low-passed over 20 ms;
+    /// the sag never takes the set speed past zero.
+    #[serde(default)]
+    pub current_droop: f64,
     /// Supply voltage, the PI output limit (V, > 0).
     pub supply_voltage: f64,
     /// Proportional gain (V per rad/s, >= 0).
@@ -355,6 +360,7 @@ impl RobotProfile {
                     ("dc_motor.coulomb_friction", d.coulomb_friction, 0.0, 10.0, false),
                     ("dc_motor.command_delay", d.command_delay, 0.0, 1.0, false),
                     ("dc_motor.set_speed_step", d.set_speed_step, 0.0, 100.0, false),
+                    ("dc_motor.current_droop", d.current_droop, 0.0, 100.0, false),
                     ("dc_motor.supply_voltage", d.supply_voltage, 0.0, 1e3, true),
                     ("dc_motor.speed_kp", d.speed_kp, 0.0, 1e3, false),
                     ("dc_motor.speed_feedforward", d.speed_feedforward, 0.0, 10.0, false),

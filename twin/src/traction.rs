@@ -408,6 +408,159 @@ mod tests {
         TractionRows::new(&set, 1.0 / 1.5, 1.0 / 0.0113, 0.001)
     }
 
+    /// The thesis robot's wheels on `floor` with unequal loads (mean 5 N), under a chassis
+    /// so heavy (1e9 kg) that one 1 ms step leaves its velocity as it was: every force is
+    /// then the constitutive law's at the step's slip. The implicit solve returns
+    /// `F = C s / (1 + C dt / m_eff)`, so the law holds to about `C dt 1e-9 < 1e-9` of `F`.
+    fn heavy_rows(floor: &Floor) -> (TractionRows, [WheelGeometry; 3], [f64; 3]) {
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let wheels = wheel_geometry(&p.wheels);
+        let loads = [4.0, 5.0, 6.0];
+        let set = WheelSet {
+            wheels: &wheels,
+            loads,
+            radius: 0.0177,
+            floor,
+        };
+        (TractionRows::new(&set, 1e-9, 1e-9, 0.001), wheels, loads)
+    }
+
+    fn moving(velocity: [f64; 2], yaw_rate: f64, psi: f64) -> BodyMotion {
+        BodyMotion {
+            velocity,
+            yaw_rate,
+            psi,
+            inv_mass: 1e-9,
+            inv_inertia: 1e-9,
+        }
+    }
+
+    /// Relative agreement the heavy chassis allows (see [`heavy_rows`]).
+    const LAW: f64 = 1e-8;
+
+    #[test]
+    fn drive_force_is_the_profiles_slip_stiffness_times_slip_scaled_by_load() {
+        // docs/physics.md: F = C s below saturation, C scaled by the wheel's share of the
+        // load (4, 5, 6 N of a 5 N mean: 0.8, 1.0, 1.2 C).
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let (rows, _, loads) = heavy_rows(&p.floor);
+        let c = p.floor.slip_stiffness;
+        assert_eq!(c, 400.0, "the profile's slope, which this test pins");
+        for k in 0..3 {
+            for s in [0.001, 0.004, -0.002, -0.005] {
+                let mut rim = [0.0; 3];
+                rim[k] = s;
+                let t = rows.solve(&moving([0.0; 2], 0.0, 0.0), rim, &mut [0.0; ROWS]);
+                let expected = c * loads[k] / 5.0 * s;
+                assert!(expected.abs() < p.floor.mu * loads[k], "below saturation");
+                assert!(
+                    (t[k].drive_force - expected).abs() <= LAW * expected.abs(),
+                    "wheel {k}, slip {s}: {} N against C N_k / N s = {expected} N",
+                    t[k].drive_force
+                );
+                assert!((t[k].slip - s).abs() < 1e-15);
+                assert!((t[k].load_torque - expected * 0.0177).abs() <= LAW * expected.abs() * 0.0177);
+                for j in (0..3).filter(|&j| j != k) {
+                    assert!(
+                        t[j].drive_force.abs() < 1e-9,
+                        "wheel {j} has no slip: {}",
+                        t[j].drive_force
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_wheel_saturates_at_mu_times_its_own_load() {
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let (rows, _, loads) = heavy_rows(&p.floor);
+        // Slips of metres per second: far past C s = mu N on each wheel.
+        let rim = [3.0, -2.0, 5.0];
+        let t = rows.solve(&moving([0.0; 2], 0.0, 0.0), rim, &mut [0.0; ROWS]);
+        for k in 0..3 {
+            let limit = p.floor.mu * loads[k] * rim[k].signum();
+            assert!(
+                (t[k].drive_force - limit).abs() < 1e-12,
+                "wheel {k}: {} N against mu N_k = {limit} N",
+                t[k].drive_force
+            );
+        }
+        // The same through the sweeps, which meet the limits as clamps.
+        let lambda = rows.sweeps([0.0; 3], rim, &[0.0; ROWS]);
+        for k in 0..3 {
+            assert!((lambda[k] / 0.001 - p.floor.mu * loads[k] * rim[k].signum()).abs() < 1e-12);
+        }
+    }
+
+    /// The force along wheel `k`'s axle (N) in the result of a solve at yaw `psi`.
+    fn axle_force(t: &WheelTraction, w: &WheelGeometry, psi: f64) -> f64 {
+        let a = rot(psi.sin_cos(), w.axle);
+        dot(t.impulse, a) / 0.001
+    }
+
+    #[test]
+    fn rollers_resist_sideways_motion_viscously_and_by_dry_rolling_resistance() {
+        // docs/physics.md: across the drive direction F = -c N_k / N (a . v), and the dry
+        // part -c_rr N_k sign(a . v); the rims turn at the ground speed (no drive slip).
+        let mut floor = RobotProfile::built_in("ntnu-omni").unwrap().floor;
+        floor.roller_resistance = 3.0;
+        for c_rr in [0.0, 0.02] {
+            floor.rolling_resistance = c_rr;
+            let (rows, wheels, loads) = heavy_rows(&floor);
+            for (v, psi) in [([0.03, 0.0], 0.0), ([-0.01, 0.02], 0.0), ([0.02, 0.015], 1.1)] {
+                let body = moving(v, 0.0, psi);
+                let rim = wheels.map(|w| dot(rot(psi.sin_cos(), w.drive), v));
+                let t = rows.solve(&body, rim, &mut [0.0; ROWS]);
+                for k in 0..3 {
+                    let across = dot(rot(psi.sin_cos(), wheels[k].axle), v);
+                    let expected =
+                        -floor.roller_resistance * loads[k] / 5.0 * across - c_rr * loads[k] * across.signum();
+                    let got = axle_force(&t[k], &wheels[k], psi);
+                    assert!(
+                        (got - expected).abs() <= LAW * expected.abs() + 1e-12,
+                        "c_rr {c_rr}, v {v:?}, wheel {k}: {got} N against {expected} N"
+                    );
+                    assert!(t[k].drive_force.abs() < 1e-9, "no drive slip: {}", t[k].drive_force);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_drive_force_pushes_along_the_wheels_direction_turned_by_the_yaw() {
+        // The impulse of a slipping wheel is F dt along its drive direction in the world,
+        // R(psi) d_k, applied at R(psi) p_k: it turns with the robot.
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let (rows, wheels, _) = heavy_rows(&p.floor);
+        for psi in [0.0f64, 0.5, 2.0, -2.6] {
+            let (s, c) = psi.sin_cos();
+            for (k, w) in wheels.iter().enumerate() {
+                let mut rim = [0.0; 3];
+                rim[k] = 0.003;
+                let t = rows.solve(&moving([0.0; 2], 0.0, psi), rim, &mut [0.0; ROWS]);
+                let f = t[k].drive_force;
+                assert!(f > 0.0);
+                let along = [c * w.drive[0] - s * w.drive[1], s * w.drive[0] + c * w.drive[1]];
+                let at = [
+                    c * w.position[0] - s * w.position[1],
+                    s * w.position[0] + c * w.position[1],
+                ];
+                for i in 0..2 {
+                    assert!(
+                        (t[k].impulse[i] - f * 0.001 * along[i]).abs() < 1e-15,
+                        "yaw {psi}, wheel {k}: impulse {:?} against F dt R d = {:?}",
+                        t[k].impulse,
+                        along.map(|x| x * f * 0.001)
+                    );
+                    assert!((t[k].offset[i] - at[i]).abs() < 1e-15);
+                }
+                // Drive directions are CCW tangents: a forward wheel turns the robot CCW.
+                assert!(cross(t[k].offset, t[k].impulse) > 0.0);
+            }
+        }
+    }
+
     #[test]
     fn with_a_grip_force_the_drive_force_follows_the_bent_curve() {
         // A chassis so heavy that one step does not change its speed: the drive force is

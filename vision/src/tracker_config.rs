@@ -40,6 +40,14 @@ pub struct TrackerConfig {
 }
 
 impl TrackerConfig {
+    /// Reads and checks a tracker settings file; errors name the file (one that is not
+    /// UTF-8 text is refused as such).
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        Self::parse(&text, &file)
+    }
+
     /// Parses and checks tracker settings JSON; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, String> {
         let c: Self = serde_json::from_str(text).map_err(|e| format!("{file}: {e}"))?;

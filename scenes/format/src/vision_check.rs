@@ -98,6 +98,13 @@ pub struct VisionReport {
     pub obstacle_rate: f64,
     /// Detections that match no true marker.
     pub false_positives: usize,
+    /// The fast tracker's own position error against the truth (mm): median, 95th
+    /// percentile and max, over the robots it found.
+    pub fast_position_mm: [f64; 3],
+    /// The fast tracker's own heading error against the truth (deg): median, p95, max.
+    pub fast_heading_deg: [f64; 3],
+    /// Robots the fast tracker found / robots in delivered frames.
+    pub fast_detection_rate: f64,
     /// Largest centroid difference between the fast and the reference tracker (px), over
     /// robots both found; `f64::INFINITY` if they found different sets.
     pub fast_vs_reference_px: f64,
@@ -184,6 +191,7 @@ pub fn check(
     let latency = degradations.latency;
     let mut rng = SplitMix64::new(seed);
     let (mut pos, mut head, mut floor) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut fast_pos, mut fast_head, mut fast_found) = (Vec::new(), Vec::new(), 0);
     let (mut expected, mut found, mut discs, mut discs_found, mut ghosts) = (0, 0, 0, 0, 0);
     let (mut delivered, mut fast_diff) = (0, 0.0f64);
     let mut samples = Vec::new();
@@ -214,14 +222,29 @@ pub fn check(
                 m.pose[1] + m.velocity[1] * latency,
                 m.pose[2] + m.velocity[2] * latency,
             ];
-            let hit = d
-                .robots
-                .iter()
-                .find(|r| r.colour == name && (r.x - m.pose[0]).hypot(r.y - m.pose[1]) <= MATCH_DISTANCE);
-            let error = hit.map(|r| {
+            let find = |d: &'_ Detections| {
+                d.robots
+                    .iter()
+                    .find(|r| r.colour == name && (r.x - m.pose[0]).hypot(r.y - m.pose[1]) <= MATCH_DISTANCE)
+                    .cloned()
+            };
+            // Heading error (deg) and position error (m) of a detection.
+            let miss = |r: &omni_vision::RobotDetection| {
+                (
+                    wrap_angle(r.psi - now[2]).abs().to_degrees(),
+                    (r.x - now[0]).hypot(r.y - now[1]),
+                )
+            };
+            if let Some(r) = find(&df) {
+                let (h, e) = miss(&r);
+                fast_found += 1;
+                fast_head.push(h);
+                fast_pos.push(e * 1e3);
+            }
+            let error = find(&d).map(|r| {
+                let (h, e) = miss(&r);
                 found += 1;
-                head.push(wrap_angle(r.psi - now[2]).abs().to_degrees());
-                let e = (r.x - now[0]).hypot(r.y - now[1]);
+                head.push(h);
                 pos.push(e * 1e3);
                 if let Ok(v) = tracker_calib.pixels_to_plane(&[[r.u, r.v]], 0.0)
                     && let Some(w) = v[0]
@@ -272,6 +295,9 @@ pub fn check(
         heading_deg: percentiles(head),
         floor_plane_median_mm: percentiles(floor)[0],
         detection_rate: rate(found, expected),
+        fast_position_mm: percentiles(fast_pos),
+        fast_heading_deg: percentiles(fast_head),
+        fast_detection_rate: rate(fast_found, expected),
         obstacle_rate: rate(discs_found, discs),
         false_positives: ghosts,
         fast_vs_reference_px: fast_diff,

@@ -22,10 +22,7 @@ pub(crate) fn tracker_inputs(
         None => serde_json::from_str(include_str!("../../../twin/cameras/lab.json")).expect("built-in calibration"),
     };
     let config: TrackerConfig = match config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            TrackerConfig::parse(&text, &p.display().to_string())?
-        }
+        Some(p) => TrackerConfig::load(p)?,
         None => TrackerConfig::default(),
     };
     Ok((calib, config))

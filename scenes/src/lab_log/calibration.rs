@@ -31,11 +31,26 @@ struct Bound {
     hi: f64,
     /// Searched on a log scale (the range spans decades).
     log: bool,
+    /// A profile value of 0 switches the term off at the top of the range (a grip force of
+    /// 0 is the straight line F = C s, which a large one is nearest to): the search starts
+    /// there, not at the bottom.
+    off_at_top: bool,
 }
 
 /// A bound of `name` from `lo` to `hi`, searched on a log scale when `log`.
 const fn bound(name: &'static str, lo: f64, hi: f64, log: bool) -> Bound {
-    Bound { name, lo, hi, log }
+    Bound {
+        name,
+        lo,
+        hi,
+        log,
+        off_at_top: false,
+    }
+}
+
+/// `b`, whose profile value 0 means the term is off, which the top of its range is nearest.
+const fn off_at_top(b: Bound) -> Bound {
+    Bound { off_at_top: true, ..b }
 }
 
 const MOTOR: [Bound; 6] = [
@@ -47,7 +62,7 @@ const MOTOR: [Bound; 6] = [
     bound("dc_motor.command_delay", 0.0, 0.3, false),
 ];
 
-const FLOOR: [Bound; 8] = [
+const FLOOR: [Bound; 10] = [
     // The first three are gridded before the simplex starts.
     bound("floor.slip_stiffness", 10.0, 1e5, true),
     bound("floor.roller_resistance", 0.1, 1e3, true),
@@ -55,12 +70,14 @@ const FLOOR: [Bound; 8] = [
     bound("floor.mu", 0.05, 1.5, false),
     // The slip curve's bend: the Robotino's heading drift changes with speed as only a
     // curve that flattens gives.
-    bound("floor.grip_force", 1.0, 300.0, true),
+    off_at_top(bound("floor.grip_force", 1.0, 300.0, true)),
     bound("chassis.centre_of_mass[1]", -0.06, 0.06, false),
     bound("chassis.centre_of_mass[2]", -0.06, 0.06, false),
     // Refitted here: the drive's dry friction also decides how the robot turns (each wheel
     // falls short by a sign-dependent amount), which only the tracks show.
     bound("dc_motor.coulomb_friction", 1e-4, 0.02, true),
+    bound("dc_motor.current_droop", 0.0, 40.0, false),
+    bound("wheels.radius", 0.036, 0.05, false),
 ];
 
 /// Not searched: solved from the fitted twin's misses (`spread_fit`); the ranges are the
@@ -71,6 +88,11 @@ const SPREAD: [Bound; 2] = [
 ];
 
 impl Bound {
+    /// Where the search starts for a profile value `v`.
+    fn start(&self, v: f64) -> f64 {
+        if self.off_at_top && v <= 0.0 { self.hi } else { v }
+    }
+
     /// The physical value of the optimiser's coordinate `x` (any real).
     fn value(&self, x: f64) -> f64 {
         let u = 0.5 + 0.5 * x.tanh();
@@ -109,6 +131,7 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
         "floor.grip_spread" => Some(&mut p.floor.grip_spread),
         "chassis.centre_of_mass[1]" => Some(&mut p.chassis.centre_of_mass[0]),
         "chassis.centre_of_mass[2]" => Some(&mut p.chassis.centre_of_mass[1]),
+        "wheels.radius" => Some(&mut p.wheels.radius),
         _ => match &mut p.actuator {
             ActuatorParams::DcMotor(d) => match name {
                 "dc_motor.speed_kp" => Some(&mut d.speed_kp),
@@ -117,6 +140,7 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
                 "dc_motor.coulomb_friction" => Some(&mut d.coulomb_friction),
                 "dc_motor.viscous_friction" => Some(&mut d.viscous_friction),
                 "dc_motor.command_delay" => Some(&mut d.command_delay),
+                "dc_motor.current_droop" => Some(&mut d.current_droop),
                 _ => None,
             },
             ActuatorParams::Servo(_) => None,
@@ -355,6 +379,7 @@ pub fn floor_cost(run: &LabRun, profile: &RobotProfile) -> f64 {
 /// The cost of parameters under which some run could not be replayed to a finite cost.
 const FAILED_COST: f64 = 1e9;
 
+#[derive(Clone, Copy)]
 struct Stage<'a> {
     runs: &'a [LabRun],
     base: &'a RobotProfile,
@@ -379,45 +404,15 @@ impl CostFunction for Stage<'_> {
     }
 }
 
-/// Fits `bounds` on `runs` from `base`'s values; returns the fitted profile and the report.
-fn fit(
-    stage: &str,
-    what: &str,
-    problem: Stage,
-    iterations: u64,
-    grid: usize,
-) -> Result<(RobotProfile, StageReport), FitError> {
-    let (base, bounds, n_runs) = (problem.base, problem.bounds, problem.runs.len());
-    let mut probe = base.clone();
-    let mut x0: Vec<f64> = bounds
-        .iter()
-        .map(|b| b.coordinate(field(&mut probe, b.name).map_or(b.lo, |v| *v)))
-        .collect();
-    let initial_cost = problem.mean_cost(&x0);
-    let mut grid_evaluations = 0u64;
-    // Nelder-Mead is local: start it from the best of a coarse grid over the first `grid`
-    // parameters (low, middle, high of each range), the rest at the profile's values.
-    if grid > 0 {
-        let mut best = (initial_cost, x0.clone());
-        for k in 0..3usize.pow(grid as u32) {
-            let mut x = x0.clone();
-            let mut code = k;
-            for xi in x.iter_mut().take(grid) {
-                *xi = [-1.2, 0.0, 1.2][code % 3];
-                code /= 3;
-            }
-            let c = problem.mean_cost(&x);
-            grid_evaluations += 1;
-            if c < best.0 {
-                best = (c, x);
-            }
-        }
-        x0 = best.1;
-    }
-    // The start and one vertex a step of 0.6 (a good part of each range) along each axis.
-    let mut simplex = vec![x0.clone()];
+/// Grid points each stage's simplex starts from.
+const GRID_STARTS: usize = 3;
+
+/// Nelder-Mead from `x0` with one vertex a step of 0.6 (a good part of each range) along
+/// each axis: the best point, its cost and the evaluations spent.
+fn simplex_search(problem: Stage, x0: &[f64], iterations: u64) -> Result<(Vec<f64>, f64, u64), FitError> {
+    let mut simplex = vec![x0.to_vec()];
     for i in 0..x0.len() {
-        let mut v = x0.clone();
+        let mut v = x0.to_vec();
         v[i] += if v[i] > 0.0 { -0.6 } else { 0.6 };
         simplex.push(v);
     }
@@ -429,9 +424,60 @@ fn fit(
         .run()
         .map_err(|e| FitError::Optimiser(e.to_string()))?;
     let state = result.state();
-    let best = state.get_best_param().cloned().unwrap_or(x0);
-    let evaluations = state.get_func_counts().values().sum::<u64>() + grid_evaluations;
-    let final_cost = state.get_best_cost();
+    let best = state.get_best_param().cloned().unwrap_or_else(|| x0.to_vec());
+    Ok((
+        best,
+        state.get_best_cost(),
+        state.get_func_counts().values().sum::<u64>(),
+    ))
+}
+
+/// Fits `bounds` on `runs` from `base`'s values; returns the fitted profile and the report.
+fn fit(
+    stage: &str,
+    what: &str,
+    problem: Stage,
+    iterations: u64,
+    grid: usize,
+) -> Result<(RobotProfile, StageReport), FitError> {
+    let (base, bounds, n_runs) = (problem.base, problem.bounds, problem.runs.len());
+    let mut probe = base.clone();
+    let x0: Vec<f64> = bounds
+        .iter()
+        .map(|b| b.coordinate(b.start(field(&mut probe, b.name).map_or(b.lo, |v| *v))))
+        .collect();
+    let initial_cost = problem.mean_cost(&x0);
+    let mut grid_evaluations = 1u64;
+    // Nelder-Mead is local: start it from each of the best few points of a coarse grid over
+    // the first `grid` parameters (low, middle, high of each range; the rest at the
+    // profile's values), keep the best end, and start it once more from there (it shrinks
+    // its simplex onto the first valley it meets; a fresh one walks on where it bends).
+    let mut starts = vec![(initial_cost, x0.clone())];
+    if grid > 0 {
+        for k in 0..3usize.pow(grid as u32) {
+            let mut x = x0.clone();
+            let mut code = k;
+            for xi in x.iter_mut().take(grid) {
+                *xi = [-1.2, 0.0, 1.2][code % 3];
+                code /= 3;
+            }
+            let c = problem.mean_cost(&x);
+            grid_evaluations += 1;
+            starts.push((c, x));
+        }
+    }
+    starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let firsts: Vec<Vec<f64>> = starts.into_iter().take(GRID_STARTS).map(|(_, x)| x).collect();
+    let (mut best, mut final_cost, mut evaluations) = (x0, f64::INFINITY, grid_evaluations);
+    for pass in 0..=firsts.len() {
+        // The last pass starts again from the best end.
+        let from = firsts.get(pass).unwrap_or(&best).clone();
+        let (x, cost, n) = simplex_search(problem, &from, iterations)?;
+        evaluations += n;
+        if cost <= final_cost {
+            (best, final_cost) = (x, cost);
+        }
+    }
     // `mean_cost` stands 1e9 in for a replay that failed or went non-finite.
     if final_cost.is_nan() || final_cost >= FAILED_COST {
         return Err(FitError::NotConverged {

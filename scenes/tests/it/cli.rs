@@ -1,12 +1,7 @@
 //! The `omnitwin` binary as a user meets it: help, a run, and bad input.
 
+use crate::binary::omnitwin;
 use std::process::Command;
-
-fn omnitwin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
-    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    c
-}
 
 #[test]
 fn every_subcommand_has_help() {

@@ -2,12 +2,10 @@
 //! the same bytes for a run with overrides, every run of a sweep, and bad folders.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn omnitwin(args: &[&str], dirs: &[&Path]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
-    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    c.args(args).args(dirs).output().unwrap()
+    crate::binary::omnitwin().args(args).args(dirs).output().unwrap()
 }
 
 /// A 1 s run of 5.3 into `dir` without run.mcap.

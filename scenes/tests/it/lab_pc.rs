@@ -2,19 +2,13 @@
 //! render` and encoded into a Motion-JPEG AVI, read back through OpenCV's video input,
 //! tracked, and each robot's pose sent over UDP, against the run's truth.
 
+use crate::binary::omnitwin;
 use omni_protocol::{LAB, Packet, RunCommand, decode};
 use std::net::UdpSocket;
 use std::path::Path;
-use std::process::Command;
 use std::time::Duration;
 
 const SCENE: &str = "scenes/thesis/4.7-four-robot-square-lab.toml";
-
-fn omnitwin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
-    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    c
-}
 
 /// Each frame's truth from `truth.jsonl`: per frame index, the robots' (x, y, psi).
 fn truth(dir: &Path) -> Vec<Vec<[f64; 3]>> {

@@ -1,6 +1,8 @@
 //! The `omnitwin` binary and the bevy app end to end, one binary: the CLI, sweeps, and
-//! rendering off-screen and in a window (with the features that build them), exports.
+//! rendering off-screen and in a window (with the features that build them), exports,
+//! determinism across processes.
 
+mod binary;
 mod cli;
 #[cfg(any(feature = "render", feature = "window"))]
 mod common;
@@ -9,6 +11,7 @@ mod lab_pc;
 mod lab_processes;
 #[cfg(feature = "render")]
 mod offscreen_render;
+mod process_determinism;
 mod sweep;
 #[cfg(feature = "window")]
 mod window_render;

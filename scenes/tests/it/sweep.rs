@@ -1,16 +1,11 @@
 //! `omnitwin sweep` end to end: the grid, resuming, shards, an interrupted sweep and bad
 //! arguments; and `omnitwin run --set`.
 
+use crate::binary::omnitwin;
 use std::path::Path;
 use std::process::{Command, Output};
 
 const SCENE: &str = "scenes/thesis/5.3-two-agent-collision.toml";
-
-fn omnitwin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_omnitwin"));
-    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    c
-}
 
 fn sweep(out: &Path, extra: &[&str]) -> Output {
     sweep_command(out, extra).output().unwrap()
@@ -400,4 +395,62 @@ fn results_come_from_the_shard_files_and_fall_back_to_each_run_s_row() {
         whole,
         "the removed row's run ran again, the rest read from their rows"
     );
+}
+
+/// A sweep killed part-way and resumed gives the `results.csv` an uninterrupted sweep
+/// gives (less its wall-clock column), with several runs per point and two jobs at a time
+/// in both: which runs were finished, and in what order they finished, leaves no trace.
+#[test]
+fn a_resumed_sweep_gives_the_results_of_an_uninterrupted_one() {
+    let command = |dir: &Path| {
+        let mut c = omnitwin();
+        c.args(["sweep", SCENE, "--set", "controller.collision.distance=0.3:0.5:12"])
+            .args([
+                "--runs",
+                "3",
+                "--jobs",
+                "2",
+                "--duration",
+                "12",
+                "--fidelity",
+                "dynamic",
+                "--out",
+            ])
+            .arg(dir);
+        c
+    };
+    let whole = tempfile::tempdir().unwrap();
+    let out = command(whole.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let resumed = tempfile::tempdir().unwrap();
+    let mut child = command(resumed.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let finished = || {
+        (0..12)
+            .flat_map(|k| (0..3).map(move |r| format!("runs/p{k:02}-r{r}/row.json")))
+            .filter(|f| resumed.path().join(f).exists())
+            .count()
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while finished() < 3 && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let done_before = finished();
+    assert!((3..36).contains(&done_before), "killed after {done_before} of 36 runs");
+    let out = command(resumed.path()).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains(&format!("{done_before} done already, {} to run", 36 - done_before)),
+        "{text}"
+    );
+    let (a, b) = (results(whole.path()), results(resumed.path()));
+    assert_eq!(a.len(), 37, "a header and 36 rows");
+    assert_eq!(a, b, "the resumed sweep's results differ from the uninterrupted one's");
 }

@@ -85,7 +85,13 @@ fn window_shows_the_run_at_real_time() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["duration_s"].as_f64(), Some(2.0));
     let factor = summary["performance"]["real_time_factor"].as_f64().unwrap();
-    assert!(factor < 1.3, "the window is paced at real time, not {factor}x");
+    // Paced, not free-running (a 2 s run takes about 0.3 s unpaced), and not held back
+    // either: the software renderer keeps up with real time on two cores.
+    eprintln!("window run at {factor:.3}x real time");
+    assert!(
+        (0.5..1.3).contains(&factor),
+        "the window is paced at real time, not {factor}x"
+    );
     for f in ["poses.csv", "agents.csv", "tracker.csv"] {
         assert!(dir.path().join(f).exists(), "{f}");
     }

@@ -1,12 +1,30 @@
 //! Unsaturated formation law against its closed form (thesis 4.6.1, 4.6.2):
-//! `x(t) = x_f + c + expm(-L t) (x_0 - x_f - c)`, `L = D diag(delta) D^T`, `c` the mean offset.
+//! `x(t) = x_f + c + expm(-L t) (x_0 - x_f - c)`, `L = D diag(delta) D^T`, `c` the mean offset;
+//! with the scenes' unit gains and with unequal link gains `delta_k`.
 
 use nalgebra::{DMatrix, DVector};
 use omni_controllers::formation::IncidenceMatrix;
-use omni_tests::{run, thesis_scene};
+use omni_scene::{Scene, SceneOverride};
+use omni_tests::{repo_root, run, thesis_scene};
 
 fn check(stem: &str) {
-    let mut scene = thesis_scene(stem);
+    check_scene(stem, thesis_scene(stem));
+}
+
+/// `stem` with link `k`'s gain `delta_k = gains[k]` (1/s), set as a user does:
+/// `--set formation.gains=[...]`.
+fn with_gains(stem: &str, gains: &[f64]) -> Scene {
+    let path = repo_root().join("scenes/thesis").join(format!("{stem}.toml"));
+    let list: Vec<String> = gains.iter().map(|g| g.to_string()).collect();
+    let set = SceneOverride::parse(&format!("formation.gains=[{}]", list.join(", "))).unwrap();
+    let scene = Scene::load_with(&path, &[set]).unwrap_or_else(|e| panic!("{e}"));
+    let graph = &scene.formation.as_ref().expect("formation scene").graph;
+    let got: Vec<f64> = graph.links().iter().map(|l| l.gain).collect();
+    assert_eq!(got, gains, "{stem}: the gains reach the graph");
+    scene
+}
+
+fn check_scene(stem: &str, mut scene: Scene) {
     scene.remove_speed_limits();
     let f = scene.formation.clone().expect("formation scene");
     let n = scene.robots.len();
@@ -56,4 +74,23 @@ fn ring_square_matches_closed_form() {
 #[test]
 fn full_graph_square_matches_closed_form() {
     check("4.6.2-full-square");
+}
+
+/// Unequal gains change how the square forms, not where: a regression that ignored the
+/// gains, squared them or flipped a link's sign would leave the robots off the closed form
+/// at 0.5 and 2 s by centimetres (the test holds 1 mm).
+#[test]
+fn ring_square_with_unequal_link_gains_matches_closed_form() {
+    check_scene(
+        "4.6.1-ring-square",
+        with_gains("4.6.1-ring-square", &[0.3, 2.5, 0.8, 1.6]),
+    );
+}
+
+#[test]
+fn full_graph_square_with_unequal_link_gains_matches_closed_form() {
+    check_scene(
+        "4.6.2-full-square",
+        with_gains("4.6.2-full-square", &[0.4, 1.9, 0.7, 2.6, 0.25, 1.3]),
+    );
 }

@@ -1,10 +1,11 @@
 //! Every thesis scene in `dynamic` fidelity (rapier chassis, traction, servos) ends with
 //! the kinematic outcomes: formation within 2 cm, no robot-robot or robot-obstacle
 //! contact events, targets reached, mission states as in kinematic mode. The scenes with
-//! point-agent distances say in their `[dynamic]` table what they use with bodies.
+//! point-agent distances say in their `[dynamic]` table what they use with bodies. The lab
+//! experiments keep the safety margins of [`omni_tests::lab_margins`].
 
 use omni_controllers::Vec2;
-use omni_tests::{Fidelity, RunArtifacts, run_with, thesis_scene};
+use omni_tests::{Fidelity, RunArtifacts, assert_margins, lab_margins, run_with, thesis_scene};
 
 fn check(stem: &str) -> RunArtifacts {
     let scene = thesis_scene(stem);
@@ -28,6 +29,11 @@ fn check(stem: &str) -> RunArtifacts {
     }
     if scene.target.is_some() {
         assert_eq!(s["target"]["reached"], true, "{stem}: {}", s["target"]);
+    }
+    if stem.ends_with("-lab") {
+        // The lab experiments keep their safety distances by the margins they keep at full
+        // fidelity (the bodies and drives are the same; only the sensing differs).
+        assert_margins(s, lab_margins(stem), &format!("{stem} at dynamic fidelity"));
     }
     let wheels = std::fs::read_to_string(run.file("wheels.csv")).unwrap();
     assert!(

@@ -5,7 +5,7 @@
 use omni_runner::runner::Fidelity;
 use omni_scene::Scene;
 use omni_scene::SceneOverride;
-use omni_tests::{RunArtifacts, repo_root, run_with};
+use omni_tests::{MarginTable, RunArtifacts, assert_at_most, assert_margins, figure, margins_in, repo_root, run_with};
 
 /// A thesis scene with faults given as `[[faults]]` tables written inline.
 fn faulted(stem: &str, faults: &[&str]) -> Scene {
@@ -37,9 +37,24 @@ fn contacts(run: &RunArtifacts) -> (u64, u64) {
     )
 }
 
+/// The final formation error (m); a run without one fails (use it on formation scenes).
 fn formation_error(run: &RunArtifacts) -> f64 {
-    run.summary["final_formation"]["error_m"].as_f64().unwrap_or(0.0)
+    figure(&run.summary, "final_formation.error_m")
 }
+
+/// Under three times "Realistic": the formation within 2.5 cm (measured 5.9-9.6 mm), and
+/// the margins: a robot may sit up to 1 cm inside `d_o` (measured -6.7 mm in 3.7, -6.9 mm
+/// in 5.8: position noise and the 315 ms delay carry it past the circle before the task
+/// pushes back; no contact), `d_c` kept by half what is measured (+8.5 mm in 5.4,
+/// +39.5 mm in 5.8).
+const FAULTED_FORMATION: f64 = 0.025;
+
+const FAULTED_MARGINS: MarginTable = [
+    ("3.7-single-robot-obstacle-lab", None, Some(-0.01)),
+    ("4.7-four-robot-square-lab", None, None),
+    ("5.4-two-robot-collision-lab", Some(0.004), None),
+    ("5.8-two-robots-obstacle-target-lab", Some(0.02), Some(-0.01)),
+];
 
 #[test]
 fn lab_experiments_stay_safe_under_three_times_er_force_realistic_faults() {
@@ -49,32 +64,43 @@ fn lab_experiments_stay_safe_under_three_times_er_force_realistic_faults() {
         "5.4-two-robot-collision-lab",
         "5.8-two-robots-obstacle-target-lab",
     ] {
-        let run = run_with(&faulted(stem, &THREE_TIMES_REALISTIC), Fidelity::Full, false);
+        let scene = faulted(stem, &THREE_TIMES_REALISTIC);
+        let run = run_with(&scene, Fidelity::Full, false);
+        let s = &run.summary;
+        eprintln!(
+            "{stem} under 3x Realistic: formation {} target {} robots {} obstacles {}",
+            s["final_formation"], s["target"], s["min_robot_distance"], s["min_obstacle_distance"]
+        );
         assert!(
-            (run.last_time() - run.summary["duration_s"].as_f64().unwrap()).abs() < 1e-9,
+            (run.last_time() - figure(s, "duration_s")).abs() < 1e-9,
             "{stem} completes"
         );
         assert_eq!(contacts(&run), (0, 0), "{stem}: {}", run.summary["contacts"]);
-        assert!(
-            formation_error(&run) <= 0.05,
-            "{stem}: formation {}",
-            formation_error(&run)
+        let formation = scene.final_shape().map(|_| FAULTED_FORMATION);
+        assert_at_most(s, "final_formation", "error_m", formation, stem);
+        assert_margins(
+            s,
+            margins_in(&FAULTED_MARGINS, stem),
+            &format!("{stem} under 3x Realistic"),
         );
         // The faults acted: a fifth of the robots missed, a quarter of the packets lost.
-        let found = run.summary["tracker"]["detection_rate"].as_f64().unwrap();
+        let found = figure(s, "tracker.detection_rate");
         assert!((0.75..0.88).contains(&found), "{stem}: detection rate {found}");
-        let net = &run.summary["network"];
-        let lost = net["lost"].as_f64().unwrap() / net["sent"].as_f64().unwrap();
+        let lost = figure(s, "network.lost") / figure(s, "network.sent");
         assert!((0.2..0.34).contains(&lost), "{stem}: lost {lost}");
-        assert!(net["mean_delay_s"].as_f64().unwrap() > 0.315);
-        if stem.starts_with("3.7") || stem.starts_with("5.8") {
-            assert!(run.summary["target"]["reached"].as_bool().unwrap(), "{stem}");
+        assert!(figure(s, "network.mean_delay_s") > 0.315);
+        assert_eq!(
+            scene.target.is_some(),
+            stem.starts_with("3.7") || stem.starts_with("5.8")
+        );
+        if scene.target.is_some() {
+            assert!(s["target"]["reached"].as_bool().unwrap(), "{stem}: {}", s["target"]);
         }
     }
 }
 
-/// Robot 1's agents.csv rows as (t, got a camera pose, estimated x, estimated y).
-fn estimates(run: &RunArtifacts) -> Vec<(f64, bool, f64, f64)> {
+/// A robot's agents.csv rows as (t, got a camera pose, estimated x, estimated y).
+fn estimates(run: &RunArtifacts, of: usize) -> Vec<(f64, bool, f64, f64)> {
     let text = std::fs::read_to_string(run.file("agents.csv")).unwrap();
     let mut lines = text.lines();
     let h: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -82,7 +108,7 @@ fn estimates(run: &RunArtifacts) -> Vec<(f64, bool, f64, f64)> {
     let (t, cam, x, y, robot) = (col("t"), col("camera"), col("est_x"), col("est_y"), col("robot"));
     lines
         .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| f[robot] == "1")
+        .filter(|f| f[robot] == of.to_string())
         .map(|f| {
             (
                 f[t].parse().unwrap(),
@@ -108,21 +134,33 @@ fn camera_blackouts_are_dead_reckoned_and_the_group_recovers() {
         Some(12),
         "4 frames a second lost"
     );
-    let rows = estimates(&run);
-    for (a, b) in blackouts {
-        // No pose arrives for a whole second (the last ones in flight land early on) ...
-        let blind: Vec<_> = rows.iter().filter(|r| r.0 > a + 0.2 && r.0 < b).collect();
-        assert!(!blind.is_empty() && blind.iter().all(|r| !r.1), "blackout {a}-{b}");
-        // ... yet the estimate follows the robot on the commands alone (the observer
-        // predicts): at the end of the blackout it is within 2 cm of the truth.
-        let (first, last) = (blind.first().unwrap(), blind.last().unwrap());
-        let truth = run.positions_at((last.0 * 100.0_f64).round() / 100.0)[0];
-        let off = (last.2 - truth[0]).hypot(last.3 - truth[1]);
-        assert!(off < 0.02, "robot 1's estimate {off} m off after blackout {a}-{b}");
-        if a < 5.0 {
-            // The first comes while the robots still move into the square.
-            let moved = (last.2 - first.2).hypot(last.3 - first.3);
-            assert!(moved > 0.002, "robot 1's estimate moved {moved} m in blackout {a}-{b}");
+    for robot in 1..=4 {
+        let rows = estimates(&run, robot);
+        assert!(rows.len() > 250, "robot {robot} ticked at 10 Hz: {} rows", rows.len());
+        for (a, b) in blackouts {
+            // No pose arrives for a whole second (the last ones in flight land early on) ...
+            let blind: Vec<_> = rows.iter().filter(|r| r.0 > a + 0.2 && r.0 < b).collect();
+            assert!(
+                !blind.is_empty() && blind.iter().all(|r| !r.1),
+                "robot {robot}, blackout {a}-{b}"
+            );
+            // ... yet the estimate follows the robot on the commands alone (the observer
+            // predicts): at the end of the blackout it is within 2 cm of the truth.
+            let (first, last) = (blind.first().unwrap(), blind.last().unwrap());
+            let truth = run.positions_at((last.0 * 100.0_f64).round() / 100.0)[robot - 1];
+            let off = (last.2 - truth[0]).hypot(last.3 - truth[1]);
+            assert!(
+                off < 0.02,
+                "robot {robot}'s estimate {off} m off after blackout {a}-{b}"
+            );
+            if a < 5.0 {
+                // The first comes while the robots still move into the square.
+                let moved = (last.2 - first.2).hypot(last.3 - first.3);
+                assert!(
+                    moved > 0.002,
+                    "robot {robot}'s estimate moved {moved} m in blackout {a}-{b}"
+                );
+            }
         }
     }
     assert_eq!(contacts(&run), (0, 0));
@@ -157,7 +195,7 @@ fn a_robot_whose_drives_die_stops_and_the_other_keeps_its_safety_distance() {
             (a[0] - b[0]).hypot(a[1] - b[1]) < 0.005,
             "robot {dead} stays put: {a:?} -> {b:?}"
         );
-        let margin = run.summary["min_robot_distance"]["margin_m"].as_f64().unwrap();
+        let margin = figure(&run.summary, "min_robot_distance.margin_m");
         assert!(margin >= 0.0, "robot {dead} dead: margin to d_c {margin}");
         assert_eq!(contacts(&run), (0, 0));
     }
@@ -234,12 +272,15 @@ fn faults_show_in_the_logs_where_they_act() {
             .lines()
             .skip(1)
             .map(|l| {
-                l.split(',')
-                    .map(|c| c.parse::<f64>().unwrap_or(0.0))
-                    .collect::<Vec<_>>()
+                let f: Vec<&str> = l.split(',').collect();
+                let number = |i: usize| {
+                    f[i].parse::<f64>()
+                        .unwrap_or_else(|_| panic!("wheels.csv: column {i} of {l:?} is not a number"))
+                };
+                (number(0), number(5))
             })
-            .filter(|f| (1.0..5.0).contains(&f[0]))
-            .map(|f| f[5].abs())
+            .filter(|(t, _)| (1.0..5.0).contains(t))
+            .map(|(_, slip)| slip.abs())
             .collect();
         slips.iter().sum::<f64>() / slips.len() as f64
     };

@@ -1,13 +1,15 @@
 //! Mutation fuzzing of every loader users feed by hand: the scene loader, the camera
 //! calibration, calibrated parameters and tracker settings, and both log readers. Each
 //! gets valid seed files mutated at random (bytes flipped, cut, spliced, numbers replaced
-//! by extremes, TOML/JSON/CSV tokens inserted); every result must be a value or an error
-//! with a message, never a panic. `OMNI_FUZZ_EXECS` sets the executions per loader
-//! (default 3000; `make fuzz` runs 10^6 each).
+//! by extremes, TOML/JSON/CSV tokens and bytes that are not UTF-8 inserted); every result
+//! must be a value or an error with a message, never a panic. A mutant that is not UTF-8
+//! text goes to the loader as a file, as a user's would, and must be refused naming the
+//! file and UTF-8. `OMNI_FUZZ_EXECS` sets the executions per loader (default 3000;
+//! `make fuzz` runs 10^6 each).
 
 use omni_scene::Scene;
 use omni_scenes::lab_log::calibration::CalibratedParams;
-use omni_scenes::lab_log::{robotino_log, twin_log};
+use omni_scenes::lab_log::{read_any, robotino_log, twin_log};
 use omni_tests::repo_root;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_vision::TrackerConfig;
@@ -84,6 +86,10 @@ impl Rng {
     }
 }
 
+/// Byte sequences that are not UTF-8: a lone continuation byte, a cut two-byte sequence,
+/// an overlong encoding, a UTF-16 surrogate, a byte no UTF-8 has, a Latin-1 `é`.
+const NOT_UTF8: &[&[u8]] = &[&[0x80], &[0xC3], &[0xC0, 0xAF], &[0xED, 0xA0, 0x80], &[0xFF], &[0xE9]];
+
 /// One to four random edits of `seed`.
 fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
     let mut b = seed.to_vec();
@@ -92,7 +98,9 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
         match rng.below(9) {
             0 if !b.is_empty() => {
                 let i = at.min(b.len() - 1);
-                b[i] = rng.next() as u8;
+                // ASCII: bytes that are not UTF-8 come from the edit below, in a share of
+                // the mutants that keeps the file round trips they need affordable.
+                b[i] = rng.next() as u8 & 0x7F;
             }
             1 => {
                 let end = (at + 1 + rng.below(24)).min(b.len());
@@ -152,6 +160,12 @@ fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
             }
         }
     }
+    // One mutant in 16 gets a sequence that is not UTF-8.
+    if rng.below(16) == 0 {
+        let t = NOT_UTF8[rng.below(NOT_UTF8.len())];
+        let at = rng.below(b.len() + 1);
+        b.splice(at..at, t.iter().copied());
+    }
     b
 }
 
@@ -162,38 +176,70 @@ fn execs() -> usize {
         .unwrap_or(3000)
 }
 
-/// Feeds `execs()` mutants of `seeds` to `load`; a panic fails with the input written out.
-fn fuzz(name: &str, seeds: &[Vec<u8>], load: impl Fn(&str) -> Result<(), String> + std::panic::RefUnwindSafe) {
+/// Fails the test with `message`, the quiet panic hook taken off first so it is shown.
+fn fail(message: String) -> ! {
+    let _ = std::panic::take_hook();
+    panic!("{message}")
+}
+
+/// How a loader is fed: text (the parser) and a file (what the CLI calls with a path).
+struct Loader<T, F> {
+    text: T,
+    file: F,
+}
+
+/// Feeds `execs()` mutants of `seeds` to `loader`: UTF-8 text to its parser, anything else
+/// as a file, which must be refused naming the file and UTF-8. A panic fails with the
+/// input written out.
+fn fuzz<T, F>(name: &str, seeds: &[Vec<u8>], loader: Loader<T, F>)
+where
+    T: Fn(&str) -> Result<(), String> + std::panic::RefUnwindSafe,
+    F: Fn(&Path) -> Result<(), String> + std::panic::RefUnwindSafe,
+{
     // A loader's own panics are what this looks for; keep their messages out of the log.
     std::panic::set_hook(Box::new(|_| {}));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join(format!("{name}.input"));
     let mut rng = Rng::new(0x0f22_0000 ^ name.len() as u64);
-    let (mut ok, mut refused) = (0usize, 0usize);
+    let (mut ok, mut refused, mut not_text) = (0usize, 0usize, 0usize);
     for k in 0..execs() {
         let input = mutate(&seeds[k % seeds.len()], &mut rng);
-        let text = String::from_utf8_lossy(&input);
-        match std::panic::catch_unwind(|| load(&text)) {
-            Ok(Ok(())) => ok += 1,
-            Ok(Err(message)) => {
-                assert!(!message.trim().is_empty(), "{name}: an error without a message");
-                refused += 1;
-            }
+        let outcome = match std::str::from_utf8(&input) {
+            Ok(text) => std::panic::catch_unwind(|| (loader.text)(text)),
             Err(_) => {
-                let _ = std::panic::take_hook();
+                std::fs::write(&file, &input).unwrap();
+                not_text += 1;
+                let shown = file.display().to_string();
+                match std::panic::catch_unwind(|| (loader.file)(&file)) {
+                    Ok(Ok(())) => fail(format!("{name}: execution {k}: a file that is not UTF-8 was accepted")),
+                    Ok(Err(m)) if !(m.contains(&shown) && m.contains("UTF-8")) => fail(format!(
+                        "{name}: execution {k}: a file that is not UTF-8 refused without naming it and UTF-8: {m:?}"
+                    )),
+                    other => other,
+                }
+            }
+        };
+        match outcome {
+            Ok(Ok(())) => ok += 1,
+            Ok(Err(message)) if message.trim().is_empty() => fail(format!("{name}: an error without a message")),
+            Ok(Err(_)) => refused += 1,
+            Err(_) => {
                 let out = std::env::temp_dir().join(format!("omnitwin-fuzz-{name}-{k}"));
                 std::fs::write(&out, &input).unwrap();
-                panic!(
+                fail(format!(
                     "{name}: the loader panicked on execution {k}; input in {}",
                     out.display()
-                );
+                ));
             }
         }
     }
     let _ = std::panic::take_hook();
     println!(
-        "{name}: {} executions, {ok} accepted, {refused} refused with a message",
+        "{name}: {} executions, {ok} accepted, {refused} refused with a message ({not_text} not UTF-8, as files)",
         execs()
     );
     assert!(refused > 0, "{name}: the mutations never broke the input");
+    assert!(not_text > 0, "{name}: no input that is not UTF-8 was tried");
 }
 
 fn read(rel: &str) -> Vec<u8> {
@@ -218,7 +264,7 @@ fn scene_loader_never_panics() {
     .map(|f| read(f))
     .collect();
     let path = repo_root().join("scenes/thesis/fuzz.toml");
-    fuzz("scene", &seeds, |t| {
+    let text = |t: &str| {
         let s = Scene::parse(t, &path).map_err(|e| e.to_string())?;
         // What the loader promises of every scene it accepts.
         let far = s
@@ -231,39 +277,45 @@ fn scene_loader_never_panics() {
         }
         assert!(s.duration > 0.0 && s.duration <= omni_scene::MAX_DURATION && s.steps() >= 1);
         Ok(())
-    });
+    };
+    let file = |p: &Path| Scene::load(p).map(|_| ()).map_err(|e| e.to_string());
+    fuzz("scene", &seeds, Loader { text, file });
 }
 
 #[test]
 fn camera_calibration_loader_never_panics() {
-    fuzz("camera-calibration", &[read("twin/cameras/lab.json")], |t| {
+    let text = |t: &str| {
         CameraCalibration::parse(t, "cam.json")
             .map(|_| ())
             .map_err(|e| e.to_string())
-    });
+    };
+    let file = |p: &Path| CameraCalibration::load(p).map(|_| ()).map_err(|e| e.to_string());
+    fuzz(
+        "camera-calibration",
+        &[read("twin/cameras/lab.json")],
+        Loader { text, file },
+    );
 }
 
 #[test]
 fn calibrated_parameters_loader_never_panics() {
     let profile = omni_twin::profile::RobotProfile::built_in("robotino").unwrap();
-    fuzz(
-        "calibrated-parameters",
-        &[read("docs/calibration/robotino-gray-surface.json")],
-        |t| {
-            let p = CalibratedParams::parse(t, Path::new("params.json")).map_err(|e| e.to_string())?;
-            p.apply(&mut profile.clone())
-        },
-    );
+    let text = |t: &str| {
+        let p = CalibratedParams::parse(t, Path::new("params.json")).map_err(|e| e.to_string())?;
+        p.apply(&mut profile.clone())
+    };
+    let file = |p: &Path| CalibratedParams::load(p).map(|_| ()).map_err(|e| e.to_string());
+    let seeds = [read("docs/calibration/robotino-gray-surface.json")];
+    fuzz("calibrated-parameters", &seeds, Loader { text, file });
 }
 
 #[test]
 fn tracker_settings_loader_never_panics() {
     let full = serde_json::to_vec_pretty(&TrackerConfig::default()).unwrap();
-    fuzz(
-        "tracker-settings",
-        &[full, read("tests/data/bad/tracker-hue-out-of-range.json")],
-        |t| TrackerConfig::parse(t, "tracker.json").map(|_| ()),
-    );
+    let text = |t: &str| TrackerConfig::parse(t, "tracker.json").map(|_| ());
+    let file = |p: &Path| TrackerConfig::load(p).map(|_| ());
+    let seeds = [full, read("tests/data/bad/tracker-hue-out-of-range.json")];
+    fuzz("tracker-settings", &seeds, Loader { text, file });
 }
 
 #[test]
@@ -272,23 +324,29 @@ fn robotino_log_reader_never_panics() {
         head("tests/data/robotino/exp144.csv", 12),
         head("tests/data/robotino/exp156.csv", 8),
     ];
-    fuzz("robotino-log", &seeds, |t| {
+    let text = |t: &str| {
         let run = robotino_log::parse(Path::new("exp.csv"), t).map_err(|e| e.to_string())?;
         let span = run.duration();
         assert!(span > 0.0 && span <= robotino_log::MAX_LOG_SPAN_S, "span {span}");
         Ok(())
-    });
+    };
+    let file = |p: &Path| read_any(p, 1).map(|_| ()).map_err(|e| e.to_string());
+    fuzz("robotino-log", &seeds, Loader { text, file });
 }
 
 #[test]
 fn agents_log_reader_never_panics() {
-    fuzz(
-        "agents-log",
-        &[head("tests/data/bad/agents-not-a-number.csv", 12)],
-        |t| {
-            let run = twin_log::parse(Path::new("agents.csv"), t, 1).map_err(|e| e.to_string())?;
-            assert!(run.duration() > 0.0);
-            Ok(())
-        },
-    );
+    // A valid agents.csv (the first 24 rows of the 4.7 lab experiment at full fidelity,
+    // camera columns empty where no frame arrived), so that mutants start from what the
+    // twin writes.
+    let seed = read("tests/data/agents-4.7-lab.csv");
+    let valid = twin_log::parse(Path::new("agents.csv"), std::str::from_utf8(&seed).unwrap(), 1).unwrap();
+    assert!(valid.duration() > 0.0);
+    let text = |t: &str| {
+        let run = twin_log::parse(Path::new("agents.csv"), t, 1).map_err(|e| e.to_string())?;
+        assert!(run.duration() > 0.0);
+        Ok(())
+    };
+    let file = |p: &Path| read_any(p, 1).map(|_| ()).map_err(|e| e.to_string());
+    fuzz("agents-log", &[seed], Loader { text, file });
 }

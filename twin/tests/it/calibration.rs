@@ -101,7 +101,12 @@ fn pure_rotation_at_the_allocated_yaw_rate() {
 #[test]
 fn travel_speed_against_direction_follows_the_geometry() {
     let (p, t, _) = ntnu();
-    let mut worst = 0.0f64;
+    // Measured: speed within 0.125 % of the geometry's (docs/physics.md), held to 2.4 times
+    // that; the direction of travel is the commanded one to rounding (0.0000 deg), held to
+    // 0.01 deg.
+    const SPEED: f64 = 0.003;
+    const DIRECTION_DEG: f64 = 0.01;
+    let (mut worst, mut worst_dir) = (0.0f64, 0.0f64);
     for deg in (0..360).step_by(15) {
         let theta = (deg as f64).to_radians();
         let mut w = TwinWorld::new(0.001);
@@ -119,17 +124,18 @@ fn travel_speed_against_direction_follows_the_geometry() {
         let predicted = 4.8 * p.wheels.radius / peak;
         worst = worst.max((speed - predicted).abs() / predicted);
         assert!(
-            (speed - predicted).abs() < 0.03 * predicted,
+            (speed - predicted).abs() < SPEED * predicted,
             "{deg} deg: {speed} vs {predicted}"
         );
         let dir = s.vy.atan2(s.vx);
-        assert!(
-            (dir - theta).sin().abs() < 0.02,
-            "{deg} deg: heading of travel {}",
-            dir.to_degrees()
-        );
+        let off = (dir - theta).sin().asin().to_degrees().abs();
+        worst_dir = worst_dir.max(off);
+        assert!(off < DIRECTION_DEG, "{deg} deg: heading of travel {}", dir.to_degrees());
     }
-    eprintln!("speed against direction: worst relative deviation from the geometry {worst:.4}");
+    eprintln!(
+        "speed against direction: worst relative deviation from the geometry {worst:.5}, \
+         direction {worst_dir:.4} deg"
+    );
 }
 
 #[test]
