@@ -89,7 +89,7 @@ bench: setup
 # a multiple of 30 degrees, and the identification log) and checks that
 # docs/calibration/robotino-gray-surface.json is what the code gives today. The logs come
 # from ROBOTINO when it is given, else from the archive vendored in tests/data/robotino
-# (3 MB, unpacked into runs/robotino). On the test build, about 30 s after it.
+# (3 MB, unpacked into runs/robotino). On the test build, about 4 min after it.
 ROBOTINO ?=
 ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
 calibration-check: setup

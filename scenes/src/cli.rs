@@ -97,7 +97,7 @@ pub enum Command {
         #[arg(long = "train", value_name = "LOG")]
         train: Vec<PathBuf>,
         /// Replay every run this many times more, each with the robot drawn from the
-        /// profile's floor spreads (`floor.load_spread`, `floor.grip_spread`, which
+        /// profile's floor spreads (`floor.load_spread`, `floor.grip_spread`, `floor.turn_spread`, which
         /// `calibrate` fits): `coverage` in metrics.json is the share of lab end points
         /// inside the predicted 50 % and 90 % regions (0: the deterministic twin only).
         #[arg(long, default_value_t = 0, value_name = "N")]

@@ -4,11 +4,12 @@
 //! `u = clamp(kp e + ki int e, +-V)` on the motor speed error and anti-windup. The
 //! electrical part is integrated exactly over each internal substep (it is stiff: L/R is
 //! 1.5 ms for the Robotino), the mechanical part semi-implicitly. A command reaches the
-//! loop `command_delay` after it is set (the Robotino's logs show about 0.13 s from a
-//! set-speed change to the first motion), in the drive's own set-speed steps
-//! (`set_speed_step`, [`crate::speed_setpoint`]), less `current_droop` times the motor
-//! current (low-passed over 20 ms): the Robotino's wheels fall short under load in
-//! proportion to the current, by more than its P loop alone leaves (docs/lab-logs.md).
+//! loop `command_delay` after it is set (the Robotino's logs show 0.107 s from a
+//! set-speed change to the first motion; `omnitwin calibrate` reads it off them), in the
+//! drive's own set-speed steps (`set_speed_step`, [`crate::speed_setpoint`]), less
+//! `current_droop` times the motor current (low-passed over 20 ms): the Robotino's wheels
+//! fall short under load in proportion to the current, by more than its P loop alone
+//! leaves (docs/lab-logs.md).
 
 use crate::actuator::{ActuatorState, WheelActuator};
 use crate::profile::DcMotorParams;

@@ -79,6 +79,15 @@ pub struct Floor {
     /// default 0): how far a run gets.
     #[serde(default)]
     pub grip_spread: f64,
+    /// The standard deviation of [`Floor::turn_rate`], drawn likewise (rad/s, [0, 0.2];
+    /// default 0): a turn that grows with the run's time, not its distance.
+    #[serde(default)]
+    pub turn_spread: f64,
+    /// A yaw rate the floor adds to the robot (rad/s, [-1, 1]; default 0): each wheel's rim
+    /// meets the floor `turn_rate l` faster than its drive turns it, as unevenness or a
+    /// worn roller would make it; what [`Floor::turn_spread`] draws per run.
+    #[serde(default)]
+    pub turn_rate: f64,
 }
 
 /// `[contact]`: chassis contacts with robots, obstacles and walls.
@@ -228,12 +237,12 @@ fn check(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), Pro
 }
 
 impl RobotProfile {
-    /// This robot as one run meets the floor: its centre of mass moved by `load_spread`
-    /// and its slip stiffness scaled by `grip_spread`, each a normal draw from `rng`
-    /// (always three draws, so the stream stays in step whatever the sizes). With both
-    /// spreads 0 it is the profile itself.
+    /// This robot as one run meets the floor: its centre of mass moved by `load_spread`,
+    /// its slip stiffness scaled by `grip_spread` and a turn rate of `turn_spread` added,
+    /// each a normal draw from `rng` (always four draws, so the stream stays in step
+    /// whatever the sizes). With the spreads 0 it is the profile itself.
     pub fn drawn(&self, rng: &mut crate::seed::SplitMix64) -> Self {
-        let (dx, dy, dc) = (rng.normal(), rng.normal(), rng.normal());
+        let (dx, dy, dc, dt) = (rng.normal(), rng.normal(), rng.normal(), rng.normal());
         let mut p = self.clone();
         let f = &mut p.floor;
         if f.load_spread > 0.0 {
@@ -243,6 +252,9 @@ impl RobotProfile {
         if f.grip_spread > 0.0 {
             // Kept positive: a draw three spreads below would stop the robot.
             f.slip_stiffness *= (1.0 + f.grip_spread * dc).max(0.1);
+        }
+        if f.turn_spread > 0.0 {
+            f.turn_rate = (f.turn_rate + f.turn_spread * dt).clamp(-1.0, 1.0);
         }
         p
     }
@@ -332,6 +344,8 @@ impl RobotProfile {
         check("floor.grip_force", self.floor.grip_force, 0.0, 1e4, false)?;
         check("floor.load_spread", self.floor.load_spread, 0.0, 0.05, false)?;
         check("floor.grip_spread", self.floor.grip_spread, 0.0, 0.5, false)?;
+        check("floor.turn_spread", self.floor.turn_spread, 0.0, 0.2, false)?;
+        check("floor.turn_rate", self.floor.turn_rate, -1.0, 1.0, false)?;
         check(
             "floor.rolling_resistance",
             self.floor.rolling_resistance,
@@ -412,12 +426,13 @@ mod tests {
     }
 
     #[test]
-    fn a_drawn_robot_moves_its_load_and_grip_by_the_spreads_and_repeats_by_seed() {
+    fn a_drawn_robot_moves_its_load_grip_and_turn_by_the_spreads_and_repeats_by_seed() {
         let mut p = RobotProfile::built_in("robotino").unwrap();
         let mut rng = crate::seed::SplitMix64::new(3);
         assert_eq!(p.drawn(&mut rng), p, "no spread, no change");
         p.floor.load_spread = 0.01;
         p.floor.grip_spread = 0.2;
+        p.floor.turn_spread = 0.03;
         let draws: Vec<RobotProfile> = {
             let mut rng = crate::seed::SplitMix64::new(3);
             (0..400).map(|_| p.drawn(&mut rng)).collect()
@@ -433,6 +448,8 @@ mod tests {
         let grip = sd(&|d| d.floor.slip_stiffness) / p.floor.slip_stiffness;
         assert!((com_x / 0.01 - 1.0).abs() < 0.15, "{com_x}");
         assert!((grip / 0.2 - 1.0).abs() < 0.15, "{grip}");
+        let turn = sd(&|d| d.floor.turn_rate);
+        assert!((turn / 0.03 - 1.0).abs() < 0.15, "{turn}");
         assert!(
             draws.iter().all(|d| d.floor.slip_stiffness > 0.0),
             "the grip stays positive"
@@ -461,6 +478,17 @@ mod tests {
         assert_eq!(
             with("[-0.1494, 0.0137]", "[0.0, 0.0]").unwrap_err().field,
             "chassis.outline[4]"
+        );
+        for (by, field) in [
+            ("mu = 0.6\nturn_spread = 0.5", "floor.turn_spread"),
+            ("mu = 0.6\nturn_rate = -1.5", "floor.turn_rate"),
+            ("mu = 0.6\nturn_rate = nan", "floor.turn_rate"),
+        ] {
+            assert_eq!(with("mu = 0.6", by).unwrap_err().field, field, "{by}");
+        }
+        assert!(
+            with("mu = 0.6", "mu = 0.6\nturn_rate = -1.0").is_ok(),
+            "the range is closed"
         );
         let e = with("mass = 1.5", "mas = 1.5").unwrap_err();
         assert!(e.message.contains("unknown field `mas`") && e.line.is_some(), "{e}");

@@ -576,6 +576,8 @@ mod tests {
             grip_force: g,
             load_spread: 0.0,
             grip_spread: 0.0,
+            turn_spread: 0.0,
+            turn_rate: 0.0,
         };
         let set = WheelSet {
             wheels: &wheels,

@@ -133,6 +133,9 @@ struct RobotBody {
     free: Option<FreeMotion>,
     /// Bounding radius of its outline (m).
     radius: f64,
+    /// How much faster than its drive each wheel's rim meets the floor (m/s): the floor's
+    /// `turn_rate` times the wheels' distance from the centre.
+    turn_rim_speed: f64,
 }
 
 impl RobotBody {
@@ -151,8 +154,13 @@ impl RobotBody {
                 )
             }
         };
-        let rim: [f64; 3] =
+        let mut rim: [f64; 3] =
             std::array::from_fn(|i| self.actuators[i].step(dt, self.traction[i].load_torque) * self.wheel_radius);
+        if self.turn_rim_speed != 0.0 {
+            // Every wheel's drive direction is its CCW tangent: the same rim speed on all
+            // three turns the robot about its centre.
+            rim.iter_mut().for_each(|r| *r += self.turn_rim_speed);
+        }
         let motion = BodyMotion {
             velocity: v,
             yaw_rate: wz,
@@ -313,6 +321,7 @@ impl TwinWorld {
             rows: Arc::clone(&rows),
             free: None,
             radius: c.outline.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
+            turn_rim_speed: profile.floor.turn_rate * profile.wheels.centre_to_wheel,
         });
         index
     }

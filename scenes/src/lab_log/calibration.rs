@@ -1,14 +1,18 @@
 //! Calibration: fits the twin's physical parameters to lab runs with argmin's Nelder-Mead,
 //! every parameter kept inside its physical range by a smooth map from the optimiser's
-//! unbounded space. Two stages:
+//! unbounded space. The drive's dead time (`command_delay`) is read off the logs first
+//! ([`super::drive_delay`]); then two stages:
 //! - the speed loop and drive (`speed_kp`, `speed_ki`, `speed_feedforward`,
-//!   `coulomb_friction`, `viscous_friction`, `command_delay`) on every run with logged motor
-//!   speeds (identification runs and camera runs alike): the whole twin replayed, its motor
+//!   `coulomb_friction`, `viscous_friction`) on every run with logged motor speeds
+//!   (identification runs and camera runs alike): the whole twin replayed, its motor
 //!   speeds against the logged ones;
 //! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`,
 //!   `floor.rolling_resistance`), the load distribution (`chassis.centre_of_mass`) and again
 //!   the drive's dry friction on runs with a camera: the whole twin replayed, its track
-//!   against the camera's.
+//!   against the camera's;
+//!
+//! and the floor spreads solved from what the fitted twin still misses
+//! ([`super::spread_fit`]).
 //!
 //! Same inputs give the same parameter file: the optimiser is deterministic and the runs
 //! are evaluated in a fixed order.
@@ -53,13 +57,15 @@ const fn off_at_top(b: Bound) -> Bound {
     Bound { off_at_top: true, ..b }
 }
 
-const MOTOR: [Bound; 6] = [
+// No `command_delay`: the cost waits `SETTLE_S` after each set-speed change, so it cannot
+// see a dead time shorter than that (a search wandered to the range's end on camera runs
+// alone); it is read off the logs instead.
+const MOTOR: [Bound; 5] = [
     bound("dc_motor.speed_kp", 0.01, 5.0, true),
     bound("dc_motor.speed_ki", 1e-4, 50.0, true),
     bound("dc_motor.speed_feedforward", 0.0, 0.1, false),
     bound("dc_motor.coulomb_friction", 1e-4, 0.02, true),
     bound("dc_motor.viscous_friction", 1e-7, 1e-3, true),
-    bound("dc_motor.command_delay", 0.0, 0.3, false),
 ];
 
 const FLOOR: [Bound; 10] = [
@@ -82,9 +88,10 @@ const FLOOR: [Bound; 10] = [
 
 /// Not searched: solved from the fitted twin's misses (`spread_fit`); the ranges are the
 /// profile's.
-const SPREAD: [Bound; 2] = [
+const SPREAD: [Bound; 3] = [
     bound("floor.load_spread", 0.0, 0.05, false),
     bound("floor.grip_spread", 0.0, 0.5, false),
+    bound("floor.turn_spread", 0.0, 0.2, false),
 ];
 
 impl Bound {
@@ -129,6 +136,7 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
         "floor.grip_force" => Some(&mut p.floor.grip_force),
         "floor.load_spread" => Some(&mut p.floor.load_spread),
         "floor.grip_spread" => Some(&mut p.floor.grip_spread),
+        "floor.turn_spread" => Some(&mut p.floor.turn_spread),
         "chassis.centre_of_mass[1]" => Some(&mut p.chassis.centre_of_mass[0]),
         "chassis.centre_of_mass[2]" => Some(&mut p.chassis.centre_of_mass[1]),
         "wheels.radius" => Some(&mut p.wheels.radius),
@@ -404,8 +412,9 @@ impl CostFunction for Stage<'_> {
     }
 }
 
-/// Grid points each stage's simplex starts from.
-const GRID_STARTS: usize = 3;
+/// Grid points each stage's simplex starts from: 6, not 3, for the lower training cost
+/// (the gray split's floor stage 0.00419 with 3 and the identification log, 0.00341 with 6).
+const GRID_STARTS: usize = 6;
 
 /// Nelder-Mead from `x0` with one vertex a step of 0.6 (a good part of each range) along
 /// each axis: the best point, its cost and the evaluations spent.
@@ -529,6 +538,11 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
     let mut p = profile.clone();
     let mut fit_reports = Vec::new();
     let mut names: Vec<&Bound> = Vec::new();
+    let mut values: Vec<(String, f64)> = Vec::new();
+    if let (Some(dead), ActuatorParams::DcMotor(d)) = (super::drive_delay::dead_time(runs), &mut p.actuator) {
+        d.command_delay = dead.seconds;
+        values.push(("dc_motor.command_delay".into(), dead.seconds));
+    }
     if !with_speeds.is_empty() {
         let (q, r) = fit(
             "motor",
@@ -566,12 +580,13 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         if let Some(s) = super::spread_fit::fit_spreads(&tracked, &p, FLOOR.len()) {
             p.floor.load_spread = s.load_spread;
             p.floor.grip_spread = s.grip_spread;
+            p.floor.turn_spread = s.turn_spread;
             fit_reports.push(StageReport {
                 stage: "spread".into(),
                 runs: s.runs,
                 initial_cost: s.miss_m2,
                 final_cost: s.spread_m2,
-                evaluations: 4 * s.runs as u64,
+                evaluations: 5 * s.runs as u64,
                 cost: "mean square end miss of the fitted twin, along plus across its track (m^2, scaled by n/(n-k)), \
                        against the variance the spreads give"
                     .into(),
@@ -579,7 +594,6 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
             names.extend(SPREAD.iter());
         }
     }
-    let mut values: Vec<(String, f64)> = Vec::new();
     for b in names {
         if !values.iter().any(|(n, _)| n == b.name) {
             values.push((b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)));

@@ -142,6 +142,10 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
         "drive_steps".into(),
         serde_json::to_value(super::drive_steps::fit_steps(&drive)).expect("serialises"),
     );
+    doc.insert(
+        "drive_dead_time".into(),
+        serde_json::to_value(super::drive_delay::dead_time(runs.iter().chain(&motor_logs))).expect("serialises"),
+    );
     doc.insert("runs".into(), serde_json::to_value(&done).expect("serialises"));
     doc.insert(
         "per_speed".into(),
@@ -392,9 +396,10 @@ pub fn compare_main(
             return ExitCode::from(2);
         }
     }
-    if samples > 0 && p.floor.load_spread == 0.0 && p.floor.grip_spread == 0.0 {
+    if samples > 0 && p.floor.load_spread == 0.0 && p.floor.grip_spread == 0.0 && p.floor.turn_spread == 0.0 {
         eprintln!(
-            "warning: --samples {samples}: the profile has no floor spread (floor.load_spread, floor.grip_spread are 0), \
+            "warning: --samples {samples}: the profile has no floor spread (floor.load_spread, floor.grip_spread, \
+             floor.turn_spread are 0), \
              so every sample is the same robot; give --params from `omnitwin calibrate`, which fits them"
         );
     }

@@ -47,11 +47,12 @@ pub struct Coverage {
 /// Fewest samples a region can be read from.
 pub const MIN_SAMPLES: usize = 4;
 
-/// The run's own stream of draws, from its file name (FNV-1a), so a run's samples do not
-/// depend on which other runs are in the batch.
-fn run_seed(file: &str) -> u64 {
-    file.bytes().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01B3)
+/// The run's own stream of draws, from its file name (FNV-1a), so a run's samples depend
+/// neither on which other runs are in the batch nor on the folder it is read from.
+fn run_seed(file: &std::path::Path) -> u64 {
+    let name = file.file_name().map_or(file.as_os_str(), |n| n);
+    name.as_encoded_bytes().iter().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01B3)
     })
 }
 
@@ -78,7 +79,7 @@ pub fn run_spread(run: &LabRun, profile: &RobotProfile, samples: usize) -> Optio
         return None;
     }
     let file = run.file.display().to_string();
-    let mut rng = SplitMix64::new(run_seed(&file));
+    let mut rng = SplitMix64::new(run_seed(&run.file));
     let ends: Vec<[f64; 2]> = (0..samples)
         .filter_map(|_| {
             let p = profile.drawn(&mut rng);
@@ -167,7 +168,11 @@ mod tests {
 
     #[test]
     fn a_run_seed_is_its_file_names_alone() {
-        assert_eq!(run_seed("a/exp01.csv"), run_seed("a/exp01.csv"));
-        assert_ne!(run_seed("a/exp01.csv"), run_seed("a/exp02.csv"));
+        let seed = |f: &str| run_seed(std::path::Path::new(f));
+        assert_eq!(seed("a/exp01.csv"), seed("a/exp01.csv"));
+        assert_ne!(seed("a/exp01.csv"), seed("a/exp02.csv"));
+        // Regression: the whole path was hashed, so the logs unpacked elsewhere drew other
+        // samples and `compare --samples` gave other coverages.
+        assert_eq!(seed("/work/logs/exp01.csv"), seed("runs/robotino/exp01.csv"));
     }
 }

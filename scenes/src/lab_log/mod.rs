@@ -6,6 +6,7 @@ pub mod compare_command;
 pub mod compare_plot;
 pub mod cross_validation;
 pub mod curve_fit_baseline;
+pub mod drive_delay;
 pub mod drive_response;
 pub mod drive_steps;
 pub mod end_spread;

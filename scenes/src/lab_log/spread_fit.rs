@@ -1,15 +1,18 @@
 //! The size of what does not repeat: the floor spreads (`floor.load_spread`,
-//! `floor.grip_spread`) that make the stochastic twin's spread of end points as wide as
-//! the fitted twin's misses on its own training runs.
+//! `floor.grip_spread`, `floor.turn_spread`) that make the stochastic twin's spread of end
+//! points as wide as the fitted twin's misses on its own training runs.
 //!
 //! Each run's miss (lab end minus twin end) is split along and across the twin's track;
-//! each spread's effect on the end comes from three more replays (the centre of mass moved
-//! a millimetre in each axis, the slip stiffness one per cent up). The two variances then
-//! solve `E[miss^2] = sum of (effect^2 spread^2)` along and across, the misses' mean
-//! squares first scaled by `n / (n - k)` for the `k` parameters the floor stage fitted on
-//! the same `n` runs (an in-sample miss is smaller than a new run's).
+//! each spread's effect on the end comes from four more replays (the centre of mass moved
+//! a millimetre in each axis, the slip stiffness one per cent up, a turn rate of a
+//! milliradian per second). The three variances then solve `E[miss^2] = sum of (effect^2
+//! spread^2)` along and across at each commanded speed, non-negative, in least squares: the
+//! speeds tell the spreads apart, as a load offset turns the robot by the distance it
+//! drives and a turn rate by the time it takes. The misses' mean squares are first scaled
+//! by `n / (n - k)` for the `k` parameters the floor stage fitted on the same `n` runs (an
+//! in-sample miss is smaller than a new run's).
 
-use super::curve_fit_baseline::end_displacement;
+use super::curve_fit_baseline::{SAME_SPEED_MPS, distinct_speeds, end_displacement};
 use super::end_spread::{along_across, twin_end};
 use super::lab_run::LabRun;
 use omni_twin::profile::RobotProfile;
@@ -20,6 +23,9 @@ const LOAD_STEP_M: f64 = 1e-3;
 /// The relative slip stiffness step of the effect replays.
 const GRIP_STEP: f64 = 0.01;
 
+/// The turn rate step of the effect replays (rad/s).
+const TURN_STEP_RAD_S: f64 = 1e-3;
+
 /// The fitted spreads and what they came from.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spreads {
@@ -27,19 +33,22 @@ pub struct Spreads {
     pub load_spread: f64,
     /// Relative standard deviation of the slip stiffness.
     pub grip_spread: f64,
+    /// Standard deviation of the floor's turn rate (rad/s).
+    pub turn_spread: f64,
     /// Runs used.
     pub runs: usize,
     /// Mean square miss along plus across, scaled for the fit (m^2).
     pub miss_m2: f64,
-    /// The mean square the spreads give (m^2): equal to `miss_m2` unless a spread is at 0
-    /// or at its profile limit.
+    /// The mean square the spreads give (m^2): near `miss_m2` unless the speeds disagree
+    /// or a spread is at 0 or at its profile limit.
     pub spread_m2: f64,
 }
 
 /// One run's miss and the spreads' effects, all along and across the twin's track:
-/// `[miss, load x, load y, grip]`, each `[along, across]` (m per unit of the spread).
-fn run_effects(run: &LabRun, p: &RobotProfile) -> Option<[[f64; 2]; 4]> {
-    let lab = end_displacement(run)?.displacement;
+/// `[miss, load x, load y, grip, turn]`, each `[along, across]` (m per unit of the spread),
+/// with the run's commanded speed (m/s).
+fn run_effects(run: &LabRun, p: &RobotProfile) -> Option<(f64, [[f64; 2]; 5])> {
+    let lab = end_displacement(run)?;
     let base = twin_end(run, p)?;
     let moved = |f: &dyn Fn(&mut RobotProfile)| {
         let mut q = p.clone();
@@ -49,20 +58,37 @@ fn run_effects(run: &LabRun, p: &RobotProfile) -> Option<[[f64; 2]; 4]> {
     let lx = moved(&|q| q.chassis.centre_of_mass[0] += LOAD_STEP_M)?;
     let ly = moved(&|q| q.chassis.centre_of_mass[1] += LOAD_STEP_M)?;
     let g = moved(&|q| q.floor.slip_stiffness *= 1.0 + GRIP_STEP)?;
+    let t = moved(&|q| q.floor.turn_rate += TURN_STEP_RAD_S)?;
     let split = |v: [f64; 2]| along_across(base, v);
     let diff = |a: [f64; 2], k: f64| split([(a[0] - base[0]) / k, (a[1] - base[1]) / k]);
-    Some([
-        split([lab[0] - base[0], lab[1] - base[1]]),
-        diff(lx, LOAD_STEP_M),
-        diff(ly, LOAD_STEP_M),
-        diff(g, GRIP_STEP),
-    ])
+    let miss = [lab.displacement[0] - base[0], lab.displacement[1] - base[1]];
+    Some((
+        lab.speed_mps,
+        [
+            split(miss),
+            diff(lx, LOAD_STEP_M),
+            diff(ly, LOAD_STEP_M),
+            diff(g, GRIP_STEP),
+            diff(t, TURN_STEP_RAD_S),
+        ],
+    ))
+}
+
+/// One equation of the spread fit: `miss = effects . variances`, weighted by its runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MeanSquares {
+    /// The runs' share of all runs.
+    weight: f64,
+    /// Mean square miss (m^2, scaled for the fit).
+    miss: f64,
+    /// Mean square effect of each spread: load (both axes), grip, turn.
+    effects: [f64; 3],
 }
 
 /// The spreads for `profile` (already fitted) on the camera runs of `runs`, `fitted` the
 /// number of parameters fitted on them; `None` with no more runs than parameters.
 pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Option<Spreads> {
-    let effects: Vec<[[f64; 2]; 4]> = super::par_map::par_map(runs, |r| run_effects(r, profile))
+    let effects: Vec<(f64, [[f64; 2]; 5])> = super::par_map::par_map(runs, |r| run_effects(r, profile))
         .into_iter()
         .flatten()
         .collect();
@@ -71,67 +97,170 @@ pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Op
         return None;
     }
     let scale = n as f64 / (n - fitted) as f64;
-    // Per axis (along, across): the mean square miss, and the mean square effect of each
-    // spread (the two load axes drawn with one size).
-    let mean = |f: &dyn Fn(&[[f64; 2]; 4]) -> f64| effects.iter().map(f).sum::<f64>() / n as f64;
-    let miss = [0, 1].map(|a| scale * mean(&|e| e[0][a].powi(2)));
-    let load = [0, 1].map(|a| mean(&|e| e[1][a].powi(2) + e[2][a].powi(2)));
-    let grip = [0, 1].map(|a| mean(&|e| e[3][a].powi(2)));
-    let (vl, vg) = solve_nonnegative(miss, load, grip);
-    let load_spread = vl.sqrt().min(0.05);
-    let grip_spread = vg.sqrt().min(0.5);
-    let spread_m2 = (0..2)
-        .map(|a| load[a] * load_spread.powi(2) + grip[a] * grip_spread.powi(2))
-        .sum();
+    let mut rows = Vec::new();
+    for speed in distinct_speeds(effects.iter().map(|e| e.0)) {
+        let of: Vec<&[[f64; 2]; 5]> = effects
+            .iter()
+            .filter(|e| (e.0 - speed).abs() < SAME_SPEED_MPS)
+            .map(|e| &e.1)
+            .collect();
+        let m = of.len() as f64;
+        let mean = |f: &dyn Fn(&[[f64; 2]; 5]) -> f64| of.iter().map(|e| f(e)).sum::<f64>() / m;
+        for a in 0..2 {
+            rows.push(MeanSquares {
+                weight: m / n as f64,
+                miss: scale * mean(&|e| e[0][a].powi(2)),
+                // The two load axes are drawn with one size.
+                effects: [
+                    mean(&|e| e[1][a].powi(2) + e[2][a].powi(2)),
+                    mean(&|e| e[3][a].powi(2)),
+                    mean(&|e| e[4][a].powi(2)),
+                ],
+            });
+        }
+    }
+    let v = solve_nonnegative(&rows);
+    let sd = [v[0].sqrt().min(0.05), v[1].sqrt().min(0.5), v[2].sqrt().min(0.2)];
+    let pooled = |f: &dyn Fn(&MeanSquares) -> f64| rows.iter().map(|r| r.weight * f(r)).sum::<f64>();
     Some(Spreads {
-        load_spread,
-        grip_spread,
+        load_spread: sd[0],
+        grip_spread: sd[1],
+        turn_spread: sd[2],
         runs: n,
-        miss_m2: miss[0] + miss[1],
-        spread_m2,
+        miss_m2: pooled(&|r| r.miss),
+        spread_m2: pooled(&|r| (0..3).map(|k| r.effects[k] * sd[k].powi(2)).sum()),
     })
 }
 
-/// Non-negative `(x, y)` with `load[a] x + grip[a] y = miss[a]` on both axes, or the best
-/// single spread in least squares where the exact pair would need a negative one.
-fn solve_nonnegative(miss: [f64; 2], load: [f64; 2], grip: [f64; 2]) -> (f64, f64) {
-    let det = load[0] * grip[1] - load[1] * grip[0];
-    if det.abs() > 1e-18 {
-        let x = (miss[0] * grip[1] - miss[1] * grip[0]) / det;
-        let y = (load[0] * miss[1] - load[1] * miss[0]) / det;
-        if x >= 0.0 && y >= 0.0 {
-            return (x, y);
+/// Non-negative variances `x` minimising `sum weight (effects . x - miss)^2` over `rows`:
+/// the least-squares solution on each set of spreads allowed to be non-zero, the best of
+/// those that need no negative one (three unknowns: seven sets, each solved exactly).
+fn solve_nonnegative(rows: &[MeanSquares]) -> [f64; 3] {
+    let residual = |x: &[f64; 3]| {
+        rows.iter()
+            .map(|r| r.weight * ((0..3).map(|k| r.effects[k] * x[k]).sum::<f64>() - r.miss).powi(2))
+            .sum::<f64>()
+    };
+    let mut best = ([0.0; 3], residual(&[0.0; 3]));
+    for set in 1..8u8 {
+        let free: Vec<usize> = (0..3).filter(|k| set & (1 << k) != 0).collect();
+        let Some(x) = least_squares(rows, &free) else {
+            continue;
+        };
+        if x.iter().all(|v| *v >= 0.0) {
+            let r = residual(&x);
+            if r < best.1 {
+                best = (x, r);
+            }
         }
     }
-    let alone = |e: [f64; 2]| {
-        let ee = e[0] * e[0] + e[1] * e[1];
-        let v = if ee > 0.0 {
-            ((e[0] * miss[0] + e[1] * miss[1]) / ee).max(0.0)
-        } else {
-            0.0
-        };
-        let r = (miss[0] - e[0] * v).powi(2) + (miss[1] - e[1] * v).powi(2);
-        (v, r)
-    };
-    let ((x, rx), (y, ry)) = (alone(load), alone(grip));
-    if rx <= ry { (x, 0.0) } else { (0.0, y) }
+    best.0
+}
+
+/// The weighted least-squares solution with only the spreads of `free` non-zero, by the
+/// normal equations; `None` where they are singular (the rows cannot tell those apart).
+fn least_squares(rows: &[MeanSquares], free: &[usize]) -> Option<[f64; 3]> {
+    let k = free.len();
+    let mut a = [[0.0; 4]; 3];
+    for r in rows {
+        for (i, &fi) in free.iter().enumerate() {
+            for (j, &fj) in free.iter().enumerate() {
+                a[i][j] += r.weight * r.effects[fi] * r.effects[fj];
+            }
+            a[i][3] += r.weight * r.effects[fi] * r.miss;
+        }
+    }
+    let size: f64 = (0..k).map(|i| a[i][i]).sum();
+    // Gauss-Jordan with partial pivoting on the k x k system.
+    for c in 0..k {
+        let p = (c..k).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() <= 1e-12 * size {
+            return None;
+        }
+        a.swap(c, p);
+        let pivot = a[c];
+        for (i, row) in a.iter_mut().enumerate().take(k) {
+            if i != c {
+                let f = row[c] / pivot[c];
+                row.iter_mut().zip(pivot).skip(c).for_each(|(v, p)| *v -= f * p);
+            }
+        }
+    }
+    let mut x = [0.0; 3];
+    for (i, &fi) in free.iter().enumerate() {
+        x[fi] = a[i][3] / a[i][i];
+    }
+    Some(x)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn row(miss: f64, effects: [f64; 3]) -> MeanSquares {
+        MeanSquares {
+            weight: 1.0 / 6.0,
+            miss,
+            effects,
+        }
+    }
+
+    /// Six rows (three speeds, along and across) made from the variances `x`.
+    fn rows_of(x: [f64; 3], effects: [[f64; 3]; 6]) -> Vec<MeanSquares> {
+        effects
+            .iter()
+            .map(|e| row((0..3).map(|k| e[k] * x[k]).sum(), *e))
+            .collect()
+    }
+
+    /// Along: the grip acts; across: the load by distance, the turn by time (18, 10, 6 s).
+    const EFFECTS: [[f64; 3]; 6] = [
+        [0.1, 4.0, 0.0],
+        [2.0, 0.0, 9.0],
+        [0.1, 4.0, 0.0],
+        [2.0, 0.0, 2.8],
+        [0.1, 4.0, 0.0],
+        [2.0, 0.0, 1.0],
+    ];
+
     #[test]
-    fn an_exact_pair_is_found_and_a_negative_one_falls_back_to_one_spread() {
-        // load (1, 4), grip (2, 1): x = 1, y = 2 gives (5, 6).
-        let (x, y) = solve_nonnegative([5.0, 6.0], [1.0, 4.0], [2.0, 1.0]);
-        assert!((x - 1.0).abs() < 1e-12 && (y - 2.0).abs() < 1e-12, "{x} {y}");
-        // Misses only across, where only the load acts: the grip stays 0.
-        let (x, y) = solve_nonnegative([0.0, 8.0], [0.0, 4.0], [1.0, 0.0]);
-        assert_eq!((x, y), (2.0, 0.0));
-        // A pair needing a negative grip: the load alone in least squares.
-        let (x, y) = solve_nonnegative([1.0, 8.0], [1.0, 4.0], [2.0, 0.5]);
-        assert_eq!(y, 0.0);
-        assert!((x - (1.0 + 32.0) / 17.0).abs() < 1e-12, "{x}");
+    fn three_spreads_are_told_apart_by_the_speeds() {
+        let x = solve_nonnegative(&rows_of([1.0, 2.0, 0.5], EFFECTS));
+        for (got, want) in x.iter().zip([1.0, 2.0, 0.5]) {
+            assert!((got - want).abs() < 1e-9, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_spread_the_misses_would_need_negative_stays_at_zero() {
+        // Across misses that shrink faster with speed than the turn's effect would need a
+        // negative load variance: the load stays 0 and the rest is the best fit without it.
+        let mut rows = rows_of([0.0, 1.0, 1.0], EFFECTS);
+        rows[5].miss = 0.2;
+        let x = solve_nonnegative(&rows);
+        assert_eq!(x[0], 0.0, "{x:?}");
+        assert!(x[1] > 0.0 && x[2] > 0.0, "{x:?}");
+        // No set of spreads does better without a negative one.
+        let r = |x: &[f64; 3]| {
+            rows.iter()
+                .map(|r| r.weight * ((0..3).map(|k| r.effects[k] * x[k]).sum::<f64>() - r.miss).powi(2))
+                .sum::<f64>()
+        };
+        for probe in [[0.1, 1.0, 1.0], [0.0, 1.1, 0.9], [0.0, 0.9, 1.1], [0.0, 1.0, 1.0]] {
+            assert!(r(&x) <= r(&probe) + 1e-15, "{x:?} against {probe:?}");
+        }
+    }
+
+    #[test]
+    fn one_speed_cannot_tell_three_spreads_apart_but_still_gives_its_misses() {
+        // Two rows for three unknowns: the full set is singular; a pair fits exactly.
+        let rows = vec![row(5.0, [1.0, 2.0, 3.0]), row(6.0, [4.0, 1.0, 2.0])];
+        let x = solve_nonnegative(&rows);
+        assert!(x.iter().all(|v| *v >= 0.0), "{x:?}");
+        for r in &rows {
+            let got: f64 = (0..3).map(|k| r.effects[k] * x[k]).sum();
+            assert!((got - r.miss).abs() < 1e-9, "{x:?}");
+        }
+        assert_eq!(solve_nonnegative(&[row(0.0, [1.0, 1.0, 1.0])]), [0.0; 3]);
     }
 }

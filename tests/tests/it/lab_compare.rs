@@ -80,13 +80,18 @@ fn bad_logs_fail_alone_and_say_where() {
     assert!(failed[2].error.contains("cannot read"), "{}", failed[2].error);
 }
 
+/// The two Robotino runs vendored in `tests/data/robotino`.
+fn vendored_runs() -> Vec<omni_scenes::lab_log::lab_run::LabRun> {
+    ["exp144.csv", "exp156.csv"]
+        .iter()
+        .map(|f| read_any(&repo_root().join("tests/data/robotino").join(f), 1).unwrap())
+        .collect()
+}
+
 #[test]
 fn calibration_is_reproducible_physical_and_better_than_the_start() {
     use omni_scenes::lab_log::calibration::calibrate;
-    let runs: Vec<_> = ["exp144.csv", "exp156.csv"]
-        .iter()
-        .map(|f| read_any(&repo_root().join("tests/data/robotino").join(f), 1).unwrap())
-        .collect();
+    let runs = vendored_runs();
     let profile = load_profile("robotino").unwrap();
     let a = calibrate(&runs, &profile).unwrap();
     let b = calibrate(&runs, &profile).unwrap();
@@ -110,4 +115,25 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
     // A parameter file for another profile is refused with the fix.
     let mut other = load_profile("ntnu-omni").unwrap();
     assert!(a.apply(&mut other).unwrap_err().contains("use --profile robotino"));
+}
+
+#[test]
+fn the_drive_dead_time_is_read_off_the_logs_and_calibrated_as_read() {
+    use omni_scenes::lab_log::calibration::calibrate;
+    use omni_scenes::lab_log::drive_delay::dead_time;
+    let runs = vendored_runs();
+    // Both are 30-degree runs: each starts two wheels from rest (the third stays still)
+    // and the log ends before they stop, so four changes; answered 0.10-0.11 s later (the
+    // 216 gray runs: 0.107 s over 546 changes).
+    let d = dead_time(&runs).unwrap();
+    assert_eq!(d.changes, 4, "{d:?}");
+    assert!((0.08..0.13).contains(&d.seconds), "{d:?}");
+    // calibrate takes it as read, not searched.
+    let params = calibrate(&runs, &load_profile("robotino").unwrap()).unwrap();
+    let fitted = params
+        .values
+        .iter()
+        .find(|(n, _)| n == "dc_motor.command_delay")
+        .unwrap();
+    assert_eq!(fitted.1, d.seconds);
 }

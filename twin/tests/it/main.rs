@@ -2,3 +2,4 @@
 
 mod calibration;
 mod contacts;
+mod floor_turn;

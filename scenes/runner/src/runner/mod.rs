@@ -294,7 +294,7 @@ fn spawn_robots(
         omni_twin::profile::ActuatorParams::Servo(s) => s.variation,
         omni_twin::profile::ActuatorParams::DcMotor(_) => 0.0,
     };
-    // Each robot's run on the floor, drawn likewise (profile `load_spread`, `grip_spread`).
+    // Each robot's run on the floor, drawn likewise (profile `load_spread`, `grip_spread`, `turn_spread`).
     let mut floor_spread = SplitMix64::new(scene.seed ^ 0xF100_5EED);
     let mut messages = Vec::with_capacity(scene.robots.len());
     let mut controller_phase = SplitMix64::new(scene.seed ^ 0x0070_6861_7365);
