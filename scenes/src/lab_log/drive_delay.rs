@@ -5,6 +5,7 @@
 
 use super::curve_fit_baseline::median_p90;
 use super::lab_run::LabRun;
+use omni_logs::quantiles::quantiles;
 use serde::{Deserialize, Serialize};
 
 /// Smallest change of a wheel's set speed that is timed (rad/s at the shaft): well above
@@ -61,7 +62,7 @@ pub fn answer_delays(run: &LabRun) -> Vec<f64> {
 
 /// The median answer delay over every timed change of `runs`; `None` when none is timed.
 pub fn dead_time<'a>(runs: impl IntoIterator<Item = &'a LabRun>) -> Option<DeadTime> {
-    let delays: Vec<f64> = runs
+    let mut delays: Vec<f64> = runs
         .into_iter()
         .flat_map(answer_delays)
         .filter(|d| d.is_finite())
@@ -69,17 +70,12 @@ pub fn dead_time<'a>(runs: impl IntoIterator<Item = &'a LabRun>) -> Option<DeadT
     if delays.is_empty() {
         return None;
     }
-    let n = delays.len();
-    let p10 = {
-        let mut v = delays.clone();
-        v.sort_by(f64::total_cmp);
-        v[((n - 1) as f64 * 0.1).round() as usize]
-    };
-    let (seconds, p90) = median_p90(delays);
+    let p10_p90 = quantiles(&mut delays, [0.1, 0.9], f64::NAN);
+    let changes = delays.len();
     Some(DeadTime {
-        seconds,
-        p10_p90: [p10, p90],
-        changes: n,
+        seconds: median_p90(delays).0,
+        p10_p90,
+        changes,
     })
 }
 

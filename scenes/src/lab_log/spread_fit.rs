@@ -136,25 +136,27 @@ pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Op
 /// the least-squares solution on each set of spreads allowed to be non-zero, the best of
 /// those that need no negative one (three unknowns: seven sets, each solved exactly).
 fn solve_nonnegative(rows: &[MeanSquares]) -> [f64; 3] {
-    let residual = |x: &[f64; 3]| {
-        rows.iter()
-            .map(|r| r.weight * ((0..3).map(|k| r.effects[k] * x[k]).sum::<f64>() - r.miss).powi(2))
-            .sum::<f64>()
-    };
-    let mut best = ([0.0; 3], residual(&[0.0; 3]));
+    let mut best = ([0.0; 3], residual(rows, &[0.0; 3]));
     for set in 1..8u8 {
         let free: Vec<usize> = (0..3).filter(|k| set & (1 << k) != 0).collect();
         let Some(x) = least_squares(rows, &free) else {
             continue;
         };
         if x.iter().all(|v| *v >= 0.0) {
-            let r = residual(&x);
+            let r = residual(rows, &x);
             if r < best.1 {
                 best = (x, r);
             }
         }
     }
     best.0
+}
+
+/// `sum weight (effects . x - miss)^2` over `rows`.
+fn residual(rows: &[MeanSquares], x: &[f64; 3]) -> f64 {
+    rows.iter()
+        .map(|r| r.weight * ((0..3).map(|k| r.effects[k] * x[k]).sum::<f64>() - r.miss).powi(2))
+        .sum()
 }
 
 /// The weighted least-squares solution with only the spreads of `free` non-zero, by the
@@ -241,13 +243,11 @@ mod tests {
         assert_eq!(x[0], 0.0, "{x:?}");
         assert!(x[1] > 0.0 && x[2] > 0.0, "{x:?}");
         // No set of spreads does better without a negative one.
-        let r = |x: &[f64; 3]| {
-            rows.iter()
-                .map(|r| r.weight * ((0..3).map(|k| r.effects[k] * x[k]).sum::<f64>() - r.miss).powi(2))
-                .sum::<f64>()
-        };
         for probe in [[0.1, 1.0, 1.0], [0.0, 1.1, 0.9], [0.0, 0.9, 1.1], [0.0, 1.0, 1.0]] {
-            assert!(r(&x) <= r(&probe) + 1e-15, "{x:?} against {probe:?}");
+            assert!(
+                residual(&rows, &x) <= residual(&rows, &probe) + 1e-15,
+                "{x:?} against {probe:?}"
+            );
         }
     }
 
