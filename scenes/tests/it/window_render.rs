@@ -13,17 +13,30 @@ use std::process::{Child, Command};
 struct VirtualDisplay {
     server: Child,
     display: String,
+    /// Xvfb's own messages, shown when a run on it fails.
+    log: tempfile::NamedTempFile,
 }
 
 impl VirtualDisplay {
     fn start() -> Self {
+        let log = tempfile::NamedTempFile::new().unwrap();
         // `-displayfd 1`: Xvfb picks a free display itself and writes its number on
         // stdout once it accepts clients, so neither a stale lock nor another test's
-        // server can be mistaken for ours.
+        // server can be mistaken for ours. `-noreset`: the readiness greeting below is a
+        // whole client, and a server resets when its last client leaves.
         let mut server = Command::new("Xvfb")
-            .args(["-displayfd", "1", "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+            .args([
+                "-displayfd",
+                "1",
+                "-noreset",
+                "-screen",
+                "0",
+                "1024x768x24",
+                "-nolisten",
+                "tcp",
+            ])
             .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
+            .stderr(log.reopen().unwrap())
             .spawn()
             .expect("Xvfb runs (install the xvfb package: `make setup`)");
         let mut line = String::new();
@@ -33,21 +46,38 @@ impl VirtualDisplay {
             .trim()
             .parse()
             .unwrap_or_else(|_| panic!("Xvfb did not start: {line:?}"));
-        // Under load the announced server has been seen refusing its first client: wait
-        // (at most 10 s) until its socket takes a connection, as the run's Xlib will.
-        let socket = format!("/tmp/.X11-unix/X{n}");
-        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
-        while std::os::unix::net::UnixStream::connect(&socket).is_err() {
-            assert!(
-                std::time::Instant::now() < deadline,
-                "Xvfb :{n} never accepted a client on {socket}"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        Self {
+        let mut display = Self {
             server,
             display: format!(":{n}"),
+            log,
+        };
+        // Ready when it completes an X11 connection setup, as the run's Xlib will (at
+        // most 10 s: under load the announced server has been seen refusing its first).
+        let socket = format!("/tmp/.X11-unix/X{n}");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        loop {
+            match omni_runner::render::x11_display::greet(&socket) {
+                Ok(omni_runner::render::x11_display::Setup::Accepted(_)) => break,
+                other => assert!(
+                    std::time::Instant::now() < deadline,
+                    "Xvfb :{n} never completed a connection ({other:?}); {}",
+                    display.state()
+                ),
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
         }
+        display
+    }
+
+    /// Whether the server still runs, and what it said.
+    fn state(&mut self) -> String {
+        let alive = match self.server.try_wait() {
+            Ok(None) => "Xvfb still runs".to_string(),
+            Ok(Some(status)) => format!("Xvfb ended: {status}"),
+            Err(e) => format!("Xvfb's state unknown: {e}"),
+        };
+        let said = std::fs::read_to_string(self.log.path()).unwrap_or_default();
+        format!("{alive}; it said:\n{said}")
     }
 }
 
@@ -68,7 +98,7 @@ fn window_shows_the_run_at_real_time() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let scene_path = root.join("thesis/4.7-four-robot-square-lab.toml");
     let scene = Scene::load(&scene_path).unwrap();
-    let x = VirtualDisplay::start();
+    let mut x = VirtualDisplay::start();
     let dir = tempfile::tempdir().unwrap();
     let out = omnitwin()
         .arg("run")
@@ -80,7 +110,7 @@ fn window_shows_the_run_at_real_time() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "omnitwin failed: {stderr}");
+    assert!(out.status.success(), "omnitwin failed: {stderr}\n{}", x.state());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["duration_s"].as_f64(), Some(2.0));

@@ -7,6 +7,8 @@ pub mod top_view;
 
 #[cfg(feature = "window")]
 pub mod window;
+#[cfg(feature = "window")]
+pub mod x11_display;
 
 use crate::runner::VideoSettings;
 use bevy::prelude::*;

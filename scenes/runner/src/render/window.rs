@@ -16,56 +16,44 @@ pub const WINDOW_SIZE: [u32; 2] = [800, 640];
 
 /// Why no window can be opened here, or `None` when an X11 display answers.
 pub fn display_problem() -> Option<String> {
-    let Some(display) = std::env::var_os("DISPLAY") else {
-        return Some(if std::env::var_os("WAYLAND_DISPLAY").is_some() {
-            "only X11 windows are compiled in and DISPLAY is not set (start XWayland, or set DISPLAY)".into()
-        } else {
-            "there is no display here (DISPLAY is not set)".into()
-        });
-    };
-    let display = display.to_string_lossy().into_owned();
-    // `host:N.S`; a local display is the socket of server N. Remote ones are left to X11.
-    let (host, rest) = display.rsplit_once(':')?;
-    let number = rest.split('.').next().unwrap_or("");
-    if host.is_empty() || host == "unix" {
-        let socket = format!("/tmp/.X11-unix/X{number}");
-        if std::os::unix::net::UnixStream::connect(&socket).is_err() {
-            return Some(format!("no X server answers on DISPLAY={display} ({socket})"));
-        }
-    }
-    None
+    super::x11_display::open().err()
 }
 
 /// Builds the app that shows `scene` in a window while it runs.
 pub fn build_window_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Recorder>) -> Result<App, RunError> {
     let [w, h] = WINDOW_SIZE;
+    // Held until winit's event loop has its own connection (see `DisplayHold`).
+    let hold = super::x11_display::open().map_err(|why| RunError::Render(format!("--render window: {why}")))?;
     let mut app = App::new();
-    app.add_plugins(
-        DefaultPlugins
-            // Library callers (tests, notebooks) may not be on the main thread.
-            .set(bevy::winit::WinitPlugin {
-                run_on_any_thread: true,
-            })
-            .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: format!("omnitwin: {}", scene.name),
-                    resolution: WindowResolution::new(w, h).with_scale_factor_override(1.0),
-                    resizable: false,
-                    ..default()
-                }),
-                exit_condition: ExitCondition::DontExit,
-                // Closing ends the run through `finish`, so the logs are closed properly.
-                close_when_requested: false,
+    let plugins = DefaultPlugins
+        // Library callers (tests, notebooks) may not be on the main thread.
+        .set(bevy::winit::WinitPlugin {
+            run_on_any_thread: true,
+        })
+        .set(WindowPlugin {
+            primary_window: Some(Window {
+                title: format!("omnitwin: {}", scene.name),
+                resolution: WindowResolution::new(w, h).with_scale_factor_override(1.0),
+                resizable: false,
                 ..default()
             }),
-    )
-    .insert_resource(ViewMapping::fit(scene, w, h))
-    .insert_resource(ViewState::new(scene))
-    .add_systems(Startup, move |mut commands: Commands| {
-        top_view::setup(&mut commands, None, w, h)
-    })
-    .add_systems(Update, (top_view::draw, note_close))
-    .add_systems(Last, finish);
+            exit_condition: ExitCondition::DontExit,
+            // Closing ends the run through `finish`, so the logs are closed properly.
+            close_when_requested: false,
+            ..default()
+        });
+    // winit panics when Xlib cannot open the display: report it as an error.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| app.add_plugins(plugins))).map_err(|_| {
+        RunError::Render("--render window: the display could not be opened (see the message above)".into())
+    })?;
+    drop(hold);
+    app.insert_resource(ViewMapping::fit(scene, w, h))
+        .insert_resource(ViewState::new(scene))
+        .add_systems(Startup, move |mut commands: Commands| {
+            top_view::setup(&mut commands, None, w, h)
+        })
+        .add_systems(Update, (top_view::draw, note_close))
+        .add_systems(Last, finish);
     let mut app = populate(app, scene, fidelity, recorder)?;
     // Paced at real time; a slow frame slows the run rather than making it jump.
     app.world_mut()
@@ -135,9 +123,6 @@ fn finish(world: &mut World) {
 /// Runs `app` (from [`build_window_app`]) in its window until the scene ends or the window
 /// is closed, and returns the run's report.
 pub fn run_in_window(mut app: App, opts: &RunOptions) -> Result<RunReport, RunError> {
-    if let Some(why) = display_problem() {
-        return Err(RunError::Render(format!("--render window: {why}")));
-    }
     let result = Arc::new(Mutex::new(None));
     app.insert_resource(WindowRun {
         opts: opts.clone(),
