@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check slurm-check break-check
+.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check coverage-scan slurm-check break-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -92,21 +92,28 @@ bench: setup
 # (3 MB, unpacked into runs/robotino). On the test build, about 4 min after it.
 ROBOTINO ?=
 ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
+# Sets the shell's `dir` to the logs' folder: ROBOTINO, else the archive unpacked afresh.
+ROBOTINO_DIR = dir="$(ROBOTINO)"; if [ -z "$$dir" ]; then dir=runs/robotino; rm -rf "$$dir"; \
+	mkdir -p "$$dir"; tar xJf $(ROBOTINO_ARCHIVE) -C "$$dir"; fi
 calibration-check: setup
 	cargo test --workspace $(FEATURES) --no-run
 	@mkdir -p runs
-	@dir="$(ROBOTINO)"; \
-	if [ -z "$$dir" ]; then \
-	  dir=runs/robotino; rm -rf "$$dir"; mkdir -p "$$dir"; tar xJf $(ROBOTINO_ARCHIVE) -C "$$dir"; \
-	fi; \
-	train=$$(for f in "$$dir"/gray_surface/*.csv; do \
-	  awk -F';' -v f="$$f" 'NR==4 { d = atan2($$3, $$2) * 57.29577951308232; if (d < 0) d += 360; \
-	    if (int(d + 0.5) % 30 == 0) print f; exit }' "$$f"; done); \
+	@$(ROBOTINO_DIR); \
+	train=$$(scripts/gray-split "$$dir"); \
 	echo "calibrating on $$(echo $$train | wc -w) gray runs of $$dir"; \
 	$(CARGO_TARGET_DIR)/debug/omnitwin calibrate --profile robotino --out runs/calibration.json \
 	  "$$dir"/dc_motor_identification/data_for_identification_with_integral.csv $$train
 	cmp runs/calibration.json docs/calibration/robotino-gray-surface.json
 	@echo "docs/calibration/robotino-gray-surface.json is what calibrate gives today"
+
+# The stochastic twin's coverage against the size of its spread (the shipped spreads times
+# 0.6 to 1.1), on the gray split's training and held-out runs: runs/coverage-scan/. Logs as
+# for calibration-check; about 5 min on the test build.
+coverage-scan: setup
+	cargo test --workspace $(FEATURES) --no-run
+	@$(ROBOTINO_DIR); \
+	OMNITWIN=$(CARGO_TARGET_DIR)/debug/omnitwin scripts/coverage-scan "$$dir" \
+	  docs/calibration/robotino-gray-surface.json runs/coverage-scan
 
 # A real single-node Slurm (Debian's slurm-wlm and munge, installed when missing), started
 # in a private folder, runs sweeps as 4-shard array jobs with a cancelled task, a task

@@ -495,8 +495,14 @@ pub fn calibrate_main(
             }
             if let Some(cv) = cv {
                 println!(
-                    "cross-validated ({} folds, {} runs each judged by the fit that left it out): final error {:.4} of the distance median, {:.4} p90",
-                    cv.folds, cv.runs, cv.final_error_median, cv.final_error_p90
+                    "cross-validated ({} folds, {} runs each judged by the fit that left it out): final error {:.4} of the distance median, {:.4} p90; {:.0} % / {:.0} % inside the 50 % / 90 % regions of {} draws",
+                    cv.folds,
+                    cv.runs,
+                    cv.final_error_median,
+                    cv.final_error_p90,
+                    100.0 * cv.inside_50,
+                    100.0 * cv.inside_90,
+                    super::cross_validation::SAMPLES
                 );
             }
             println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());

@@ -1,10 +1,12 @@
 //! Judging a calibration recipe on its own training runs: `calibrate --cross-validate K`
 //! fits K times, each time leaving one fold of the camera runs out, and measures the
-//! twin's final error on the fold it did not see. A modelling choice (a profile field, a
+//! twin's final error, and the stochastic twin's coverage, on the fold it did not see. A
+//! modelling choice (a profile field, a
 //! fitted parameter) is then chosen by this figure, never by the held-out runs.
 
 use super::calibration::{CalibratedParams, FitError, calibrate};
 use super::curve_fit_baseline::median_p90;
+use super::end_spread::run_spread;
 use super::lab_run::LabRun;
 use super::run_comparison::compare_run;
 use omni_twin::profile::RobotProfile;
@@ -21,7 +23,18 @@ pub struct CrossValidation {
     pub final_error_median: f64,
     /// Its 90th percentile.
     pub final_error_p90: f64,
+    /// Share of the left-out runs' lab ends inside the 50 % region of
+    /// [`SAMPLES`] draws of the fit that left them out ([0, 1]; about 0.5 when the spreads
+    /// are right for runs the fit did not see).
+    #[serde(default)]
+    pub inside_50: f64,
+    /// The same for the 90 % region (about 0.9).
+    #[serde(default)]
+    pub inside_90: f64,
 }
+
+/// Draws per left-out run for the coverage, as `compare --samples 20`.
+pub const SAMPLES: usize = 20;
 
 /// Fewest folds; each fold needs enough runs left to fit the floor stage on.
 pub const MIN_FOLDS: usize = 2;
@@ -44,6 +57,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
     }
     let motor: Vec<LabRun> = runs.iter().filter(|r| r.first_pose().is_none()).cloned().collect();
     let mut errors = Vec::new();
+    let mut depths = Vec::new();
     for k in 0..folds {
         let mut train = motor.clone();
         let mut judged = Vec::new();
@@ -57,19 +71,28 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
         let fitted: CalibratedParams = calibrate(&train, profile)?;
         let mut p = profile.clone();
         fitted.apply(&mut p).map_err(FitError::CrossValidation)?;
-        for r in judged {
+        for r in &judged {
             if let Ok((c, _)) = compare_run(r, &p) {
                 errors.push(c.twin_final_error_m / c.distance_m.max(1e-9));
             }
         }
+        depths.extend(
+            super::par_map::par_map(&judged, |r| run_spread(r, &p, SAMPLES))
+                .into_iter()
+                .flatten()
+                .map(|s| s.lab_depth),
+        );
     }
     let runs = errors.len();
     let (final_error_median, final_error_p90) = median_p90(errors);
+    let inside = |p: f64| depths.iter().filter(|d| **d < p).count() as f64 / depths.len().max(1) as f64;
     Ok(CrossValidation {
         folds,
         runs,
         final_error_median,
         final_error_p90,
+        inside_50: inside(0.5),
+        inside_90: inside(0.9),
     })
 }
 

@@ -1172,5 +1172,9 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     // Each fit saw the same runs' twins (the copies), so the left-out runs are ones it
     // fitted: small errors, but not the zero of a fit judged on nothing.
     assert!(median > 0.0 && median <= p90 && p90 < 0.5, "{cv}");
+    // The coverage of the 4 left-out runs: a share of them, the 50 % region inside the 90 %.
+    let (in50, in90) = (cv["inside_50"].as_f64().unwrap(), cv["inside_90"].as_f64().unwrap());
+    assert!(in50 <= in90 && in90 <= 1.0, "{cv}");
+    assert_eq!([in50 * 4.0, in90 * 4.0].map(|x| x.fract()), [0.0; 2], "{cv}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("cross-validated (2 folds, 4 runs"));
 }
