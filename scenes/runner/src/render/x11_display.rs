@@ -157,9 +157,10 @@ mod tests {
         (dir, path, serve)
     }
 
+    /// A refusal's answer; its padding is not zeros (the protocol leaves it unused).
     fn refusal(reason: &str) -> Vec<u8> {
         let mut padded = reason.as_bytes().to_vec();
-        padded.resize(reason.len().div_ceil(4) * 4, 0);
+        padded.resize(reason.len().div_ceil(4) * 4, b'#');
         let words = (padded.len() / 4) as u16;
         let mut answer = vec![0, reason.len() as u8, 11, 0, 0, 0];
         answer.extend(words.to_le_bytes());
@@ -176,6 +177,7 @@ mod tests {
 
     #[test]
     fn a_refusal_gives_the_server_s_reason() {
+        // 33 characters: three bytes of padding follow the reason.
         let (_dir, path, serve) = server_answering(refusal("Maximum number of clients reached"));
         match greet(&path) {
             Ok(Setup::Refused(reason)) => assert_eq!(reason, "Maximum number of clients reached"),
