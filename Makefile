@@ -89,11 +89,12 @@ bench: setup
 # a multiple of 30 degrees, and the identification log) and checks that
 # docs/calibration/robotino-gray-surface.json is what the code gives today. The logs come
 # from ROBOTINO when it is given, else from the archive vendored in tests/data/robotino
-# (3 MB, unpacked into runs/robotino). On the test build, about 4 min after it.
+# (3 MB, unpacked into runs/<target>-logs). On the test build, about 4 min after it.
 ROBOTINO ?=
 ROBOTINO_ARCHIVE = tests/data/robotino/gray-surface.tar.xz
-# Sets the shell's `dir` to the logs' folder: ROBOTINO, else the archive unpacked afresh.
-ROBOTINO_DIR = dir="$(ROBOTINO)"; if [ -z "$$dir" ]; then dir=runs/robotino; rm -rf "$$dir"; \
+# Sets the shell's `dir` to the logs' folder: ROBOTINO, else the archive unpacked afresh
+# into a folder of the target's own, so that two targets can run at once.
+ROBOTINO_DIR = dir="$(ROBOTINO)"; if [ -z "$$dir" ]; then dir=runs/$@-logs; rm -rf "$$dir"; \
 	mkdir -p "$$dir"; tar xJf $(ROBOTINO_ARCHIVE) -C "$$dir"; fi
 calibration-check: setup
 	cargo test --workspace $(FEATURES) --no-run
