@@ -1,12 +1,12 @@
 //! Judging a calibration recipe on its own training runs: `calibrate --cross-validate K`
 //! fits K times, each time leaving one fold of the camera runs out, and measures the
 //! twin's final error, and the stochastic twin's coverage, on the fold it did not see. A
-//! modelling choice (a profile field, a
-//! fitted parameter) is then chosen by this figure, never by the held-out runs.
+//! modelling choice (a profile field, a fitted parameter) is then chosen by these figures,
+//! never by the held-out runs.
 
 use super::calibration::{CalibratedParams, FitError, calibrate};
 use super::curve_fit_baseline::median_p90;
-use super::end_spread::run_spread;
+use super::end_spread::{coverage, run_spread};
 use super::lab_run::LabRun;
 use super::run_comparison::compare_run;
 use omni_twin::profile::RobotProfile;
@@ -57,7 +57,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
     }
     let motor: Vec<LabRun> = runs.iter().filter(|r| r.first_pose().is_none()).cloned().collect();
     let mut errors = Vec::new();
-    let mut depths = Vec::new();
+    let mut spreads = Vec::new();
     for k in 0..folds {
         let mut train = motor.clone();
         let mut judged = Vec::new();
@@ -76,23 +76,23 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
                 errors.push(c.twin_final_error_m / c.distance_m.max(1e-9));
             }
         }
-        depths.extend(
+        spreads.extend(
             super::par_map::par_map(&judged, |r| run_spread(r, &p, SAMPLES))
                 .into_iter()
-                .flatten()
-                .map(|s| s.lab_depth),
+                .flatten(),
         );
     }
     let runs = errors.len();
     let (final_error_median, final_error_p90) = median_p90(errors);
-    let inside = |p: f64| depths.iter().filter(|d| **d < p).count() as f64 / depths.len().max(1) as f64;
+    // The pooled group comes first.
+    let pooled = &coverage(&spreads)[0];
     Ok(CrossValidation {
         folds,
         runs,
         final_error_median,
         final_error_p90,
-        inside_50: inside(0.5),
-        inside_90: inside(0.9),
+        inside_50: pooled.inside_50,
+        inside_90: pooled.inside_90,
     })
 }
 

@@ -53,7 +53,7 @@ impl VirtualDisplay {
         };
         // Ready when it completes an X11 connection setup, as the run's Xlib will (at
         // most 10 s: under load the announced server has been seen refusing its first).
-        let socket = format!("/tmp/.X11-unix/X{n}");
+        let socket = omni_runner::render::x11_display::local_socket(&display.display).expect("a local display");
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
         loop {
             match omni_runner::render::x11_display::greet(&socket) {
