@@ -80,6 +80,7 @@ ci: lint test fuzz demo soak lab-demo
 
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run
+	cargo bench -p omni-protocol --bench packet_codec
 	cargo bench --bench dynamic_scale
 	cargo bench --bench vision_pipeline
 	cargo bench --bench full_loop

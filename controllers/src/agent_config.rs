@@ -39,7 +39,7 @@ pub struct FormationConfig {
 pub struct AgentConfig {
     /// This robot (0-based).
     pub robot: usize,
-    /// Nominal tick period `h` (s, > 0).
+    /// Nominal tick period `h` (s, 0.001 to 60).
     pub period: f64,
     /// Base geometry for allocation.
     pub geometry: OmniGeometry,
@@ -92,6 +92,13 @@ impl std::fmt::Display for AgentConfigError {
 
 impl std::error::Error for AgentConfigError {}
 
+/// The shortest tick period taken (s): 1 kHz, where a robot's log already grows by
+/// 250 kB a second.
+pub const MIN_PERIOD_S: f64 = 1e-3;
+
+/// The longest tick period taken (s).
+pub const MAX_PERIOD_S: f64 = 60.0;
+
 impl AgentConfig {
     /// Checks ranges that the types cannot express.
     pub fn validate(&self) -> Result<(), AgentConfigError> {
@@ -105,7 +112,13 @@ impl AgentConfig {
                 })
             }
         };
-        positive("period", self.period)?;
+        // 1 kHz computed as a step count times a step may round a hair below 1 ms.
+        if !(MIN_PERIOD_S * (1.0 - 1e-9)..=MAX_PERIOD_S).contains(&self.period) {
+            return Err(AgentConfigError::Parameter {
+                name: "period",
+                rule: "must be 0.001 to 60 s: a controller ticks at most 1000 times a second, at least once a minute",
+            });
+        }
         positive("max_shaft_speed", self.max_shaft_speed)?;
         positive("speed_limit", self.speed_limit)?;
         if !(self.heading_gain >= 0.0 && self.heading_gain.is_finite()) {

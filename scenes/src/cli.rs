@@ -228,7 +228,7 @@ pub fn main() -> ExitCode {
         Command::Check { scenes } => {
             for s in scenes {
                 match Scene::load(&s) {
-                    Ok(scene) => println!(
+                    Ok(scene) => crate::outln!(
                         "{}: ok ({} robots, {} s)",
                         s.display(),
                         scene.robots.len(),
@@ -340,8 +340,8 @@ fn list(dir: &std::path::Path) -> ExitCode {
     files.sort();
     for f in files {
         match Scene::load(&f) {
-            Ok(s) => println!("{:<40} {}", f.display(), s.description),
-            Err(e) => println!("{:<40} INVALID: {e}", f.display()),
+            Ok(s) => crate::outln!("{:<40} {}", f.display(), s.description),
+            Err(e) => crate::outln!("{:<40} INVALID: {e}", f.display()),
         }
     }
     ExitCode::SUCCESS
@@ -386,7 +386,7 @@ fn fidelity_compare(path: &std::path::Path, out: Option<PathBuf>) -> ExitCode {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
     }
-    println!("wrote {} and both runs under {}", figure.display(), out.display());
+    crate::outln!("wrote {} and both runs under {}", figure.display(), out.display());
     ExitCode::SUCCESS
 }
 
@@ -493,17 +493,17 @@ fn run(args: RunArgs) -> ExitCode {
                     .filter_map(|f| f.file_name())
                     .map(|f| f.to_string_lossy().into_owned())
                     .collect();
-                println!("wrote {}/{{{}}}", out_dir.display(), names.join(", "));
+                crate::outln!("wrote {}/{{{}}}", out_dir.display(), names.join(", "));
                 for (video, seconds) in &report.encoded {
                     let bytes = video.metadata().map_or(0, |m| m.len());
-                    println!(
+                    crate::outln!(
                         "  {}: {:.2} MB, encoded in {seconds:.2} s",
                         video.file_name().unwrap_or_default().to_string_lossy(),
                         bytes as f64 / 1e6
                     );
                 }
                 if let Some(line) = mcap_line {
-                    println!("  {line}");
+                    crate::outln!("  {line}");
                 }
             }
             ExitCode::SUCCESS

@@ -10,6 +10,7 @@ pub mod output;
 pub mod process_memory;
 pub mod scene_args;
 pub mod soak;
+pub mod stdout_line;
 pub mod stress;
 pub mod sweep;
 

@@ -71,7 +71,7 @@ impl Degradations {
         if let Some(d) = preset(name) {
             return Ok(d);
         }
-        match std::fs::read_to_string(name) {
+        match omni_camera::read_camera_file(std::path::Path::new(name)) {
             Ok(text) => Self::parse(&text, name),
             Err(source) => Err(DegradationError::Unknown {
                 name: name.into(),

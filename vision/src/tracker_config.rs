@@ -44,7 +44,7 @@ impl TrackerConfig {
     /// UTF-8 text is refused as such).
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
+        let text = omni_camera::read_camera_file(path).map_err(|e| format!("{file}: cannot read: {e}"))?;
         Self::parse(&text, &file)
     }
 

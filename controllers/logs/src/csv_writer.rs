@@ -22,12 +22,12 @@ impl std::fmt::Debug for CsvWriter {
     }
 }
 
-/// Appends `v` with at most six decimals to `buf`; non-finite and huge values fall back
-/// to Rust's own formatting.
+/// Appends `v` with at most six decimals to `buf`; non-finite and huge values (above
+/// 9e9) in exponent form, short (`1e308`, never its 309 digits).
 pub fn push_number(buf: &mut Vec<u8>, v: f64) {
     let scaled = v * 1e6;
     if scaled.is_nan() || scaled.abs() >= 9.0e15 {
-        buf.extend_from_slice(format!("{v}").as_bytes());
+        buf.extend_from_slice(format!("{v:e}").as_bytes());
         return;
     }
     // Round half away from zero without a libm call (this is the hot loop of logging).
@@ -137,6 +137,9 @@ mod tests {
         assert_eq!(show(-1.2345678), "-1.234568");
         assert_eq!(show(12345.000001), "12345.000001");
         assert_eq!(show(f64::INFINITY), "inf");
-        assert_eq!(show(1e20), "100000000000000000000");
+        // Regression: a pose at 1e308 filled agents.csv with 309-digit cells.
+        assert_eq!(show(1e20), "1e20");
+        assert_eq!(show(-1e308), "-1e308");
+        assert_eq!(show(f64::NAN), "NaN");
     }
 }

@@ -119,6 +119,35 @@ pub fn create_atomically(path: &Path, bytes: &[u8]) -> io::Result<bool> {
     }
 }
 
+/// The contents of the text file at `path`, refused (not read on) when it holds more
+/// than `max_bytes`: a user's file is read whole, and `/dev/zero` or a runaway log
+/// must not take the machine's memory with it.
+pub fn read_capped(path: &Path, max_bytes: u64) -> io::Result<String> {
+    let bytes = read_bytes_capped(path, max_bytes)?;
+    String::from_utf8(bytes).map_err(|_| io::Error::new(io::ErrorKind::InvalidData, "not UTF-8 text"))
+}
+
+/// The bytes of the file at `path`, refused when it holds more than `max_bytes`.
+pub fn read_bytes_capped(path: &Path, max_bytes: u64) -> io::Result<Vec<u8>> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    if file.metadata()?.is_dir() {
+        return Err(io::Error::new(io::ErrorKind::IsADirectory, "is a folder, not a file"));
+    }
+    let mut bytes = Vec::new();
+    file.take(max_bytes + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(io::Error::new(
+            io::ErrorKind::FileTooLarge,
+            format!(
+                "larger than {} MB, more than a file of this kind holds",
+                max_bytes.div_ceil(1 << 20)
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
 /// Opens (creating it empty if missing) a file that is only ever locked, never read:
 /// `File::lock` and `try_lock` on it coordinate processes, on one host or over a network
 /// file system, and the lock dies with its process.
@@ -225,6 +254,19 @@ fn canonical_even_if_absent(path: &Path) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression: `/dev/zero` as a scene or configuration was read until memory ran out.
+    #[test]
+    fn a_file_larger_than_its_cap_is_refused_without_reading_it_all() {
+        let e = read_capped(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("larger than 1 MB"), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        assert!(read_capped(dir.path(), 10).unwrap_err().to_string().contains("folder"));
+        let f = dir.path().join("a.txt");
+        std::fs::write(&f, "0123456789").unwrap();
+        assert_eq!(read_capped(&f, 10).unwrap(), "0123456789");
+        assert!(read_capped(&f, 9).is_err());
+    }
 
     #[test]
     fn two_partial_names_of_one_file_differ_and_name_host_and_process() {

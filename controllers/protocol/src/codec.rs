@@ -1,22 +1,23 @@
-//! Bytes on the wire: a 16-byte header and the fixed-size body of its kind, little-endian
-//! (the layout table is `docs/protocol.md`).
+//! Bytes on the wire: a 20-byte header, the fixed-size body of its kind, little-endian, and
+//! a 16-byte tag that authenticates both (the layout table is `docs/protocol.md`).
 
+use super::lab_key::{LabKey, TAG_LEN};
 use super::message::*;
 
 /// The first two bytes of every packet: `OT`.
 pub const MAGIC: [u8; 2] = *b"OT";
 
 /// The protocol version this crate speaks (header byte 2).
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 
 /// Header size (bytes).
-pub const HEADER_LEN: usize = 16;
+pub const HEADER_LEN: usize = 20;
 
 /// Why bytes are not a packet.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DecodeError {
-    /// Fewer bytes than a header.
-    #[error("{0} bytes: shorter than the 16-byte header")]
+    /// Fewer bytes than a header and a tag.
+    #[error("{0} bytes: shorter than the 20-byte header and the 16-byte tag")]
     Short(usize),
     /// The first two bytes are not `OT`.
     #[error("does not start with `OT`: not an omnitwin packet")]
@@ -24,6 +25,10 @@ pub enum DecodeError {
     /// Another version of the protocol.
     #[error("protocol version {0}; this program speaks version {VERSION}")]
     Version(u8),
+    /// The tag is not the lab key's for these bytes: a stranger's packet, another lab's
+    /// key, or bytes changed on the way. Nothing of it is read.
+    #[error("the tag does not match the lab's key: not from this lab, or changed on the way")]
+    Unauthenticated,
     /// An unknown kind code.
     #[error("unknown packet kind {0}")]
     UnknownKind(u8),
@@ -45,17 +50,30 @@ pub enum DecodeError {
     Undefined(&'static str),
 }
 
-/// The bytes of `packet` (16 bytes of header and its body).
-pub fn encode(packet: &Packet) -> Vec<u8> {
+/// The bytes of `packet`: 20 bytes of header, its body and the tag under `key`.
+pub fn encode(packet: &Packet, key: &LabKey) -> Vec<u8> {
+    seal(key, encode_unsealed(packet))
+}
+
+/// `unsealed` (a header and a body) with its tag under `key` appended.
+pub fn seal(key: &LabKey, mut unsealed: Vec<u8>) -> Vec<u8> {
+    let tag = key.tag(&unsealed);
+    unsealed.extend_from_slice(&tag);
+    unsealed
+}
+
+/// The header and body of `packet`, without the tag.
+fn encode_unsealed(packet: &Packet) -> Vec<u8> {
     let kind = packet.kind();
     let h = packet.header();
-    let mut w = Writer(Vec::with_capacity(HEADER_LEN + kind.body_len()));
+    let mut w = Writer(Vec::with_capacity(HEADER_LEN + kind.body_len() + TAG_LEN));
     w.0.extend_from_slice(&MAGIC);
     w.u8(VERSION);
     w.u8(kind as u8);
     w.u32(h.run);
     w.u16(h.sender);
     w.u16(kind.body_len() as u16);
+    w.u32(h.epoch);
     w.u32(h.seq);
     match packet {
         Packet::CameraPose(_, p) => {
@@ -108,27 +126,39 @@ pub fn encode(packet: &Packet) -> Vec<u8> {
     w.0
 }
 
-/// The packet in `bytes` (one datagram), or what is wrong with it.
-pub fn decode(bytes: &[u8]) -> Result<Packet, DecodeError> {
-    if bytes.len() < HEADER_LEN {
-        return Err(DecodeError::Short(bytes.len()));
+/// The packet in `datagram`, authenticated under `key`, or what is wrong with it. Only
+/// the size, the magic and the version are looked at before the tag is checked, so that
+/// an old program's packets are told apart from a stranger's.
+pub fn decode(datagram: &[u8], key: &LabKey) -> Result<Packet, DecodeError> {
+    let n = datagram.len();
+    if n < HEADER_LEN + TAG_LEN {
+        return Err(DecodeError::Short(n));
     }
-    if bytes[..2] != MAGIC {
+    if datagram[..2] != MAGIC {
         return Err(DecodeError::Magic);
     }
-    if bytes[2] != VERSION {
-        return Err(DecodeError::Version(bytes[2]));
+    if datagram[2] != VERSION {
+        return Err(DecodeError::Version(datagram[2]));
+    }
+    let (bytes, tag) = datagram.split_at(n - TAG_LEN);
+    if !key.verify(bytes, tag) {
+        return Err(DecodeError::Unauthenticated);
     }
     let kind = Kind::from_code(bytes[3]).ok_or(DecodeError::UnknownKind(bytes[3]))?;
     let mut r = Reader { bytes, at: 4 };
-    let (run, sender, claimed, seq) = (r.u32(), r.u16(), r.u16() as usize, r.u32());
+    let (run, sender, claimed, epoch, seq) = (r.u32(), r.u16(), r.u16() as usize, r.u32(), r.u32());
     let want = kind.body_len();
     let got = bytes.len() - HEADER_LEN;
     if claimed != want || got != want {
         let got = if claimed != want { claimed } else { got };
         return Err(DecodeError::Length { kind, got, want });
     }
-    let header = Header { run, sender, seq };
+    let header = Header {
+        run,
+        sender,
+        epoch,
+        seq,
+    };
     Ok(match kind {
         Kind::CameraPose => {
             let robot = r.u16();
@@ -275,10 +305,17 @@ impl Reader<'_> {
 pub(crate) mod tests {
     use super::*;
 
+    /// The key of the golden packets and of `docs/protocol.md`'s test vectors: the bytes
+    /// 0x00 to 0x1f.
+    pub fn test_key() -> LabKey {
+        LabKey::new(std::array::from_fn(|k| k as u8))
+    }
+
     fn header() -> Header {
         Header {
             run: 0x0102_0304,
             sender: 2,
+            epoch: 0x6500_0000,
             seq: 7,
         }
     }
@@ -345,14 +382,17 @@ pub(crate) mod tests {
         b.iter().map(|x| format!("{x:02x}")).collect()
     }
 
-    /// The header of the golden packets: `OT`, version 1, the kind, run 0x01020304,
-    /// the sender, the body length and sequence number 7.
+    /// The header of the golden packets: `OT`, version 2, the kind, run 0x01020304, the
+    /// sender, the body length, epoch 0x65000000 and sequence number 7.
     fn golden_header(kind: u8, sender: &str, len: u16) -> String {
-        format!("4f5401{kind:02x}04030201{sender}{}07000000", hex(&len.to_le_bytes()))
+        format!(
+            "4f5402{kind:02x}04030201{sender}{}0000006507000000",
+            hex(&len.to_le_bytes())
+        )
     }
 
     #[test]
-    fn every_message_has_its_pinned_bytes() {
+    fn every_message_has_its_pinned_bytes_and_tag() {
         let (one, half_neg, quarter, two) = (
             "000000000000f03f",
             "000000000000e0bf",
@@ -360,73 +400,113 @@ pub(crate) mod tests {
             "0000000000000040",
         );
         let zero = "0000000000000000";
+        // The tags are Python's `hmac.new(bytes(range(32)), data, hashlib.sha256)
+        // .digest()[:16]` of the bytes before them (docs/protocol.md).
         let expected = [
             // robot 3, reserved, frame 42, exposed 1.0, x -0.5, y 0.25, psi 2.0, sent 1.5
             format!(
-                "{}03000000{}{one}{half_neg}{quarter}{two}000000000000f83f",
+                "{}03000000{}{one}{half_neg}{quarter}{two}000000000000f83f{}",
                 golden_header(1, "ffff", 48),
-                "2a000000"
+                "2a000000",
+                "c115808e036dbc98a7df58952875d938"
             ),
             // stamp, x, y, heading, vx 0.5, vy -0.25, yaw rate 0; mission: flag 1, state 2,
             // formation 1, reserved, v = (0.125, 0)
             format!(
-                "{}{one}{half_neg}{quarter}{two}000000000000e03f000000000000d0bf{zero}0102010000000000000000000000c03f{zero}",
-                golden_header(2, "0200", 80)
+                "{}{one}{half_neg}{quarter}{two}000000000000e03f000000000000d0bf{zero}0102010000000000000000000000c03f{zero}{}",
+                golden_header(2, "0200", 80),
+                "969e327d4fc2b112e314ead8bf2981c0"
             ),
             // stamp, wheel speeds 2, -2, 0.5, servo commands 10, -10, 5
             format!(
-                "{}{one}{two}00000000000000c0000000000000e03f000000000000244000000000000024c00000000000001440",
-                golden_header(3, "0200", 56)
+                "{}{one}{two}00000000000000c0000000000000e03f000000000000244000000000000024c00000000000001440{}",
+                golden_header(3, "0200", 56),
+                "c2992ec7b6accdbdd63c1bf05e4a9995"
             ),
             // stamp, shaft speeds 2, -2, 0.5, angles 0.25, -0.25, 4
             format!(
-                "{}{one}{two}00000000000000c0000000000000e03f{quarter}000000000000d0bf0000000000001040",
-                golden_header(4, "ffff", 56)
+                "{}{one}{two}00000000000000c0000000000000e03f{quarter}000000000000d0bf0000000000001040{}",
+                golden_header(4, "ffff", 56),
+                "feda0abad35abd42da5c9465f000fa23"
             ),
             // start, seven reserved bytes, at 0
-            format!("{}0100000000000000{zero}", golden_header(5, "ffff", 16)),
+            format!(
+                "{}0100000000000000{zero}{}",
+                golden_header(5, "ffff", 16),
+                "8c56582cd815fe7cea1a972ed5ab6f3b"
+            ),
         ];
+        let key = test_key();
         for (p, want) in one_of_each().iter().zip(expected) {
-            let bytes = encode(p);
+            let bytes = encode(p, &key);
             assert_eq!(hex(&bytes), want, "{:?}", p.kind());
-            assert_eq!(bytes.len(), HEADER_LEN + p.kind().body_len());
-            assert_eq!(decode(&bytes).as_ref(), Ok(p));
+            assert_eq!(bytes.len(), HEADER_LEN + p.kind().body_len() + TAG_LEN);
+            assert_eq!(decode(&bytes, &key).as_ref(), Ok(p));
         }
+    }
+
+    /// `bytes` with one byte changed and the tag made anew, as a sender with the key but
+    /// a bug would send it.
+    fn resealed(bytes: &[u8], at: usize, value: u8) -> Vec<u8> {
+        let mut b = bytes[..bytes.len() - TAG_LEN].to_vec();
+        b[at] = value;
+        seal(&test_key(), b)
     }
 
     #[test]
     fn each_defect_is_named() {
-        let good = encode(&one_of_each()[0]);
-        assert_eq!(decode(&good[..10]), Err(DecodeError::Short(10)));
+        let key = test_key();
+        let good = encode(&one_of_each()[0], &key);
+        assert_eq!(decode(&good[..30], &key), Err(DecodeError::Short(30)));
         let mut b = good.clone();
         b[0] = b'X';
-        assert_eq!(decode(&b), Err(DecodeError::Magic));
+        assert_eq!(decode(&b, &key), Err(DecodeError::Magic));
         let mut b = good.clone();
-        b[2] = 2;
-        assert_eq!(decode(&b), Err(DecodeError::Version(2)));
-        let mut b = good.clone();
-        b[3] = 9;
-        assert_eq!(decode(&b), Err(DecodeError::UnknownKind(9)));
-        let cut = &good[..good.len() - 1];
+        b[2] = 1;
+        assert_eq!(decode(&b, &key), Err(DecodeError::Version(1)));
+        assert_eq!(decode(&resealed(&good, 3, 9), &key), Err(DecodeError::UnknownKind(9)));
+        let cut = seal(&key, good[..good.len() - TAG_LEN - 1].to_vec());
         assert!(matches!(
-            decode(cut),
+            decode(&cut, &key),
             Err(DecodeError::Length { got: 47, want: 48, .. })
         ));
-        let mut b = good.clone();
-        b[10] = 47;
-        assert!(matches!(decode(&b), Err(DecodeError::Length { got: 47, want: 48, .. })));
-        let mut b = good.clone();
-        b[16 + 16..16 + 24].copy_from_slice(&f64::NAN.to_le_bytes());
-        assert_eq!(decode(&b), Err(DecodeError::NotFinite("x")));
-        let mut b = good.clone();
-        b[18] = 1;
-        assert_eq!(decode(&b), Err(DecodeError::Undefined("camera pose reserved bytes")));
-        let mut run = encode(&one_of_each()[4]);
-        run[16] = 4;
-        assert_eq!(decode(&run), Err(DecodeError::Undefined("the run command")));
+        assert!(matches!(
+            decode(&resealed(&good, 10, 47), &key),
+            Err(DecodeError::Length { got: 47, want: 48, .. })
+        ));
+        let mut b = good[..good.len() - TAG_LEN].to_vec();
+        b[HEADER_LEN + 16..HEADER_LEN + 24].copy_from_slice(&f64::NAN.to_le_bytes());
+        assert_eq!(decode(&seal(&key, b), &key), Err(DecodeError::NotFinite("x")));
+        assert_eq!(
+            decode(&resealed(&good, HEADER_LEN + 2, 1), &key),
+            Err(DecodeError::Undefined("camera pose reserved bytes"))
+        );
+        let run = encode(&one_of_each()[4], &key);
+        assert_eq!(
+            decode(&resealed(&run, HEADER_LEN, 4), &key),
+            Err(DecodeError::Undefined("the run command"))
+        );
         // A broadcast without a mission carries zeros there.
-        let mut quiet = encode(&one_of_each()[1]);
-        quiet[16 + 56] = 0;
-        assert_eq!(decode(&quiet), Err(DecodeError::Undefined("the mission flag")));
+        let quiet = encode(&one_of_each()[1], &key);
+        assert_eq!(
+            decode(&resealed(&quiet, HEADER_LEN + 56, 0), &key),
+            Err(DecodeError::Undefined("the mission flag"))
+        );
+    }
+
+    #[test]
+    fn a_packet_changed_anywhere_or_tagged_under_another_key_is_unauthenticated() {
+        let key = test_key();
+        let other = LabKey::new([7; 32]);
+        for p in one_of_each() {
+            let good = encode(&p, &key);
+            assert_eq!(decode(&encode(&p, &other), &key), Err(DecodeError::Unauthenticated));
+            // Every byte after the version, header, body or tag, flipped in one bit.
+            for at in 3..good.len() {
+                let mut b = good.clone();
+                b[at] ^= 0x10;
+                assert_eq!(decode(&b, &key), Err(DecodeError::Unauthenticated), "byte {at}");
+            }
+        }
     }
 }

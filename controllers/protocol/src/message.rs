@@ -31,6 +31,15 @@ impl Kind {
         })
     }
 
+    /// Every kind, in code order.
+    pub const ALL: [Self; 5] = [
+        Self::CameraPose,
+        Self::Broadcast,
+        Self::WheelCommand,
+        Self::WheelState,
+        Self::RunControl,
+    ];
+
     /// Its body's size (bytes), fixed per kind.
     pub fn body_len(self) -> usize {
         match self {
@@ -43,13 +52,17 @@ impl Kind {
 }
 
 /// The header every packet starts with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Header {
     /// The run it belongs to: a process drops packets of any other run.
     pub run: u32,
     /// Robot index of the sender (from 0), or [`LAB`].
     pub sender: u16,
-    /// The sender's packet counter (per sender, wrapping); duplicates repeat it.
+    /// The sender's sequence epoch: a new one (larger) starts its counters afresh, as a
+    /// process does when it starts and the world at each episode (unix seconds).
+    pub epoch: u32,
+    /// The sender's packet counter for this kind within its epoch (wrapping);
+    /// duplicates repeat it.
     pub seq: u32,
 }
 
@@ -147,7 +160,7 @@ impl RunControl {
     /// The sender's run time 0, for a start heard at `heard`: `at` earlier (clamped to
     /// [0, 10^6] s, so a hostile `at` cannot move the clock before the machine's boot).
     /// A process that takes it counts run time as the lab does, however late it joined.
-    pub fn epoch(&self, heard: std::time::Instant) -> std::time::Instant {
+    pub fn run_time_zero(&self, heard: std::time::Instant) -> std::time::Instant {
         heard
             .checked_sub(std::time::Duration::from_secs_f64(self.at.clamp(0.0, 1e6)))
             .unwrap_or(heard)
@@ -178,6 +191,17 @@ impl Packet {
             | Self::WheelCommand(h, _)
             | Self::WheelState(h, _)
             | Self::RunControl(h, _) => h,
+        }
+    }
+
+    /// The same message under header `h`.
+    pub fn with_header(self, h: Header) -> Self {
+        match self {
+            Self::CameraPose(_, m) => Self::CameraPose(h, m),
+            Self::Broadcast(_, m) => Self::Broadcast(h, m),
+            Self::WheelCommand(_, m) => Self::WheelCommand(h, m),
+            Self::WheelState(_, m) => Self::WheelState(h, m),
+            Self::RunControl(_, m) => Self::RunControl(h, m),
         }
     }
 

@@ -33,8 +33,18 @@ pub trait Drive: Send {
     /// without feedback.
     fn state(&mut self) -> Option<WheelState>;
 
-    /// Stops every wheel (zero speed); called on stop, on a lost camera and at exit.
+    /// Stops every wheel (zero speed); called on stop and on a lost camera.
     fn stop(&mut self) -> Result<(), DriveError>;
+
+    /// Stops every wheel and leaves the drive safe to walk away from (servos neutral and
+    /// their channels disabled); called whenever the run ends, however it ends.
+    fn release(&mut self) -> Result<(), DriveError> {
+        self.stop()
+    }
+
+    /// A new episode (the lab's reset): a drive that sends packets numbers them in a new
+    /// epoch, so that the world tells them from the last episode's.
+    fn new_episode(&mut self) {}
 
     /// The robot's run time now (s), for a drive that checks the times of what comes
     /// back (the twin's); others ignore it.

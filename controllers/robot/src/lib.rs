@@ -6,6 +6,7 @@ pub mod drive;
 pub mod pwm_servo_drive;
 pub mod robot_config;
 pub mod robot_process;
+pub mod robot_report;
 pub mod servo_pulse;
 pub mod twin_drive;
 pub mod wire;

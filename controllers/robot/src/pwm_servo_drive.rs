@@ -35,6 +35,76 @@ pub struct PwmServoDrive {
 /// How long to wait for the kernel to create `pwmM` after an export.
 const EXPORT_WAIT: Duration = Duration::from_secs(2);
 
+/// Checks that the three channels are three: distinct (chip, channel) pairs on chips
+/// named by absolute paths (an empty or relative chip would write `export` into the
+/// current folder), each direction 1 or -1.
+pub fn check_channels(channels: &[PwmChannel; 3]) -> Result<(), String> {
+    for (k, c) in channels.iter().enumerate() {
+        if !c.chip.is_absolute() {
+            return Err(format!(
+                "wheel {}: chip `{}` must be an absolute path such as /sys/class/pwm/pwmchip0",
+                k + 1,
+                c.chip.display()
+            ));
+        }
+        if c.direction != 1.0 && c.direction != -1.0 {
+            return Err(format!("wheel {}: direction {} must be 1 or -1", k + 1, c.direction));
+        }
+        if let Some(j) = (0..k).find(|&j| channels[j].chip == c.chip && channels[j].channel == c.channel) {
+            return Err(format!(
+                "wheels {} and {} are both on channel {} of {}: each wheel needs its own",
+                j + 1,
+                k + 1,
+                c.channel,
+                c.chip.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Each channel's folder (`<chip>/pwm<channel>`).
+fn channel_dirs(channels: &[PwmChannel; 3]) -> [PathBuf; 3] {
+    std::array::from_fn(|k| channels[k].chip.join(format!("pwm{}", channels[k].channel)))
+}
+
+/// Every servo to its neutral pulse, then every channel disabled, each write tried
+/// whatever became of the others; the first failure is returned.
+fn park(dirs: &[PathBuf; 3], neutral_ns: u64) -> Result<(), DriveError> {
+    let neutral = neutral_ns.to_string();
+    let mut first = Ok(());
+    for (file, value) in [("duty_cycle", neutral.as_str()), ("enable", "0")] {
+        for dir in dirs {
+            if let Err(e) = write(&dir.join(file), value)
+                && first.is_ok()
+            {
+                first = Err(e);
+            }
+        }
+    }
+    first
+}
+
+/// The watchdog of a robot process's servos: blocks until `parent` (the pipe its parent
+/// holds open) ends, which it does however the parent ends (SIGKILL too), then writes
+/// every servo's neutral pulse and disables the channels. Run in a process of its own.
+pub fn guard_until_closed(
+    channels: &[PwmChannel; 3],
+    pulse: ServoPulse,
+    mut parent: impl std::io::Read,
+) -> Result<(), DriveError> {
+    check_channels(channels).map_err(DriveError::Setup)?;
+    let mut buf = [0u8; 64];
+    // Anything the parent writes is ignored; only the end of the pipe counts.
+    while !matches!(parent.read(&mut buf), Ok(0) | Err(_)) {}
+    let dirs = channel_dirs(channels);
+    // A channel never exported has nothing to stop.
+    if dirs.iter().any(|d| !d.is_dir()) {
+        return Ok(());
+    }
+    park(&dirs, pulse.neutral_ns)
+}
+
 fn write(path: &Path, value: &str) -> Result<(), DriveError> {
     std::fs::write(path, value).map_err(|source| DriveError::Io {
         path: path.to_path_buf(),
@@ -52,16 +122,9 @@ impl PwmServoDrive {
     /// [`Self::open`], waiting up to `export_wait` for each exported channel.
     fn open_waiting(channels: &[PwmChannel; 3], pulse: ServoPulse, export_wait: Duration) -> Result<Self, DriveError> {
         pulse.validate().map_err(DriveError::Setup)?;
+        check_channels(channels).map_err(DriveError::Setup)?;
         let mut dirs = Vec::with_capacity(3);
-        for (k, c) in channels.iter().enumerate() {
-            if c.direction != 1.0 && c.direction != -1.0 {
-                return Err(DriveError::Setup(format!(
-                    "wheel {}: direction {} must be 1 or -1",
-                    k + 1,
-                    c.direction
-                )));
-            }
-            let dir = c.chip.join(format!("pwm{}", c.channel));
+        for (k, (c, dir)) in channels.iter().zip(channel_dirs(channels)).enumerate() {
             if !dir.is_dir() {
                 write(&c.chip.join("export"), &c.channel.to_string())?;
                 let started = Instant::now();
@@ -114,15 +177,17 @@ impl Drive for PwmServoDrive {
     fn stop(&mut self) -> Result<(), DriveError> {
         self.pulses([0.0; 3])
     }
+
+    /// Neutral pulses, then the channels disabled.
+    fn release(&mut self) -> Result<(), DriveError> {
+        park(&self.channels, self.pulse.neutral_ns)
+    }
 }
 
 impl Drop for PwmServoDrive {
     /// The servos stand still and the channels are disabled when the program ends.
     fn drop(&mut self) {
-        let _ = self.stop();
-        for dir in &self.channels {
-            let _ = write(&dir.join("enable"), "0");
-        }
+        let _ = park(&self.channels, self.pulse.neutral_ns);
     }
 }
 
@@ -207,5 +272,43 @@ mod tests {
         c[0].direction = 0.5;
         let err = PwmServoDrive::open(&c, ServoPulse::default()).unwrap_err();
         assert!(err.to_string().contains("wheel 1: direction 0.5"), "{err}");
+    }
+
+    /// Regression: three wheels on one channel were taken, and a chip `""` wrote a file
+    /// named `export` into the current folder.
+    #[test]
+    fn one_channel_for_two_wheels_or_a_relative_chip_is_refused() {
+        let chip = sysfs(None);
+        let mut c = channels(chip.path());
+        c[2].channel = 0;
+        let err = PwmServoDrive::open(&c, ServoPulse::default()).unwrap_err().to_string();
+        assert!(err.contains("wheels 1 and 3 are both on channel 0"), "{err}");
+        let mut c = channels(chip.path());
+        c[1].chip = PathBuf::new();
+        let err = PwmServoDrive::open(&c, ServoPulse::default()).unwrap_err().to_string();
+        assert!(err.contains("wheel 2: chip `` must be an absolute path"), "{err}");
+        assert!(!Path::new("export").exists());
+    }
+
+    #[test]
+    fn the_guard_parks_the_servos_when_its_pipe_ends() {
+        let chip = sysfs(None);
+        let c = channels(chip.path());
+        let mut drive = PwmServoDrive::open(&c, ServoPulse::default()).unwrap();
+        drive
+            .command(&WheelCommand {
+                stamp: 0.0,
+                wheel_speeds: [1.0; 3],
+                servo_commands: [10.0, 20.0, -20.0],
+            })
+            .unwrap();
+        // The drive is forgotten, as a process killed with SIGKILL never drops it.
+        std::mem::forget(drive);
+        assert_eq!(read(chip.path(), 1, "duty_cycle"), "1000000");
+        guard_until_closed(&c, ServoPulse::default(), &b"anything"[..]).unwrap();
+        for m in 0..3 {
+            assert_eq!(read(chip.path(), m, "duty_cycle"), "1500000");
+            assert_eq!(read(chip.path(), m, "enable"), "0");
+        }
     }
 }

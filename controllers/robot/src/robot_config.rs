@@ -5,9 +5,13 @@
 use super::pwm_servo_drive::PwmChannel;
 use super::servo_pulse::ServoPulse;
 use omni_controllers::AgentConfig;
+use omni_protocol::{Kind, LAB, LabKey, Origin, Reach, SourceRule, ValueRanges};
 use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 use std::path::Path;
+
+/// The largest robot configuration read (bytes): a formation of thousands of robots fits.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
 
 /// One robot's process.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -15,6 +19,9 @@ use std::path::Path;
 pub struct RobotConfig {
     /// The run's id: packets of any other run are dropped.
     pub run: u32,
+    /// The lab's key (64 hexadecimal digits): packets not tagged under it are dropped,
+    /// and every packet sent is tagged under it. `omnitwin robot-config` writes it.
+    pub key: LabKey,
     /// Robots in the run.
     pub robots: u16,
     /// The robot's unchanged controller configuration (its `robot` field is its index).
@@ -23,8 +30,20 @@ pub struct RobotConfig {
     pub start: [f64; 3],
     /// Where poses, broadcasts and run control arrive (UDP).
     pub listen: SocketAddr,
-    /// Where its broadcasts go: the other robots, or the twin that relays them.
+    /// Where its broadcasts go: the other robots, or the twin that relays them; the
+    /// others' broadcasts are taken only from these addresses.
     pub peers: Vec<SocketAddr>,
+    /// Where the lab's packets (camera poses, run control) come from: the twin, or the
+    /// lab PC's socket. Given, the lab's packets from anywhere else are dropped.
+    #[serde(default)]
+    pub lab: Option<SocketAddr>,
+    /// The floor (x_min, y_min, x_max, y_max, m): poses and broadcasts further than
+    /// 0.5 m off it are refused [default: 100 m about the origin].
+    #[serde(default)]
+    pub arena: Option<[f64; 4]>,
+    /// The longest run (s): times after it, and a start that joins later, are refused.
+    #[serde(default = "default_max_run_time")]
+    pub max_run_time_s: f64,
     /// Its body.
     pub body: BodyConfig,
     /// Obstacle centres the robot knows of (m), as the scene gives them.
@@ -51,6 +70,31 @@ fn default_max_age() -> f64 {
 
 fn default_max_ahead() -> f64 {
     0.5
+}
+
+fn default_max_run_time() -> f64 {
+    86_400.0
+}
+
+/// What a robot controlled by `a` can reach.
+pub fn reach(a: &AgentConfig) -> Reach {
+    Reach {
+        wheel_radius: a.geometry.wheel_radius,
+        centre_to_wheel: a.geometry.centre_to_wheel,
+        max_shaft_speed: a.max_shaft_speed,
+        speed_limit: a.speed_limit,
+        max_servo_command: a.servo.max_command(),
+    }
+}
+
+/// `v` short enough for a message: at most 6 significant digits, in exponent form when
+/// very large or small (never 309 digits of 1e308).
+pub fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:.5e}")
+    } else {
+        format!("{}", (v * 1e6).round() / 1e6)
+    }
 }
 
 /// The robot's body.
@@ -94,20 +138,49 @@ pub enum RobotConfigError {
 }
 
 impl RobotConfig {
-    /// What this robot's inboxes accept: its run, its robots, its clock limits.
+    /// What this robot's inboxes accept: its run, its robots, its clock limits and the
+    /// values its robots can take.
     pub fn inbox_limits(&self) -> omni_protocol::InboxLimits {
         omni_protocol::InboxLimits {
             run: self.run,
             robots: self.robots,
             max_age_s: self.max_age_s,
             max_ahead_s: self.max_ahead_s,
+            ranges: self.value_ranges(),
         }
     }
 
-    /// Reads and checks `path`.
+    /// The values a robot of this run can take (`ValueRanges::of` this robot's reach):
+    /// its floor, its speeds, its longest run.
+    pub fn value_ranges(&self) -> ValueRanges {
+        ValueRanges::of(self.arena, &[reach(&self.agent)], self.max_run_time_s)
+    }
+
+    /// Where this robot takes its packets from: the lab's from [`Self::lab`] when given,
+    /// the others' broadcasts from its peers.
+    pub fn sources(&self) -> Vec<SourceRule> {
+        let mut rules: Vec<SourceRule> = self
+            .lab
+            .map(|lab| SourceRule {
+                sender: LAB,
+                kinds: Vec::new(),
+                from: vec![Origin::Socket(lab)],
+            })
+            .into_iter()
+            .collect();
+        let peers: Vec<Origin> = self.peers.iter().map(|&p| Origin::Socket(p)).collect();
+        rules.extend((0..self.robots).map(|sender| SourceRule {
+            sender,
+            kinds: vec![Kind::Broadcast],
+            from: peers.clone(),
+        }));
+        rules
+    }
+
+    /// Reads and checks `path` (at most [`MAX_CONFIG_BYTES`]).
     pub fn load(path: &Path) -> Result<Self, RobotConfigError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| RobotConfigError::Read {
+        let text = omni_logs::files::read_capped(path, MAX_CONFIG_BYTES).map_err(|source| RobotConfigError::Read {
             path: shown.clone(),
             source,
         })?;
@@ -115,7 +188,16 @@ impl RobotConfig {
             path: shown.clone(),
             message,
         };
-        let cfg: Self = serde_json::from_str(&text).map_err(|e| invalid(e.to_string()))?;
+        let cfg: Self = serde_json::from_str(&text).map_err(|e| {
+            let e = e.to_string();
+            if e.contains("`key`") || e.contains("hexadecimal") {
+                invalid(format!(
+                    "field `key`: {e} (`omnitwin robot-config` writes the lab's key; give each robot of a lab the same)"
+                ))
+            } else {
+                invalid(e)
+            }
+        })?;
         cfg.check().map_err(invalid)?;
         Ok(cfg)
     }
@@ -139,13 +221,39 @@ impl RobotConfig {
             ("pose_timeout_s", self.pose_timeout_s, 60.0),
             ("max_age_s", self.max_age_s, 600.0),
             ("max_ahead_s", self.max_ahead_s, 60.0),
+            ("max_run_time_s", self.max_run_time_s, 86_400.0),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= hi) {
-                return Err(format!("field `{name}`: {v} must be in (0, {hi}] s"));
+                return Err(format!("field `{name}`: {} must be in (0, {hi}] s", short(v)));
             }
         }
-        if let BodyConfig::Pwm { pulse, .. } = &self.body {
+        if let Some(a) = self.arena
+            && !(a.iter().all(|v| v.is_finite() && v.abs() <= 1e4) && a[0] < a[2] && a[1] < a[3])
+        {
+            return Err(format!(
+                "field `arena`: {} must be [x_min, y_min, x_max, y_max] within 10 km, max > min",
+                a.map(short).join(", ")
+            ));
+        }
+        for (name, a) in self
+            .peers
+            .iter()
+            .map(|p| ("peers", p))
+            .chain(self.lab.iter().map(|l| ("lab", l)))
+            .chain(match &self.body {
+                BodyConfig::Twin { address } => Some(("body.address", address)),
+                BodyConfig::Pwm { .. } => None,
+            })
+        {
+            if a.port() == 0 {
+                return Err(format!(
+                    "field `{name}`: {a} has port 0, where nothing can be reached; give the port that program listens on"
+                ));
+            }
+        }
+        if let BodyConfig::Pwm { pulse, channels } = &self.body {
             pulse.validate().map_err(|e| format!("field `body.pulse`: {e}"))?;
+            super::pwm_servo_drive::check_channels(channels).map_err(|e| format!("field `body.channels`: {e}"))?;
         }
         Ok(())
     }

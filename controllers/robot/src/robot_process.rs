@@ -1,18 +1,20 @@
 //! One robot's process: its unchanged agent ticked on the wall clock at its rate, fed by
 //! the camera poses and broadcasts that arrive, driving its body and writing `agents.csv`
-//! as the twin does.
+//! as the twin does; a reset of the lab ends an episode and waits for the next start.
 
 use super::drive::{Drive, DriveError};
 use super::robot_config::RobotConfig;
+use super::robot_report::{Ending, RobotReport, signal_name};
 use super::wire::{broadcast_of, message_of};
 use omni_controllers::{Agent, AgentInput, AgentMessage, Pose2, Vec2};
 use omni_logs::agent_log::{AGENTS_HEADER, write_agent};
 use omni_logs::csv_writer::CsvWriter;
 use omni_logs::quantiles::quantiles;
-use omni_protocol::{DropCounts, Header, Inbox, LAB, Packet, RunCommand, WheelCommand, decode, encode};
-use serde::Serialize;
-use std::net::UdpSocket;
-use std::path::Path;
+use omni_protocol::{Header, Inbox, LAB, Outgoing, Packet, RunCommand, WheelCommand};
+use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Why a robot process stopped early.
@@ -32,53 +34,17 @@ pub enum RobotError {
     /// Its controller configuration was refused.
     #[error("the controller: {0}")]
     Agent(String),
+    /// The controller's code panicked: the wheels were stopped and the log closed.
+    #[error("the controller panicked ({0}); the wheels were stopped and agents.csv closed")]
+    Panicked(String),
 }
 
-/// How a run ended for this robot.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Ending {
-    /// The lab sent stop.
-    Stopped,
-    /// The duration asked for passed.
-    Duration,
-    /// No start came within the wait asked for.
-    NeverStarted,
-}
-
-/// What a robot process reports at its end (printed as JSON).
-#[derive(Clone, Debug, Serialize)]
-pub struct RobotReport {
-    /// Robot index (from 0).
-    pub robot: usize,
-    /// How the run ended.
-    pub ending: Ending,
-    /// Controller ticks done.
-    pub ticks: u64,
-    /// Ticks skipped because the process was late by more than a period.
-    pub missed_ticks: u64,
-    /// Ticks at which the wheels were held still for want of a camera pose.
-    pub pose_timeouts: u64,
-    /// How late ticks came against the schedule (ms): median, p99, max.
-    pub tick_lateness_ms: [f64; 3],
-    /// A camera pose's travel from the lab PC to this process (ms, its `sent_at` against
-    /// this robot's clock, both counted from the start packet): median, p99, p99.5, max.
-    pub pose_transit_ms: [f64; 4],
-    /// Each tick that took a fresh pose, the round trip camera pose -> this robot ->
-    /// wheel command -> body: the pose's transit plus the command's to the body (its
-    /// arrival stamp in the body's wheel state; the start's travel, which offsets the
-    /// two clocks, cancels in the sum) (ms): median, p99, max. Zeros for a body that
-    /// sends no wheel states (servos without feedback). The wait for the tick is the
-    /// controller's period, not the link's, and is not in it.
-    pub round_trip_ms: [f64; 3],
-    /// Camera poses accepted for this robot.
-    pub poses: u64,
-    /// Broadcasts accepted from the others.
-    pub broadcasts: u64,
-    /// Packets by what the inbox made of them.
-    pub packets: DropCounts,
-    /// Packets that arrived before the run started (only start is taken then).
-    pub before_start: u64,
+/// How one episode ended.
+enum EpisodeEnd {
+    /// The run is over, so.
+    Over(Ending),
+    /// The lab's reset: back to the start, waiting for the next start.
+    Reset,
 }
 
 /// One robot's process.
@@ -88,6 +54,8 @@ pub struct RobotProcess {
     drive: Box<dyn Drive>,
     socket: UdpSocket,
     inbox: Inbox,
+    out: Outgoing,
+    out_dir: PathBuf,
     log: Option<CsvWriter>,
     /// The newest broadcast of each robot.
     heard: Vec<Option<AgentMessage>>,
@@ -104,12 +72,12 @@ pub struct RobotProcess {
     /// Run time at which the last pose arrived (s).
     last_pose_at: f64,
     obstacles: Vec<Vec2>,
-    seq: u32,
     started: Option<Instant>,
-    before_start: u64,
     lateness: Vec<f64>,
     /// Each accepted pose's travel (s).
     pose_transit: Vec<f64>,
+    /// Nonzero once a signal asked the process to stop: the signal's number.
+    interrupt: Arc<AtomicUsize>,
     report: RobotReport,
 }
 
@@ -120,70 +88,103 @@ const FINE_WAIT_S: f64 = 0.012;
 /// The step of that last stretch (s): how late a packet in it may be taken.
 const FINE_STEP_S: f64 = 0.0002;
 
+/// The longest a wait goes without looking whether a signal came (s).
+const SIGNAL_POLL_S: f64 = 0.05;
+
 /// The most tick lateness samples kept (28 h at 10 Hz); later ticks are not sampled.
 const MAX_LATENESS_SAMPLES: usize = 1_000_000;
+
+/// Where episode `k`'s (from 1) `agents.csv` goes: the folder itself for the first,
+/// `episode-k/` for each after a reset.
+pub fn episode_dir(out_dir: &Path, k: u32) -> PathBuf {
+    if k <= 1 {
+        out_dir.to_path_buf()
+    } else {
+        out_dir.join(format!("episode-{k}"))
+    }
+}
+
+fn open_log(dir: &Path) -> Result<CsvWriter, RobotError> {
+    let io = |what: &Path| {
+        let what = what.display().to_string();
+        move |source| RobotError::Io { what, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let path = dir.join("agents.csv");
+    CsvWriter::create(&path, AGENTS_HEADER).map_err(io(&path))
+}
 
 impl RobotProcess {
     /// The process of `cfg` driving `drive`, its `agents.csv` in `out_dir`.
     pub fn new(cfg: RobotConfig, drive: Box<dyn Drive>, out_dir: &Path) -> Result<Self, RobotError> {
-        let io = |what: String| move |source| RobotError::Io { what, source };
-        let start = Pose2::new(cfg.start[0], cfg.start[1], cfg.start[2]);
-        let agent = Agent::new(cfg.agent.clone(), start, 0.0).map_err(|e| RobotError::Agent(e.to_string()))?;
-        let socket = UdpSocket::bind(cfg.listen).map_err(io(cfg.listen.to_string()))?;
-        std::fs::create_dir_all(out_dir).map_err(io(out_dir.display().to_string()))?;
-        let path = out_dir.join("agents.csv");
-        let log = CsvWriter::create(&path, AGENTS_HEADER).map_err(io(path.display().to_string()))?;
-        let inbox = Inbox::new(cfg.inbox_limits());
+        let agent = Self::fresh_agent(&cfg)?;
+        let socket = UdpSocket::bind(cfg.listen).map_err(|source| RobotError::Io {
+            what: cfg.listen.to_string(),
+            source,
+        })?;
+        let log = open_log(out_dir)?;
+        let inbox = Inbox::new(cfg.inbox_limits(), cfg.key.clone()).with_sources(cfg.sources());
         Ok(Self {
             heard: vec![None; cfg.robots as usize],
             obstacles: cfg.obstacles.iter().map(|o| Vec2::new(o[0], o[1])).collect(),
-            report: RobotReport {
-                robot: cfg.agent.robot,
-                ending: Ending::NeverStarted,
-                ticks: 0,
-                missed_ticks: 0,
-                pose_timeouts: 0,
-                tick_lateness_ms: [0.0; 3],
-                pose_transit_ms: [0.0; 4],
-                round_trip_ms: [0.0; 3],
-                poses: 0,
-                broadcasts: 0,
-                packets: DropCounts::default(),
-                before_start: 0,
-            },
+            report: RobotReport::new(cfg.agent.robot),
+            out: Outgoing::new(cfg.run, cfg.agent.robot as u16, cfg.key.clone()),
             cfg,
             agent,
             drive,
             socket,
             inbox,
+            out_dir: out_dir.to_path_buf(),
             log: Some(log),
             pose: None,
             awaiting_body: None,
             round_trip: Vec::new(),
             newest_exposure: None,
             last_pose_at: 0.0,
-            seq: 0,
             started: None,
-            before_start: 0,
             lateness: Vec::new(),
             pose_transit: Vec::new(),
+            interrupt: Arc::new(AtomicUsize::new(0)),
         })
     }
 
+    fn fresh_agent(cfg: &RobotConfig) -> Result<Agent, RobotError> {
+        let start = Pose2::new(cfg.start[0], cfg.start[1], cfg.start[2]);
+        Agent::new(cfg.agent.clone(), start, 0.0).map_err(|e| RobotError::Agent(e.to_string()))
+    }
+
     /// The address it listens on (its configured one, the port chosen when that was 0).
-    pub fn local_addr(&self) -> std::net::SocketAddr {
+    pub fn local_addr(&self) -> SocketAddr {
         self.socket.local_addr().expect("a bound socket has an address")
     }
 
+    /// The flag a signal handler sets to the signal's number to stop the run (the run
+    /// looks at it at least every 50 ms, then stops the wheels and closes the log).
+    pub fn interrupt(&self) -> Arc<AtomicUsize> {
+        self.interrupt.clone()
+    }
+
     /// Waits up to `start_wait` (s) for the lab's start, then ticks until the lab sends
-    /// stop or `duration` (s of run time) passes; the wheels are stopped and the log
-    /// closed whatever happens.
+    /// stop, `duration` (s of run time) passes or a signal comes; a reset ends the
+    /// episode and waits for the next start. However it ends (an error, a panic of the
+    /// controller), the body is released (servos neutral, channels disabled) and the log
+    /// closed whole.
     pub fn run(mut self, start_wait: f64, duration: Option<f64>) -> Result<RobotReport, RobotError> {
-        let result = self.run_inner(start_wait, duration);
-        let stopped = self.drive.stop();
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run_inner(start_wait, duration)));
+        let released = self.drive.release();
         let closed = self.log.take().map(|l| l.finish());
-        result?;
-        stopped?;
+        match result {
+            Ok(r) => r?,
+            Err(panic) => {
+                let why = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "no message".into());
+                return Err(RobotError::Panicked(why));
+            }
+        }
+        released?;
         if let Some(Err(e)) = closed {
             return Err(RobotError::Io {
                 what: "agents.csv".into(),
@@ -194,25 +195,37 @@ impl RobotProcess {
         self.report.pose_transit_ms =
             quantiles(&mut self.pose_transit, [0.5, 0.99, 0.995, 1.0], 0.0).map(|s| s * 1000.0);
         self.report.round_trip_ms = quantiles(&mut self.round_trip, [0.5, 0.99, 1.0], 0.0).map(|s| s * 1000.0);
-        (self.report.packets, self.report.before_start) = (self.inbox.counts, self.before_start);
+        self.report.packets = self.inbox.counts;
         Ok(self.report)
     }
 
     fn run_inner(&mut self, start_wait: f64, duration: Option<f64>) -> Result<(), RobotError> {
-        if !self.wait_for_start(start_wait)? {
-            return Ok(());
+        loop {
+            if !self.wait_for_start(start_wait)? {
+                return Ok(());
+            }
+            self.report.episodes += 1;
+            match self.episode(duration)? {
+                EpisodeEnd::Over(ending) => {
+                    self.report.ending = ending;
+                    return Ok(());
+                }
+                EpisodeEnd::Reset => self.reset()?,
+            }
         }
+    }
+
+    /// Ticks one episode from run time 0 until it ends.
+    fn episode(&mut self, duration: Option<f64>) -> Result<EpisodeEnd, RobotError> {
         let period = self.cfg.agent.period;
         let mut k: u64 = 0;
         loop {
             let due = k as f64 * period;
             if duration.is_some_and(|d| due > d + 1e-9) {
-                self.report.ending = Ending::Duration;
-                return Ok(());
+                return Ok(EpisodeEnd::Over(Ending::Duration));
             }
-            if self.receive_until(due)? {
-                self.report.ending = Ending::Stopped;
-                return Ok(());
+            if let Some(end) = self.receive_until(due)? {
+                return Ok(end);
             }
             let now = self.now();
             if self.lateness.len() < MAX_LATENESS_SAMPLES {
@@ -231,26 +244,42 @@ impl RobotProcess {
         self.started.map_or(0.0, |s| s.elapsed().as_secs_f64())
     }
 
-    /// Takes packets until the lab's start (true) or `wait` s pass (false).
+    /// The signal that asked the process to stop, if one did: noted in the report.
+    fn interrupted(&mut self) -> bool {
+        let sig = self.interrupt.load(Ordering::Relaxed);
+        if sig != 0 {
+            self.report.ending = Ending::Signal;
+            self.report.signal = Some(signal_name(sig as i32));
+        }
+        sig != 0
+    }
+
+    /// Takes packets until the lab's start (true) or `wait` s pass or a signal comes
+    /// (false). A start is the lab's, authenticated, and joins within the run's longest
+    /// time (the inbox refuses a later `at`).
     fn wait_for_start(&mut self, wait: f64) -> Result<bool, RobotError> {
         let begun = Instant::now();
         let mut buf = [0u8; 2048];
         while begun.elapsed().as_secs_f64() < wait {
-            let left = Duration::from_secs_f64((wait - begun.elapsed().as_secs_f64()).clamp(1e-3, 0.1));
+            if self.interrupted() {
+                return Ok(false);
+            }
+            let left = (wait - begun.elapsed().as_secs_f64()).clamp(1e-3, SIGNAL_POLL_S);
             self.socket
-                .set_read_timeout(Some(left))
+                .set_nonblocking(false)
+                .and_then(|()| self.socket.set_read_timeout(Some(Duration::from_secs_f64(left))))
                 .map_err(|e| self.socket_error(e))?;
-            let Ok(n) = self.socket.recv(&mut buf) else { continue };
-            match decode(&buf[..n]) {
-                Ok(Packet::RunControl(h, r))
-                    if h.run == self.cfg.run && h.sender == LAB && r.command == RunCommand::Start =>
-                {
+            let Ok((n, from)) = self.socket.recv_from(&mut buf) else {
+                continue;
+            };
+            match self.inbox.accept(&buf[..n], from, 0.0) {
+                Some(Packet::RunControl(h, r)) if h.sender == LAB && r.command == RunCommand::Start => {
                     // Run time starts when the lab's did: a robot started late joins at `at`.
-                    self.started = Some(r.epoch(Instant::now()));
+                    self.started = Some(r.run_time_zero(Instant::now()));
                     self.last_pose_at = self.now();
                     return Ok(true);
                 }
-                _ => self.before_start += 1,
+                _ => self.report.before_start += 1,
             }
         }
         Ok(false)
@@ -263,25 +292,29 @@ impl RobotProcess {
         }
     }
 
-    /// Takes packets until run time `due` (s); true when the lab sent stop.
-    fn receive_until(&mut self, due: f64) -> Result<bool, RobotError> {
+    /// Takes packets until run time `due` (s); the episode's end if the lab sent stop or
+    /// reset, or a signal came.
+    fn receive_until(&mut self, due: f64) -> Result<Option<EpisodeEnd>, RobotError> {
         let mut buf = [0u8; 2048];
         loop {
+            if self.interrupted() {
+                return Ok(Some(EpisodeEnd::Over(Ending::Signal)));
+            }
             let now = self.now();
             if now >= due {
-                return Ok(false);
+                return Ok(None);
             }
             // A socket's timeout counts in kernel ticks (4 ms at 250 Hz), so it only waits
             // out the bulk of the period; the last stretch is slept in short, exact steps
             // with the socket drained between them.
             let left = due - now;
             let coarse = left > FINE_WAIT_S;
-            let timeout = coarse.then(|| Duration::from_secs_f64(left - FINE_WAIT_S));
+            let timeout = coarse.then(|| Duration::from_secs_f64((left - FINE_WAIT_S).min(SIGNAL_POLL_S)));
             self.socket
                 .set_nonblocking(!coarse)
                 .and_then(|()| self.socket.set_read_timeout(timeout))
                 .map_err(|e| self.socket_error(e))?;
-            let received = self.socket.recv(&mut buf);
+            let received = self.socket.recv_from(&mut buf);
             if !coarse
                 && received
                     .as_ref()
@@ -290,25 +323,25 @@ impl RobotProcess {
                 std::thread::sleep(Duration::from_secs_f64(left.min(FINE_STEP_S)));
                 continue;
             }
-            let n = match received {
-                Ok(n) => n,
+            let (n, from) = match received {
+                Ok(r) => r,
                 Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => continue,
                 // A refused send of ours (no peer listening yet) surfaces here on Linux.
                 Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
                 Err(e) => return Err(self.socket_error(e)),
             };
             let now = self.now();
-            let Some(packet) = self.inbox.accept(&buf[..n], now) else {
+            let Some(packet) = self.inbox.accept(&buf[..n], from, now) else {
                 continue;
             };
-            if self.take(packet, now) {
-                return Ok(true);
+            if let Some(end) = self.take(packet, now) {
+                return Ok(Some(end));
             }
         }
     }
 
-    /// Acts on an accepted packet; true for stop.
-    fn take(&mut self, packet: Packet, now: f64) -> bool {
+    /// Acts on an accepted packet; the episode's end for stop or reset.
+    fn take(&mut self, packet: Packet, now: f64) -> Option<EpisodeEnd> {
         let me = self.cfg.agent.robot;
         match packet {
             // The freshest frame wins: a pose that an earlier-exposed one overtook is old.
@@ -335,25 +368,36 @@ impl RobotProcess {
                 }
             }
             Packet::RunControl(h, r) if h.sender == LAB => match r.command {
-                RunCommand::Stop => return true,
-                RunCommand::Reset => self.reset(),
+                RunCommand::Stop => return Some(EpisodeEnd::Over(Ending::Stopped)),
+                RunCommand::Reset => return Some(EpisodeEnd::Reset),
+                // The lab repeats its start while the run goes; the clock is already set.
                 RunCommand::Start => {}
             },
             _ => {}
         }
-        false
+        None
     }
 
-    /// Back to the start pose and the start of the mission, run time from zero.
-    fn reset(&mut self) {
-        let start = Pose2::new(self.cfg.start[0], self.cfg.start[1], self.cfg.start[2]);
-        if let Ok(agent) = Agent::new(self.cfg.agent.clone(), start, 0.0) {
-            self.agent = agent;
+    /// Back to the start pose and the start of the mission, the wheels stopped and the
+    /// episode's log closed; the next episode's log opened, its clock not yet started.
+    fn reset(&mut self) -> Result<(), RobotError> {
+        self.drive.stop()?;
+        // What it sends from now on is numbered in a new epoch, told from the last episode's.
+        self.drive.new_episode();
+        self.out.next_epoch();
+        if let Some(log) = self.log.take() {
+            log.finish().map_err(|source| RobotError::Io {
+                what: "agents.csv".into(),
+                source,
+            })?;
         }
-        self.started = Some(Instant::now());
+        self.log = Some(open_log(&episode_dir(&self.out_dir, self.report.episodes + 1))?);
+        self.agent = Self::fresh_agent(&self.cfg)?;
+        self.started = None;
         self.heard.iter_mut().for_each(|h| *h = None);
         (self.pose, self.newest_exposure, self.last_pose_at) = (None, None, 0.0);
         self.awaiting_body = None;
+        Ok(())
     }
 
     /// The last tick's round trip, once the body's wheel state says when its command
@@ -398,14 +442,8 @@ impl RobotProcess {
             target: None,
         });
         self.report.ticks += 1;
-        self.seq = self.seq.wrapping_add(1);
-        let header = Header {
-            run: self.cfg.run,
-            sender: self.cfg.agent.robot as u16,
-            seq: self.seq,
-        };
-        let bytes = encode(&Packet::Broadcast(
-            header,
+        let bytes = self.out.frame(Packet::Broadcast(
+            Header::default(),
             broadcast_of(&out.message, out.record.estimate.psi, out.yaw_rate),
         ));
         for peer in &self.cfg.peers {

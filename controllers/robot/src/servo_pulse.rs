@@ -34,6 +34,11 @@ impl ServoPulse {
         if self.period_ns == 0 {
             return Err("period_ns: must be greater than 0 (20000000 for hobby servos)".into());
         }
+        if self.span_ns == 0 {
+            return Err(
+                "span_ns: must be greater than 0, or no command moves the servo (500000 for hobby servos)".into(),
+            );
+        }
         if self.span_ns > self.neutral_ns || self.neutral_ns + self.span_ns > self.period_ns {
             return Err(format!(
                 "neutral_ns {} +- span_ns {} must lie within 0 and period_ns {}",
@@ -89,5 +94,15 @@ mod tests {
             ..Default::default()
         };
         assert!(zero.validate().unwrap_err().starts_with("max_command"));
+        let still = ServoPulse {
+            span_ns: 0,
+            ..Default::default()
+        };
+        assert!(
+            still
+                .validate()
+                .unwrap_err()
+                .starts_with("span_ns: must be greater than 0")
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! the wheel states it sends back are what the wheels did.
 
 use super::drive::{Drive, DriveError};
-use omni_protocol::{Header, Inbox, InboxLimits, LAB, Packet, WheelCommand, WheelState, encode};
+use omni_protocol::{Inbox, InboxLimits, LAB, LabKey, Origin, Outgoing, Packet, SourceRule, WheelCommand, WheelState};
 use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
 
 /// A body played by the twin at `address`.
@@ -10,7 +10,7 @@ use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
 pub struct TwinDrive {
     socket: UdpSocket,
     address: SocketAddr,
-    header: Header,
+    out: Outgoing,
     inbox: Inbox,
     last: Option<WheelState>,
     /// The robot's run time (s), for the inbox's age checks.
@@ -19,8 +19,9 @@ pub struct TwinDrive {
 
 impl TwinDrive {
     /// A drive of robot `robot` of run `limits.run`, sending to the twin's body socket at
-    /// `address` from a socket of its own on the same interface.
-    pub fn connect(address: SocketAddr, robot: u16, limits: InboxLimits) -> Result<Self, DriveError> {
+    /// `address` from a socket of its own on the same interface, its packets tagged under
+    /// the lab's `key` and only the twin's wheel states from `address` taken.
+    pub fn connect(address: SocketAddr, robot: u16, limits: InboxLimits, key: LabKey) -> Result<Self, DriveError> {
         // Loopback to a twin on this machine; any interface to one elsewhere.
         let ip: IpAddr = match (address.is_ipv4(), address.ip().is_loopback()) {
             (true, true) => Ipv4Addr::LOCALHOST.into(),
@@ -35,12 +36,12 @@ impl TwinDrive {
         Ok(Self {
             socket,
             address,
-            header: Header {
-                run: limits.run,
-                sender: robot,
-                seq: 0,
-            },
-            inbox: Inbox::new(limits),
+            out: Outgoing::new(limits.run, robot, key.clone()),
+            inbox: Inbox::new(limits, key).with_sources(vec![SourceRule {
+                sender: LAB,
+                kinds: Vec::new(),
+                from: vec![Origin::Socket(address)],
+            }]),
             last: None,
             now: 0.0,
         })
@@ -52,8 +53,7 @@ impl TwinDrive {
     }
 
     fn send(&mut self, command: WheelCommand) -> Result<(), DriveError> {
-        self.header.seq = self.header.seq.wrapping_add(1);
-        let bytes = encode(&Packet::WheelCommand(self.header, command));
+        let bytes = self.out.frame(Packet::WheelCommand(Default::default(), command));
         self.socket
             .send_to(&bytes, self.address)
             .map(|_| ())
@@ -70,11 +70,7 @@ impl Drive for TwinDrive {
     fn state(&mut self) -> Option<WheelState> {
         let mut buf = [0u8; 512];
         while let Ok((n, from)) = self.socket.recv_from(&mut buf) {
-            if from != self.address {
-                self.inbox.counts.unknown_robot += 1;
-                continue;
-            }
-            if let Some(Packet::WheelState(h, s)) = self.inbox.accept(&buf[..n], self.now)
+            if let Some(Packet::WheelState(h, s)) = self.inbox.accept(&buf[..n], from, self.now)
                 && h.sender == LAB
                 && self.last.is_none_or(|l| s.stamp >= l.stamp)
             {
@@ -82,6 +78,10 @@ impl Drive for TwinDrive {
             }
         }
         self.last
+    }
+
+    fn new_episode(&mut self) {
+        self.out.next_epoch();
     }
 
     fn set_run_time(&mut self, now: f64) {

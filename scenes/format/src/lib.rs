@@ -155,10 +155,13 @@ pub struct SceneNetwork {
     pub loss: f64,
 }
 
+/// The largest scene file read (bytes): a family of ten thousand robots is a few MB.
+pub const MAX_SCENE_BYTES: u64 = 64 << 20;
+
 impl Scene {
-    /// Reads and validates a scene file.
+    /// Reads and validates a scene file (at most [`MAX_SCENE_BYTES`]).
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        let text = omni_logs::files::read_capped(path, MAX_SCENE_BYTES).map_err(|source| SceneError::Read {
             file: path.into(),
             source,
         })?;
@@ -170,7 +173,7 @@ impl Scene {
         if overrides.is_empty() {
             return Self::load(path);
         }
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        let text = omni_logs::files::read_capped(path, MAX_SCENE_BYTES).map_err(|source| SceneError::Read {
             file: path.into(),
             source,
         })?;

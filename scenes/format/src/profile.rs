@@ -49,7 +49,8 @@ impl RobotHardware {
             Some(p) => p,
             None => {
                 let file = scene_dir.join(spec);
-                let text = std::fs::read_to_string(&file).map_err(|e| ProfileLoadError::Missing(file.clone(), e))?;
+                let text = omni_logs::files::read_capped(&file, 1 << 20)
+                    .map_err(|e| ProfileLoadError::Missing(file.clone(), e))?;
                 RobotProfile::parse(&text).map_err(|e| ProfileLoadError::Invalid(file, e))?
             }
         };

@@ -24,11 +24,14 @@ pub struct CsvRow<'a> {
     fields: &'a [(u32, u32)],
 }
 
+/// The largest log exported (bytes): a day of four robots at full fidelity is well below.
+pub const MAX_CSV_BYTES: u64 = 4 << 30;
+
 impl CsvTable {
     /// Reads `path`, which must start with `header` (this version's) and end with a line
     /// end (a file cut short mid-row is refused).
     pub fn read(path: &Path, header: &'static str) -> Result<Self, ExportError> {
-        let bytes = std::fs::read(path).map_err(|source| ExportError::Read {
+        let bytes = omni_logs::files::read_bytes_capped(path, MAX_CSV_BYTES).map_err(|source| ExportError::Read {
             path: path.to_path_buf(),
             source,
         })?;

@@ -307,7 +307,8 @@ pub fn read_summary(dir: &Path) -> Result<serde_json::Map<String, serde_json::Va
     if !path.is_file() {
         return Err(ExportError::NotARun { dir: dir.to_path_buf() });
     }
-    let text = std::fs::read(path).map_err(|source| ExportError::Read {
+    // A run's summary is a few kB; a gigabyte there is no run's.
+    let text = omni_logs::files::read_bytes_capped(path, 64 << 20).map_err(|source| ExportError::Read {
         path: path.to_path_buf(),
         source,
     })?;

@@ -67,7 +67,7 @@ pub fn render_main(args: &RenderArgs) -> ExitCode {
     };
     match omni_runner::frame_writer::render_run(&scene, fidelity, &calib, &degradations, frames, out) {
         Ok(files) => {
-            println!(
+            crate::outln!(
                 "wrote {} frames ({} dropped) and truth.jsonl to {}",
                 files.len() - 1,
                 frames + 1 - files.len(),
@@ -79,7 +79,7 @@ pub fn render_main(args: &RenderArgs) -> ExitCode {
                     ExitCode::FAILURE
                 }
                 Some(Ok(rate)) => {
-                    println!("wrote {} at {rate:.3} frames/s", video.unwrap_or(out).display());
+                    crate::outln!("wrote {} at {rate:.3} frames/s", video.unwrap_or(out).display());
                     ExitCode::SUCCESS
                 }
                 None => ExitCode::SUCCESS,

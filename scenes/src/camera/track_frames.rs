@@ -94,7 +94,7 @@ pub fn track(calib: Option<&Path>, config: Option<&Path>, out: &Path, frames: &[
         };
         eprintln!("warning: {n} in {} frames: {why}", frames.len());
     }
-    println!(
+    crate::outln!(
         "tracked {} frames ({failed} could not be tracked) into {}",
         frames.len(),
         out.display()

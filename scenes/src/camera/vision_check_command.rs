@@ -60,7 +60,7 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
     if let Err(e) = std::fs::create_dir_all(a.out) {
         return fail(format!("{}: {e}", a.out.display()));
     }
-    println!(
+    crate::outln!(
         "{:<10} {:>9} {:>22} {:>22} {:>8} {:>7} {:>5} {:>8} {:>8}  budget",
         "preset",
         "delivered",
@@ -87,7 +87,7 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
             }
             None => "-".to_string(),
         };
-        println!(
+        crate::outln!(
             "{:<10} {:>9} {:>22} {:>22} {:>8.2} {:>6.1}% {:>5} {:>7.1}% {:>8.3}  {verdict}",
             name,
             format!("{}/{}", r.delivered, r.frames),
@@ -117,7 +117,7 @@ pub fn vision_check(a: &VisionCheckArgs) -> ExitCode {
     if let Err(e) = written {
         return fail(format!("{}: {e}", json.display()));
     }
-    println!("wrote {} and error maps to {}", json.display(), a.out.display());
+    crate::outln!("wrote {} and error maps to {}", json.display(), a.out.display());
     if missed_budget {
         eprintln!("a preset missed its error budget");
         ExitCode::FAILURE

@@ -132,7 +132,7 @@ impl LabPc {
                     if let Arrival::Run { control } = a
                         && control.command == RunCommand::Start
                     {
-                        start.get_or_insert(control.epoch(Instant::now()));
+                        start.get_or_insert(control.run_time_zero(Instant::now()));
                     }
                 })
                 .map_err(|e| format!("{listen}: {e}"))?;

@@ -3,17 +3,23 @@
 //! calibration, and each robot's pose sent over the lab protocol at the camera's rate:
 //! to the robots, or to the twin (`--world`) whose robots it then sees for.
 
+use super::lab_key_arg::LabKeyArg;
 use super::lab_pc::{LabPc, LabPcPlan};
 use super::lab_ports::LabPorts;
 use super::video::{SourceSpec, VideoSource};
-use omni_protocol::InboxLimits;
-use omni_runner::external::WorldSocket;
+use omni_protocol::{InboxLimits, Kind, LAB, Origin, SourceRule};
+use omni_runner::external::{WorldSocket, scene_value_ranges};
 use omni_runner::runner::lab_tracker::LabTracker;
 use omni_scene::Scene;
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// The slowest frame rate taken (Hz): a frame every 10 s.
+pub const MIN_RATE: f64 = 0.1;
+
+/// The fastest frame rate taken (Hz).
+pub const MAX_RATE: f64 = 1000.0;
 
 /// Which tracker the lab PC runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -47,6 +53,9 @@ pub struct LabArgs {
     /// The lab's addresses and run id (as `omnitwin robot-config` was given them).
     #[command(flatten)]
     pub ports: LabPorts,
+    /// The lab's key.
+    #[command(flatten)]
+    pub key: LabKeyArg,
     /// Send the robots the run's start first and its stop at the end.
     #[arg(long)]
     pub start: bool,
@@ -91,12 +100,15 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         TrackerChoice::Reference => scene.camera.fast_tracker = false,
     }
     let n = scene.robots.len();
-    // With the world, every pose goes to the twin, which passes it to the robot.
-    let addresses = if args.world {
-        args.ports.lab_pc(n).map(|pc| (pc, vec![args.ports.twin(); n]))
-    } else {
-        args.ports.robots(n).map(|r| (SocketAddr::new(args.ports.host, 0), r))
-    };
+    // With the world, every pose goes to the twin, which passes it to the robot. Either
+    // way the lab PC sends from its own port, where the robots (or the twin) expect it.
+    let addresses = args.ports.lab_pc(n).and_then(|pc| {
+        if args.world {
+            Ok((pc, vec![args.ports.twin(); n]))
+        } else {
+            args.ports.robots(n).map(|r| (pc, r))
+        }
+    });
     let (listen, robots) = match addresses {
         Ok(a) => a,
         Err(e) => return fail(e),
@@ -108,6 +120,17 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         Ok(t) => t,
         Err(e) => return fail(e),
     };
+    let in_range = |r: f64| (MIN_RATE..=MAX_RATE).contains(&r);
+    if let Some(r) = args.rate.filter(|&r| !in_range(r)) {
+        return fail(format!(
+            "--rate {}: give frames per second in [{MIN_RATE}, {MAX_RATE}]",
+            omni_robot::robot_config::short(r)
+        ));
+    }
+    let key = match args.key.load() {
+        Ok(k) => k,
+        Err(e) => return fail(e),
+    };
     let spec = SourceSpec::parse(&args.video);
     let mut source = match VideoSource::open(&spec) {
         Ok(s) => s,
@@ -117,8 +140,14 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         .rate
         .or((source.declared_rate > 0.0).then_some(source.declared_rate))
     {
-        Some(r) if r.is_finite() && r > 0.0 && r <= 1000.0 => r,
-        Some(r) => return fail(format!("--rate {r}: give frames per second in (0, 1000]")),
+        Some(r) if in_range(r) => r,
+        Some(r) => {
+            return fail(format!(
+                "--video {} declares {} frames per second, outside [{MIN_RATE}, {MAX_RATE}]; give --rate",
+                args.video,
+                omni_robot::robot_config::short(r)
+            ));
+        }
         None => {
             return fail(format!(
                 "--video {}: the source declares no frame rate; give --rate",
@@ -131,8 +160,15 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         robots: n as u16,
         max_age_s: 5.0,
         max_ahead_s: 0.5,
+        ranges: scene_value_ranges(&scene),
     };
-    let socket = match WorldSocket::bind(listen, robots, limits, Instant::now(), false) {
+    // Run control comes from the world only.
+    let sources = vec![SourceRule {
+        sender: LAB,
+        kinds: vec![Kind::RunControl],
+        from: vec![Origin::Socket(args.ports.twin())],
+    }];
+    let socket = match WorldSocket::bind(listen, robots, (limits, key, sources), Instant::now(), false) {
         Ok(s) => s,
         Err(e) => return fail(format!("{listen}: {e}")),
     };
@@ -155,7 +191,7 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
                 eprintln!("error: {}: {e}", path.display());
                 return ExitCode::FAILURE;
             }
-            println!("{json}");
+            crate::outln!("{json}");
             ExitCode::SUCCESS
         }
         Err(e) => {

@@ -13,7 +13,7 @@ pub struct LabPorts {
     pub host: IpAddr,
     /// Robot k (from 1) listens on `base-port + k`; the twin (`omnitwin world`) on
     /// `base-port`, where it plays the bodies and relays the broadcasts.
-    #[arg(long, default_value_t = 47000)]
+    #[arg(long, default_value_t = 47000, value_parser = clap::value_parser!(u16).range(1..))]
     pub base_port: u16,
     /// The run id [default: the scene's seed folded to 32 bits].
     #[arg(long)]

@@ -52,6 +52,12 @@ impl VideoSource {
                 (c, s, true)
             }
             SourceSpec::File(s) => {
+                if !s.contains('%') && Path::new(s).is_dir() {
+                    return Err(format!(
+                        "{s}: is a folder; give a video file in it, or its frames as an image sequence such as {}",
+                        Path::new(s).join("frame_%05d.png").display()
+                    ));
+                }
                 if !s.contains('%') && !Path::new(s).is_file() {
                     return Err(format!(
                         "{s}: no such file (a video file, or an image sequence as frame_%05d.png)"

@@ -2,8 +2,9 @@
 //! the camera, the lab PC and the network for robots whose controllers run outside it,
 //! or taking a real lab PC's poses; started, stopped and reset by the lab if it asks.
 
+use super::lab_key_arg::LabKeyArg;
 use super::lab_ports::LabPorts;
-use omni_runner::external::{ExternalOptions, WorldEvent, run_external};
+use omni_runner::external::{ExternalOptions, WorldEvent, bind_world, run_external};
 use omni_runner::runner::external_stats::{Ending, ExternalStats};
 use omni_runner::runner::{RunOptions, RunReport};
 use std::path::PathBuf;
@@ -30,6 +31,9 @@ pub struct WorldArgs {
     /// The lab's addresses and run id (as `omnitwin robot-config` was given them).
     #[command(flatten)]
     pub ports: LabPorts,
+    /// The lab's key.
+    #[command(flatten)]
+    pub key: LabKeyArg,
     /// A robot silent this long after its first wheel command is taken off the floor (s).
     #[arg(long, default_value_t = 1.0)]
     pub body_timeout: f64,
@@ -39,7 +43,7 @@ pub struct WorldArgs {
     /// Output folder [default: runs/<scene name>-world].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Override a scene field (`world.network.loss=0.05`); repeatable.
+    /// Override a scene field (`network.loss=0.05`); repeatable.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub set: Vec<String>,
     /// Skip trajectories.png.
@@ -114,6 +118,18 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
             Err(e) => return fail(e),
         },
     };
+    let key = match args.key.load() {
+        Ok(k) => k,
+        Err(e) => return fail(e),
+    };
+    let timeout = args.body_timeout;
+    if !(timeout.is_finite() && timeout > 0.0 && timeout <= omni_runner::external::MAX_BODY_TIMEOUT_S) {
+        return fail(format!(
+            "--body-timeout {}: give seconds in (0, {}]",
+            omni_robot::robot_config::short(timeout),
+            omni_runner::external::MAX_BODY_TIMEOUT_S
+        ));
+    }
     let mut ext = ExternalOptions {
         robots,
         listen: args.ports.twin(),
@@ -137,7 +153,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         window: false,
         camera_images: false,
     };
-    println!(
+    crate::outln!(
         "world: {} on {} for {:.0} s, robots {} outside, camera {} (run {})",
         scene.name,
         ext.listen,
@@ -146,9 +162,14 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         lab_pc.map_or_else(|| "the twin's".to_string(), |a| format!("outside (lab PC at {a})")),
         ext.run
     );
-    // Each reset ends an episode; the next runs the scene anew into `episode-K/`.
+    let mut socket = match bind_world(&scene, &ext, key) {
+        Ok(s) => s,
+        Err(e) => return fail(e.to_string()),
+    };
+    // Each reset ends an episode; the next runs the scene anew into `episode-K/`, on the
+    // same socket in a new epoch.
     loop {
-        let report = match run_external(&scene, &opts, &ext, say) {
+        let report = match run_external(&scene, &opts, &ext, &mut socket, say) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -156,7 +177,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
             }
         };
         print_world_report(&report);
-        println!("wrote {}", opts.out_dir.display());
+        crate::outln!("wrote {}", opts.out_dir.display());
         if report
             .summary
             .external
@@ -182,8 +203,8 @@ fn numbered(robots: &[usize]) -> String {
 fn say(event: WorldEvent) {
     use std::io::Write;
     match event {
-        WorldEvent::Holding => println!("world: holding for the lab's start"),
-        WorldEvent::Started => println!("world: started"),
+        WorldEvent::Holding => crate::outln!("world: holding for the lab's start"),
+        WorldEvent::Started => crate::outln!("world: started"),
     }
     let _ = std::io::stdout().flush();
 }
@@ -192,7 +213,7 @@ fn print_world_report(report: &RunReport) {
     crate::output::run_summary::print_report(&report.summary);
     let Some(x) = &report.summary.external else { return };
     for r in &x.robots {
-        println!(
+        crate::outln!(
             "  robot {} outside: {} wheel commands, {} broadcasts, {} poses sent{}",
             r.robot,
             r.commands,
@@ -205,11 +226,11 @@ fn print_world_report(report: &RunReport) {
     }
     let [m, p99, _, max] = x.command_transit_ms;
     let [lm, lp, lmax] = x.step_lateness_ms;
-    println!(
+    crate::outln!(
         "  wheel command transit {m:.3} / {p99:.3} / {max:.3} ms (median / p99 / max); step lateness {lm:.3} / {lp:.3} / {lmax:.3} ms; packets dropped {}",
         x.packets.dropped()
     );
-    println!("  {}", ending(x));
+    crate::outln!("  {}", ending(x));
 }
 
 fn ending(x: &ExternalStats) -> String {

@@ -319,7 +319,7 @@ impl CalibratedParams {
             file: path.display().to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let text = omni_logs::files::read_capped(path, 1 << 20).map_err(|e| bad(format!("cannot read: {e}")))?;
         Self::parse(&text, path)
     }
 

@@ -318,7 +318,7 @@ pub fn load_profile(name: &str) -> Result<RobotProfile, String> {
             RobotProfile::built_in_names().join(", ")
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: {e}"))?;
+    let text = omni_logs::files::read_capped(path, 1 << 20).map_err(|e| format!("{name}: {e}"))?;
     RobotProfile::parse(&text).map_err(|e| format!("{name}: {e}"))
 }
 
@@ -408,7 +408,7 @@ pub fn compare_main(
             report_failures(&c.failed);
             let m = &c.metrics;
             let show = |k: &str| m[k].as_f64().map_or("-".into(), |v| format!("{v:.4}"));
-            println!(
+            crate::outln!(
                 "{} runs compared ({} failed). Median final error: twin {} m, kinematic {} m, odometry {} m; \
                  median ATE: twin {} m, kinematic {} m",
                 c.runs.len(),
@@ -419,15 +419,17 @@ pub fn compare_main(
                 show("median_twin_ate_m"),
                 show("median_kinematic_ate_m"),
             );
-            println!(
+            crate::outln!(
                 "twin final error {} of the distance (median); speed ratio within 0.05 of the lab's in {:.0} % of runs",
                 show("median_twin_final_error_of_distance"),
                 m["speed_ratio_within_0_05"].as_f64().unwrap_or(0.0) * 100.0
             );
             for (m, _) in &c.motors {
-                println!(
+                crate::outln!(
                     "{}: twin motor speeds {:.2} rad/s RMSE, {:.2} rad/s on steady samples",
-                    m.file, m.motor_speed_rmse, m.steady_motor_speed_rmse
+                    m.file,
+                    m.motor_speed_rmse,
+                    m.steady_motor_speed_rmse
                 );
             }
             if let Some(cov) = m["coverage"].as_array() {
@@ -435,7 +437,7 @@ pub fn compare_main(
                     let speed = g["speed_mps"]
                         .as_f64()
                         .map_or("pooled".into(), |v| format!("{v:.2} m/s"));
-                    println!(
+                    crate::outln!(
                         "coverage ({speed}, {} runs): {:.0} % inside the 50 % region, {:.0} % inside the 90 % region",
                         g["runs"],
                         g["inside_50"].as_f64().unwrap_or(f64::NAN) * 100.0,
@@ -443,7 +445,7 @@ pub fn compare_main(
                     );
                 }
             }
-            println!("wrote {}/metrics.json and its figures", out.display());
+            crate::outln!("wrote {}/metrics.json and its figures", out.display());
             batch_exit(&c.failed)
         }
         Err(e) => {
@@ -480,13 +482,17 @@ pub fn calibrate_main(
         Ok((params, cv, failed)) => {
             report_failures(&failed);
             for s in &params.fit {
-                println!(
+                crate::outln!(
                     "{}: {} runs, cost {:.5} -> {:.5} ({} evaluations)",
-                    s.stage, s.runs, s.initial_cost, s.final_cost, s.evaluations
+                    s.stage,
+                    s.runs,
+                    s.initial_cost,
+                    s.final_cost,
+                    s.evaluations
                 );
             }
             for (name, v) in &params.values {
-                println!("  {name} = {v:.6}");
+                crate::outln!("  {name} = {v:.6}");
             }
             for (name, v, lo, hi) in super::calibration::at_bounds(&params) {
                 eprintln!(
@@ -494,7 +500,7 @@ pub fn calibrate_main(
                 );
             }
             if let Some(cv) = cv {
-                println!(
+                crate::outln!(
                     "cross-validated ({} folds, {} runs each judged by the fit that left it out): final error {:.4} of the distance median, {:.4} p90; {:.0} % / {:.0} % inside the 50 % / 90 % regions of {} draws",
                     cv.folds,
                     cv.runs,
@@ -505,7 +511,7 @@ pub fn calibrate_main(
                     super::cross_validation::SAMPLES
                 );
             }
-            println!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
+            crate::outln!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
             batch_exit(&failed)
         }
         Err(e) => {

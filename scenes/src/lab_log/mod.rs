@@ -32,13 +32,16 @@ pub fn read_any(path: &std::path::Path, robot: usize) -> Result<LabRun, LogError
     read_any_with(path, robot, robotino_log::CameraScale::default())
 }
 
+/// The largest lab log read (bytes): a day of a robot's log at 50 Hz is about 100 MB.
+pub const MAX_LOG_BYTES: u64 = 1 << 30;
+
 /// [`read_any`] with the camera's pixel size for Robotino logs.
 pub fn read_any_with(
     path: &std::path::Path,
     robot: usize,
     scale: robotino_log::CameraScale,
 ) -> Result<LabRun, LogError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, e))?;
+    let text = omni_logs::files::read_capped(path, MAX_LOG_BYTES).map_err(|e| LogError::io(path, e))?;
     if text.lines().next().is_some_and(|l| l.starts_with("t,robot,")) {
         twin_log::parse(path, &text, twin_log::only_robot(&text).unwrap_or(robot))
     } else {

@@ -41,7 +41,7 @@ impl Default for CameraScale {
 impl CameraScale {
     /// Reads a `camera_params.json` (other fields are ignored).
     pub fn load(path: &Path) -> Result<Self, LogError> {
-        let text = std::fs::read_to_string(path).map_err(|e| LogError::io(path, e))?;
+        let text = omni_logs::files::read_capped(path, 1 << 20).map_err(|e| LogError::io(path, e))?;
         let s: Self = serde_json::from_str(&text).map_err(|e| {
             LogError::file(
                 path,

@@ -130,8 +130,8 @@ pub fn export_main(args: &ExportArgs) -> ExitCode {
         for run in runs {
             let began = Instant::now();
             match export_run(&run, args.scene.as_deref(), args.force) {
-                Ok(Some(r)) => println!("{}", describe(&run.join(MCAP_FILE), &r, began.elapsed().as_secs_f64())),
-                Ok(None) => println!(
+                Ok(Some(r)) => crate::outln!("{}", describe(&run.join(MCAP_FILE), &r, began.elapsed().as_secs_f64())),
+                Ok(None) => crate::outln!(
                     "{}: kept (--force replaces it; the one a run wrote holds its camera frames)",
                     run.join(MCAP_FILE).display()
                 ),

@@ -11,27 +11,33 @@ pub fn print_report(s: &Summary) {
     } else {
         format!("{factor:.2}")
     };
-    println!(
+    crate::outln!(
         "{}: {:.1} s simulated in {:.3} s ({factor}x real time), {} fidelity",
-        s.scene, s.duration_s, s.performance.wall_time_s, s.fidelity
+        s.scene,
+        s.duration_s,
+        s.performance.wall_time_s,
+        s.fidelity
     );
     let states: Vec<String> = s
         .mission_states
         .iter()
         .map(|e| format!("{} @ {:.2} s", e.state, e.entered_s))
         .collect();
-    println!("  mission: {}", states.join(" -> "));
+    crate::outln!("  mission: {}", states.join(" -> "));
     if let Some(f) = &s.final_formation {
-        println!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
+        crate::outln!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
     }
     let approach = |name: &str, a: &omni_runner::output::summary::ClosestApproach, what: &str| {
         let safety = a
             .safety_distance_m
             .map(|d| format!(", {what} {d:.2} m, margin {:+.3} m", a.distance_m - d))
             .unwrap_or_default();
-        println!(
+        crate::outln!(
             "  closest {name}: {:.3} m between {} and {} at {:.2} s{safety}",
-            a.distance_m, a.between[0], a.between[1], a.time_s
+            a.distance_m,
+            a.between[0],
+            a.between[1],
+            a.time_s
         );
     };
     if let Some(a) = &s.min_robot_distance {
@@ -41,7 +47,7 @@ pub fn print_report(s: &Summary) {
         approach("robot-obstacle (robot, obstacle)", a, "d_o");
     }
     if let Some(c) = &s.contacts {
-        println!(
+        crate::outln!(
             "  contacts: {} robot-robot, {} robot-obstacle, {} robot-wall{}",
             c.robot_robot,
             c.robot_obstacle,
@@ -50,11 +56,11 @@ pub fn print_report(s: &Summary) {
         );
     }
     match &s.tracker {
-        Some(t) if t.frames_exposed == 0 => println!(
+        Some(t) if t.frames_exposed == 0 => crate::outln!(
             "  tracker: the twin's camera exposed no frame (a lab PC outside it sent {} poses)",
             s.external.as_ref().map_or(0, |x| x.lab_pc_poses)
         ),
-        Some(t) => println!(
+        Some(t) => crate::outln!(
             "  tracker: {} of {} frames tracked ({} dropped), {:.1} % of robots found, error median {:.1} mm, max {:.1} mm, heading median {:.2} deg",
             t.frames_tracked,
             t.frames_exposed,
@@ -67,7 +73,7 @@ pub fn print_report(s: &Summary) {
         None => {}
     }
     if let Some(n) = &s.network {
-        println!(
+        crate::outln!(
             "  network: {} packets, {} lost, {} reordered, mean delay {:.1} ms",
             n.sent,
             n.lost,
@@ -76,7 +82,7 @@ pub fn print_report(s: &Summary) {
         );
     }
     if let Some(t) = &s.target {
-        println!(
+        crate::outln!(
             "  target {}: {:.4} m from {} (tolerance {:.3} m)",
             if t.reached { "reached" } else { "NOT reached" },
             t.final_distance_m,

@@ -142,7 +142,7 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
     if let Err(e) = write_atomically(&path, json.as_bytes()) {
         return fail(format!("{}: {e}", path.display()));
     }
-    println!("{json}");
+    crate::outln!("{json}");
     if verdict.failed == 0 && verdict.memory_flat {
         ExitCode::SUCCESS
     } else {

@@ -93,7 +93,7 @@ pub fn stress_main(args: StressArgs) -> ExitCode {
     if let Some(p) = &args.point {
         return match parse_point(p).and_then(|p| p.measure()) {
             Ok(row) => {
-                println!("{}", serde_json::to_string(&row).expect("a row serialises"));
+                crate::outln!("{}", serde_json::to_string(&row).expect("a row serialises"));
                 ExitCode::SUCCESS
             }
             Err(e) => fail(e),
@@ -188,9 +188,9 @@ pub fn stress_main(args: StressArgs) -> ExitCode {
     if let Err(e) = write_tables(&args.out, &rows, &limits) {
         return fail(e);
     }
-    println!("{}", stress_row::markdown(&rows));
+    crate::outln!("{}", stress_row::markdown(&rows));
     for l in &limits {
-        println!("- {l}");
+        crate::outln!("- {l}");
     }
     ExitCode::SUCCESS
 }

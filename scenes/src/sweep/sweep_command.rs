@@ -145,7 +145,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     }
     let mine: Vec<&PlannedRun> = all.iter().filter(|r| shard.is_none_or(|s| s.owns(r.index))).collect();
     let (failed_before, todo) = runs_to_do(&args.out, &mine);
-    println!(
+    crate::outln!(
         "{} combinations x {} runs = {} runs{}; {} done already, {} to run on {} jobs",
         plan.points(),
         plan.runs,
@@ -239,7 +239,7 @@ fn report(rows: &[SweepRow], planned: usize, ran: usize, todo: usize, minutes: f
         *outcomes.entry(r.outcome.as_str()).or_default() += 1;
     }
     let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
-    println!(
+    crate::outln!(
         "{} of {} runs in results.csv ({}); ran {} in {:.2} min ({:.1} runs/min){}; wrote {}",
         rows.len(),
         planned,
@@ -306,7 +306,7 @@ fn row_path(out: &Path, run: &PlannedRun) -> PathBuf {
 }
 
 fn read_row(out: &Path, run: &PlannedRun) -> Option<SweepRow> {
-    let text = std::fs::read_to_string(row_path(out, run)).ok()?;
+    let text = omni_logs::files::read_capped(&row_path(out, run), 1 << 20).ok()?;
     serde_json::from_str(&text).ok()
 }
 
@@ -315,7 +315,7 @@ fn read_row(out: &Path, run: &PlannedRun) -> Option<SweepRow> {
 fn claim_folder(out: &Path, manifest: &str) -> Result<(), String> {
     let path = out.join("sweep.json");
     omni_logs::files::create_atomically(&path, manifest.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
-    let old = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let old = omni_logs::files::read_capped(&path, 64 << 20).map_err(|e| format!("{}: {e}", path.display()))?;
     if old != manifest {
         return Err(format!(
             "{} holds another sweep (its sweep.json differs): use another --out, or delete the folder to start again",
@@ -438,7 +438,7 @@ impl ShardResults {
         files.sort();
         let mut rows = Vec::new();
         for f in files {
-            match std::fs::read_to_string(&f)
+            match omni_logs::files::read_capped(&f, 1 << 30)
                 .map_err(|e| e.to_string())
                 .and_then(|t| serde_json::from_str::<Vec<SweepRow>>(&t).map_err(|e| e.to_string()))
             {

@@ -9,3 +9,15 @@ pub fn omnitwin() -> Command {
     c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     c
 }
+
+/// The lab key of these tests (32 bytes of 0x42).
+pub fn test_key() -> omni_protocol::LabKey {
+    omni_protocol::LabKey::new([0x42; 32])
+}
+
+/// Writes [`test_key`] to `dir/lab.key` and returns the file, for `--key-file`.
+pub fn key_file(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("lab.key");
+    std::fs::write(&path, test_key().to_hex()).unwrap();
+    path
+}

@@ -1178,3 +1178,35 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     assert_eq!([in50 * 4.0, in90 * 4.0].map(|x| x.fract()), [0.0; 2], "{cv}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("cross-validated (2 folds, 4 runs"));
 }
+
+#[test]
+fn robot_config_makes_the_lab_s_key_once_and_keeps_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "scenes/thesis/4.7-four-robot-square-lab.toml";
+    let write = |extra: &[&std::ffi::OsStr]| {
+        let out = omnitwin()
+            .args(["robot-config", scene, "--out"])
+            .arg(dir.path().join("robots"))
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            !String::from_utf8_lossy(&out.stdout).contains("key"),
+            "the key is not printed"
+        );
+        let cfg: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("robots/robot-3.json")).unwrap()).unwrap();
+        cfg["key"].as_str().unwrap().to_string()
+    };
+    let first = write(&[]);
+    let key_file = dir.path().join("robots/lab.key");
+    assert_eq!(std::fs::read_to_string(&key_file).unwrap().trim(), first);
+    let mode = std::fs::metadata(&key_file).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o600, "the key is its owner's alone");
+    assert_eq!(write(&[]), first, "written again, the lab keeps its key");
+    let other = dir.path().join("other.key");
+    std::fs::write(&other, "ab".repeat(32)).unwrap();
+    assert_eq!(write(&["--key-file".as_ref(), other.as_os_str()]), "ab".repeat(32));
+}

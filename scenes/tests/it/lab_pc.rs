@@ -2,7 +2,7 @@
 //! render` and encoded into a Motion-JPEG AVI, read back through OpenCV's video input,
 //! tracked, and each robot's pose sent over UDP, against the run's truth.
 
-use crate::binary::omnitwin;
+use crate::binary::{key_file, omnitwin, test_key};
 use omni_protocol::{LAB, Packet, RunCommand, decode};
 use std::net::UdpSocket;
 use std::path::Path;
@@ -53,6 +53,8 @@ fn the_lab_pc_tracks_a_video_of_a_twin_run_and_sends_each_robot_its_pose() {
     let out = omnitwin()
         .args(["lab", SCENE, "--base-port", "47600", "--no-pace", "--start", "--video"])
         .arg(&video)
+        .arg("--key-file")
+        .arg(key_file(dir.path()))
         .arg("--out")
         .arg(dir.path().join("lab"))
         .output()
@@ -67,7 +69,7 @@ fn the_lab_pc_tracks_a_video_of_a_twin_run_and_sends_each_robot_its_pose() {
         let mut buf = [0u8; 256];
         let mut packets = Vec::new();
         while let Ok(n) = socket.recv(&mut buf) {
-            packets.push(decode(&buf[..n]).expect("the lab PC speaks the protocol"));
+            packets.push(decode(&buf[..n], &test_key()).expect("the lab PC speaks the protocol"));
         }
         let control: Vec<RunCommand> = packets
             .iter()
@@ -125,6 +127,8 @@ fn the_lab_pc_paces_a_file_at_its_rate_and_names_a_missing_source() {
     let out = omnitwin()
         .args(["lab", SCENE, "--base-port", "47650", "--rate", "10", "--video"])
         .arg(&pattern)
+        .arg("--key-file")
+        .arg(key_file(dir.path()))
         .arg("--out")
         .arg(dir.path().join("lab"))
         .output()
@@ -147,7 +151,8 @@ fn the_lab_pc_paces_a_file_at_its_rate_and_names_a_missing_source() {
         last - first
     );
     let missing = omnitwin()
-        .args(["lab", SCENE, "--video", "no-such-video.avi"])
+        .args(["lab", SCENE, "--video", "no-such-video.avi", "--key-file"])
+        .arg(key_file(dir.path()))
         .output()
         .unwrap();
     assert_eq!(missing.status.code(), Some(2));

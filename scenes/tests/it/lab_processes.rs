@@ -133,6 +133,8 @@ impl Lab {
         let child = omnitwin()
             .args(["world", self.scene, "--external", external, "--no-plot", "--base-port"])
             .arg(self.world_base.to_string())
+            .arg("--key-file")
+            .arg(self.path("robots/lab.key"))
             .args(["--duration", &seconds.to_string(), "--out"])
             .arg(self.path("world"))
             .args(extra)
@@ -243,4 +245,21 @@ pub fn poses(path: &Path) -> Vec<(f64, usize, f64, f64)> {
             )
         })
         .collect()
+}
+
+/// `examples/python/operator.py COMMAND` for the lab's run, as its robot 1 knows it.
+pub fn operator(lab: &Lab, command: &str) {
+    let out = Command::new("python3")
+        .arg(repo().join("examples/python/operator.py"))
+        .arg(command)
+        .arg("--config")
+        .arg(lab.path("robots/robot-1.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// Sleeps until `at`.
+pub fn sleep_until(at: Instant) {
+    std::thread::sleep(at.saturating_duration_since(Instant::now()));
 }

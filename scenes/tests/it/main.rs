@@ -7,6 +7,8 @@ mod cli;
 #[cfg(any(feature = "render", feature = "window"))]
 mod common;
 mod export;
+mod lab_attacks;
+mod lab_bad_input;
 mod lab_pc;
 mod lab_processes;
 #[cfg(feature = "render")]

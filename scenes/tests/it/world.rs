@@ -74,6 +74,7 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
     until(0.5);
     let world_pid = lab.children[world].id();
     let twin = format!("127.0.0.1:{}", lab.base);
+    let key = omni_protocol::LabKey::load(&lab.path("robots/lab.key")).unwrap();
     // A stray process floods the world's port on a thread of its own: 10^5 malformed
     // packets in a second (100 a millisecond), then a wheel command of another run 100
     // times; the world's memory before and after.
@@ -86,18 +87,22 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
                 std::thread::sleep(Duration::from_millis(1));
             }
         }
-        let other_run = omni_protocol::encode(&omni_protocol::Packet::WheelCommand(
-            omni_protocol::Header {
-                run: 0xDEAD_BEEF,
-                sender: 0,
-                seq: 1,
-            },
-            omni_protocol::WheelCommand {
-                stamp: 1.0,
-                wheel_speeds: [9.0; 3],
-                servo_commands: [20.0; 3],
-            },
-        ));
+        let other_run = omni_protocol::encode(
+            &omni_protocol::Packet::WheelCommand(
+                omni_protocol::Header {
+                    run: 0xDEAD_BEEF,
+                    sender: 0,
+                    epoch: 1,
+                    seq: 1,
+                },
+                omni_protocol::WheelCommand {
+                    stamp: 1.0,
+                    wheel_speeds: [9.0; 3],
+                    servo_commands: [20.0; 3],
+                },
+            ),
+            &key,
+        );
         for _ in 0..100 {
             let _ = stray.send_to(&other_run, &twin);
         }

@@ -3,30 +3,14 @@
 //! relay between a robot and the world change nothing; the twin's robots see through a
 //! lab PC tracking a video.
 
-use super::lab_processes::{Lab, SCENE, omnitwin, poses, repo, report, wait_line};
+use super::lab_processes::{Lab, SCENE, omnitwin, operator, poses, report, sleep_until, wait_line};
 use std::net::{SocketAddr, UdpSocket};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 const SINGLE: &str = "scenes/thesis/3.7-single-robot-obstacle-lab.toml";
-
-/// `examples/python/operator.py COMMAND` for the lab's run, as its robot 1 knows it.
-fn operator(lab: &Lab, command: &str) {
-    let out = Command::new("python3")
-        .arg(repo().join("examples/python/operator.py"))
-        .arg(command)
-        .arg("--config")
-        .arg(lab.path("robots/robot-1.json"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-}
-
-fn sleep_until(at: Instant) {
-    std::thread::sleep(at.saturating_duration_since(Instant::now()));
-}
 
 #[test]
 fn the_lab_holds_resets_and_stops_the_world_and_its_python_robot() {
@@ -191,6 +175,8 @@ fn the_twin_s_robots_see_through_a_lab_pc_tracking_a_video() {
     let pc = omnitwin()
         .args(["lab", SCENE, "--world", "--base-port", "47900", "--video"])
         .arg(&video)
+        .arg("--key-file")
+        .arg(lab.path("robots/lab.key"))
         .arg("--out")
         .arg(lab.path("lab"))
         .stdout(Stdio::piped())
@@ -222,5 +208,68 @@ fn the_twin_s_robots_see_through_a_lab_pc_tracking_a_video() {
         assert_eq!(robot, k + 1);
         let gap = (x - v["x"].as_f64().unwrap()).hypot(y - v["y"].as_f64().unwrap());
         assert!(gap < 0.05, "robot {robot} ended {gap:.3} m from the video's");
+    }
+}
+
+/// Regression: after the lab's reset, `omnitwin-robot` dropped the reset, every pose and
+/// the stop as duplicates of the last episode's (the world's counters started again) and
+/// the world dropped its commands as from the future. Two resets: three episodes, each
+/// with every robot's commands taken and the square formed.
+#[test]
+fn four_robot_processes_follow_two_resets_into_three_episodes() {
+    let mut lab = Lab::new(48100);
+    let robots: Vec<usize> = (1..=4).map(|k| lab.robot(k, &[])).collect();
+    let world = lab.world(9.0, &[]);
+    let lines = lab.lines(world);
+    for episode in 1..=3 {
+        let started = wait_line(&lines, "world: started", Duration::from_secs(60));
+        if episode < 3 {
+            sleep_until(started + Duration::from_secs(8));
+            operator(&lab, "reset");
+        }
+    }
+    let (code, out, err) = lab.wait(world, Duration::from_secs(60));
+    assert_eq!(code, Some(0), "{out}\n{err}");
+    for (k, folder) in ["world", "world/episode-2", "world/episode-3"].iter().enumerate() {
+        let s = lab.json(&format!("{folder}/summary.json"));
+        let x = &s["external"];
+        assert_eq!(x["episode"], k + 1, "{x}");
+        assert_eq!(x["ended_by"], if k < 2 { "reset" } else { "end" }, "{x}");
+        let error = s["final_formation"]["error_m"].as_f64().unwrap();
+        assert!(error < 0.03, "episode {}: formation error {error:.4} m: {x}", k + 1);
+        for r in x["robots"].as_array().unwrap() {
+            let commands = r["commands"].as_u64().unwrap();
+            assert!(
+                commands >= 60,
+                "episode {}: robot {}: {commands} commands: {x}",
+                k + 1,
+                r["robot"]
+            );
+            assert!(r["removed_s"].is_null(), "{x}");
+        }
+        // What a robot sent in the episode before and arrived as this one began is of an
+        // old epoch, never taken for this one's and never from its future.
+        assert_eq!(x["packets"]["future"], 0, "episode {}: {x}", k + 1);
+        assert!(
+            x["packets"]["old_epoch"].as_u64().unwrap() <= 16,
+            "episode {}: {x}",
+            k + 1
+        );
+    }
+    for (i, &r) in robots.iter().enumerate() {
+        let (code, out, err) = lab.wait(r, Duration::from_secs(10));
+        assert_eq!(code, Some(0), "{err}");
+        let rep = report(&out);
+        assert_eq!(
+            (rep["episodes"].as_u64(), rep["ending"].as_str()),
+            (Some(3), Some("stopped")),
+            "{rep}"
+        );
+        // Each episode's own log.
+        for folder in ["", "episode-2/", "episode-3/"] {
+            let log = lab.path(&format!("robot-{}/{folder}agents.csv", i + 1));
+            let rows = std::fs::read_to_string(&log).unwrap().lines().count();
+            assert!(rows > 60, "{}: {rows} rows", log.display());
+        }
     }
 }

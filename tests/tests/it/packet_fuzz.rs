@@ -1,10 +1,15 @@
 //! Mutation fuzzing of the lab protocol's decoder and inbox: valid packets of every kind
 //! with bytes flipped, cut, extended, and numbers set to NaN, infinities and the edges of
-//! a float. Nothing may panic; whatever decodes must encode back to the very same bytes
-//! (one layout per packet), and the inbox keeps no state for what it drops.
+//! a float; half of them tagged anew under the lab's key (a sender with the key and a
+//! bug), so that the body's decoder behind the tag is fuzzed too, half left with the tag
+//! they had (a stranger, or bytes changed on the way: never decoded). Nothing may panic;
+//! whatever decodes must encode back to the very same bytes (one layout per packet), and
+//! the inbox keeps no state for what it drops.
 //! `OMNI_FUZZ_EXECS` sets the executions (default 3000; `make fuzz` runs 10^6).
 
-use omni_protocol::{Header, Inbox, InboxLimits, LAB, Packet, decode, encode};
+use omni_protocol::{
+    DecodeError, Header, Inbox, InboxLimits, LAB, LabKey, Packet, TAG_LEN, ValueRanges, decode, encode, seal,
+};
 use omni_twin::seed::SplitMix64;
 
 /// Values that break number handling.
@@ -24,6 +29,7 @@ fn seeds() -> Vec<Vec<u8>> {
     let h = Header {
         run: 77,
         sender: 1,
+        epoch: 3,
         seq: 5,
     };
     let lab = Header { sender: LAB, ..h };
@@ -79,7 +85,11 @@ fn seeds() -> Vec<Vec<u8>> {
             },
         ),
     ];
-    packets.iter().map(encode).collect()
+    packets.iter().map(|p| encode(p, &key())).collect()
+}
+
+fn key() -> LabKey {
+    LabKey::new([0x3c; 32])
 }
 
 /// One to four random edits of `seed`.
@@ -128,37 +138,54 @@ fn execs() -> usize {
 fn packet_decoder_never_panics_and_what_decodes_encodes_back_byte_for_byte() {
     let seeds = seeds();
     let mut rng = SplitMix64::new(0x0f22_0a17);
-    let mut inbox = Inbox::new(InboxLimits {
-        run: 77,
-        robots: 2,
-        max_age_s: 5.0,
-        max_ahead_s: 0.5,
-    });
-    let (mut decoded, mut refused) = (0usize, 0usize);
+    let mut inbox = Inbox::new(
+        InboxLimits {
+            run: 77,
+            robots: 2,
+            max_age_s: 5.0,
+            max_ahead_s: 0.5,
+            ranges: ValueRanges::LOOSE,
+        },
+        key(),
+    );
+    let from = "127.0.0.1:9".parse().unwrap();
+    let (mut decoded, mut refused, mut strangers) = (0usize, 0usize, 0usize);
     for k in 0..execs() {
-        let input = mutate(&seeds[k % seeds.len()], &mut rng);
-        let outcome = std::panic::catch_unwind(|| decode(&input));
+        let mutated = mutate(&seeds[k % seeds.len()], &mut rng);
+        let resealed = k % 2 == 0 && mutated.len() >= TAG_LEN;
+        let input = if resealed {
+            seal(&key(), mutated[..mutated.len() - TAG_LEN].to_vec())
+        } else {
+            mutated
+        };
+        let outcome = std::panic::catch_unwind(|| decode(&input, &key()));
         match outcome {
             Ok(Ok(p)) => {
-                assert_eq!(encode(&p), input, "execution {k}: decodes but does not round-trip");
+                assert_eq!(
+                    encode(&p, &key()),
+                    input,
+                    "execution {k}: decodes but does not round-trip"
+                );
                 decoded += 1;
             }
             Ok(Err(e)) => {
                 assert!(!e.to_string().is_empty());
+                strangers += (e == DecodeError::Unauthenticated) as usize;
                 refused += 1;
             }
             Err(_) => panic!("execution {k}: decode panicked on {input:02x?}"),
         }
-        inbox.accept(&input, 1.0);
+        inbox.accept(&input, from, 1.0);
     }
     let c = inbox.counts;
     println!(
-        "packets: {} executions, {decoded} decoded, {refused} refused; inbox {c:?}",
+        "packets: {} executions, {decoded} decoded, {refused} refused ({strangers} unauthenticated); inbox {c:?}",
         execs()
     );
     assert_eq!(c.accepted + c.dropped(), execs() as u64);
+    assert_eq!(c.unauthenticated, strangers as u64);
     assert!(
-        refused > execs() / 2 && decoded > 0,
-        "{decoded} decoded, {refused} refused"
+        refused > execs() / 2 && decoded > 0 && strangers > execs() / 4,
+        "{decoded} decoded, {refused} refused, {strangers} unauthenticated"
     );
 }

@@ -60,6 +60,27 @@ pub struct CameraCalibration {
     pub tvec: [f64; 3],
 }
 
+/// The largest camera file read (bytes): calibrations, degradation presets and tracker
+/// settings are a few kB.
+pub const MAX_CAMERA_FILE_BYTES: u64 = 1 << 20;
+
+/// The text of a camera file (a calibration, a degradation preset, tracker settings),
+/// refused without reading on past [`MAX_CAMERA_FILE_BYTES`] (`/dev/zero` would never end).
+pub fn read_camera_file(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_CAMERA_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_CAMERA_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            "larger than 1 MB: not a camera file",
+        ));
+    }
+    Ok(text)
+}
+
 impl CameraCalibration {
     /// The default lab camera: 640x480, 2.5 m above a 2.4 x 1.8 m arena, mild barrel distortion.
     pub fn default_lab() -> Self {
@@ -69,7 +90,7 @@ impl CameraCalibration {
     /// Reads a calibration file.
     pub fn load(path: &std::path::Path) -> Result<Self, CalibrationError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Read {
+        let text = read_camera_file(path).map_err(|source| CalibrationError::Read {
             file: file.clone(),
             source,
         })?;

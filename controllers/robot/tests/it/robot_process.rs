@@ -9,17 +9,23 @@ use omni_controllers::allocation::OmniGeometry;
 use omni_controllers::mission::MissionPlan;
 use omni_controllers::observer::ObserverGains;
 use omni_controllers::servo_curve::ServoCurve;
-use omni_protocol::{CameraPose, Header, LAB, Packet, RunCommand, RunControl, decode, encode};
+use omni_protocol::{CameraPose, Header, LAB, LabKey, Packet, RunCommand, RunControl, decode, encode};
 use omni_robot::robot_config::{BodyConfig, RobotConfig};
-use omni_robot::robot_process::{Ending, RobotProcess};
+use omni_robot::robot_process::RobotProcess;
+use omni_robot::robot_report::Ending;
 use omni_robot::twin_drive::TwinDrive;
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};
 
-const RUN: u32 = 4242;
+pub const RUN: u32 = 4242;
+
+/// The lab's key in these tests.
+pub fn key() -> LabKey {
+    LabKey::new([0x42; 32])
+}
 
 /// The thesis' robot going to (0.5, 0) at 10 Hz, alone.
-fn agent() -> AgentConfig {
+pub fn agent() -> AgentConfig {
     AgentConfig {
         robot: 0,
         period: 0.1,
@@ -53,21 +59,26 @@ fn agent() -> AgentConfig {
     }
 }
 
-/// Robot 1 of a run of `robots`, its body played by `body`, telling `peers`.
+/// Robot 1 of a run of `robots`, its body played by `body`, telling `peers`, taking the
+/// lab's packets from `lab` only when it is given.
 fn process(
     robots: u16,
     body: &UdpSocket,
-    peers: Vec<std::net::SocketAddr>,
+    (peers, lab): (Vec<std::net::SocketAddr>, Option<std::net::SocketAddr>),
     pose_timeout_s: f64,
     dir: &std::path::Path,
 ) -> RobotProcess {
     let cfg = RobotConfig {
         run: RUN,
+        key: key(),
         robots,
         agent: agent(),
         start: [0.0; 3],
         listen: "127.0.0.1:0".parse().unwrap(),
         peers,
+        lab,
+        arena: Some([-2.0, -2.0, 2.0, 2.0]),
+        max_run_time_s: 600.0,
         body: BodyConfig::Twin {
             address: body.local_addr().unwrap(),
         },
@@ -76,7 +87,7 @@ fn process(
         max_age_s: 5.0,
         max_ahead_s: 0.5,
     };
-    let drive = TwinDrive::connect(body.local_addr().unwrap(), 0, cfg.inbox_limits()).unwrap();
+    let drive = TwinDrive::connect(body.local_addr().unwrap(), 0, cfg.inbox_limits(), key()).unwrap();
     RobotProcess::new(cfg, Box::new(drive), dir).unwrap()
 }
 
@@ -90,16 +101,18 @@ fn socket() -> UdpSocket {
 fn the_robot_drives_its_body_on_the_lab_s_poses_and_stops_when_they_stop() {
     let (lab, body, peer) = (socket(), socket(), socket());
     let dir = tempfile::tempdir().unwrap();
-    let process = process(2, &body, vec![peer.local_addr().unwrap()], 0.3, dir.path());
+    let lab_at = Some(lab.local_addr().unwrap());
+    let process = process(2, &body, (vec![peer.local_addr().unwrap()], lab_at), 0.3, dir.path());
     let robot = process.local_addr();
     let running = std::thread::spawn(move || process.run(5.0, None).unwrap());
 
     let lab_header = |seq| Header {
         run: RUN,
         sender: LAB,
+        epoch: 1,
         seq,
     };
-    let send = |p: Packet| lab.send_to(&encode(&p), robot).unwrap();
+    let send = |p: Packet| lab.send_to(&encode(&p, &key()), robot).unwrap();
     // Strays: another run's start, a malformed packet, a pose for a robot the run lacks.
     send(Packet::RunControl(
         Header {
@@ -156,13 +169,13 @@ fn the_robot_drives_its_body_on_the_lab_s_poses_and_stops_when_they_stop() {
             send(p);
         }
         if let Ok(n) = body.recv(&mut buf)
-            && let Ok(Packet::WheelCommand(h, c)) = decode(&buf[..n])
+            && let Ok(Packet::WheelCommand(h, c)) = decode(&buf[..n], &key())
         {
             assert_eq!((h.run, h.sender), (RUN, 0));
             commands.push((started.elapsed().as_secs_f64(), c));
         }
         if let Ok(n) = peer.recv(&mut buf)
-            && let Ok(Packet::Broadcast(h, b)) = decode(&buf[..n])
+            && let Ok(Packet::Broadcast(h, b)) = decode(&buf[..n], &key())
         {
             assert_eq!(h.sender, 0);
             assert!(b.stamp >= 0.0 && b.stamp < 3.0, "{b:?}");
@@ -208,11 +221,13 @@ fn the_robot_drives_its_body_on_the_lab_s_poses_and_stops_when_they_stop() {
 fn a_robot_that_is_never_started_ends_without_moving() {
     let body = socket();
     let dir = tempfile::tempdir().unwrap();
-    let report = process(1, &body, Vec::new(), 1.0, dir.path()).run(0.3, None).unwrap();
+    let report = process(1, &body, (Vec::new(), None), 1.0, dir.path())
+        .run(0.3, None)
+        .unwrap();
     assert_eq!((report.ending, report.ticks), (Ending::NeverStarted, 0));
     let mut buf = [0u8; 256];
     let n = body.recv(&mut buf).unwrap();
-    let Ok(Packet::WheelCommand(_, c)) = decode(&buf[..n]) else {
+    let Ok(Packet::WheelCommand(_, c)) = decode(&buf[..n], &key()) else {
         panic!("a stop command")
     };
     assert_eq!(c.wheel_speeds, [0.0; 3]);

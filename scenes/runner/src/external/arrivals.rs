@@ -14,7 +14,7 @@ use omni_protocol::{CameraPose, RunCommand, WheelState};
 use omni_robot::wire::{message_of, state_of};
 use std::time::Instant;
 
-impl Bridge {
+impl Bridge<'_> {
     /// Acts on what came from outside at run time `now` (s).
     pub(super) fn take(&mut self, world: &mut World, arrival: Arrival, now: f64) {
         let robot = match arrival {

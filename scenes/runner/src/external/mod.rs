@@ -19,7 +19,7 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use omni_controllers::mission::MissionState;
 use omni_logs::quantiles::quantiles;
-use omni_protocol::{CameraPose, InboxLimits, RunCommand};
+use omni_protocol::{CameraPose, InboxLimits, Kind, LAB, LabKey, Origin, RunCommand, SourceRule, ValueRanges};
 use omni_robot::wire::broadcast_of;
 use omni_scene::Scene;
 use std::net::SocketAddr;
@@ -82,34 +82,87 @@ const TRANSIT_QUANTILES: [f64; 4] = [0.5, 0.99, 0.995, 1.0];
 /// The most timing samples kept per figure (about 28 hours of steps at 100 Hz).
 const MAX_SAMPLES: usize = 10_000_000;
 
-/// Runs `scene` at full fidelity on the wall clock with `ext.robots` outside the twin, and
-/// writes the same files as [`crate::run_scene`] (the external robots' agents write their
-/// own `agents.csv`); `summary.json` gains an `external` section, whose `ended_by` says
-/// whether the lab stopped or reset it. `on_event` hears when the world holds for the
-/// lab's start and when run time 0 comes, once the socket is bound and the world built.
+/// The longest body timeout taken (s): an hour.
+pub const MAX_BODY_TIMEOUT_S: f64 = 3600.0;
+
+/// Times in packets this long after the scene's end (s) are still taken (the lab PC's and
+/// the robots' clocks run a little apart).
+pub const RUN_TIME_SLACK_S: f64 = 60.0;
+
+/// The values a robot of `scene` can take: its arena (0.5 m beyond its walls), its
+/// robots' speeds, its duration and [`RUN_TIME_SLACK_S`].
+pub fn scene_value_ranges(scene: &Scene) -> ValueRanges {
+    let reach: Vec<_> = scene.agents.iter().map(omni_robot::robot_config::reach).collect();
+    ValueRanges::of(scene.arena, &reach, scene.duration + RUN_TIME_SLACK_S)
+}
+
+/// The world's socket for `scene`'s lab, keyed by `key`: each robot's packets from its
+/// host only, a lab PC's poses from its socket only.
+pub fn bind_world(scene: &Scene, ext: &ExternalOptions, key: LabKey) -> Result<WorldSocket, RunError> {
+    let limits = InboxLimits {
+        run: ext.run,
+        robots: scene.robots.len() as u16,
+        max_age_s: 5.0,
+        max_ahead_s: 0.5,
+        ranges: scene_value_ranges(scene),
+    };
+    let mut sources: Vec<SourceRule> = ext
+        .robot_addresses
+        .iter()
+        .enumerate()
+        .map(|(k, a)| SourceRule {
+            sender: k as u16,
+            kinds: Vec::new(),
+            from: vec![Origin::Host(a.ip())],
+        })
+        .collect();
+    if let Some(pc) = ext.lab_pc {
+        sources.push(SourceRule {
+            sender: LAB,
+            kinds: vec![Kind::CameraPose],
+            from: vec![Origin::Socket(pc)],
+        });
+    }
+    WorldSocket::bind(
+        ext.listen,
+        ext.robot_addresses.clone(),
+        (limits, key, sources),
+        Instant::now(),
+        ext.share_cpu,
+    )
+    .map_err(|source| RunError::Io {
+        path: ext.listen.to_string().into(),
+        source,
+    })
+}
+
+/// Runs `scene` at full fidelity on the wall clock with `ext.robots` outside the twin, on
+/// `socket` ([`bind_world`]; one for every episode), and writes the same files as
+/// [`crate::run_scene`] (the external robots' agents write their own `agents.csv`);
+/// `summary.json` gains an `external` section, whose `ended_by` says whether the lab
+/// stopped or reset it. `on_event` hears when the world holds for the lab's start and
+/// when run time 0 comes, once the world is built.
 pub fn run_external(
     scene: &Scene,
     opts: &RunOptions,
     ext: &ExternalOptions,
+    socket: &mut WorldSocket,
     mut on_event: impl FnMut(WorldEvent),
 ) -> Result<RunReport, RunError> {
     check(scene, opts, ext)?;
     let scene = prepare(scene, opts)?;
     let scene = scene.as_ref();
     let mut app = open_app(scene, opts)?;
-    let limits = InboxLimits {
-        run: ext.run,
-        robots: scene.robots.len() as u16,
-        max_age_s: 5.0,
-        max_ahead_s: 0.5,
-    };
     let io = |source| RunError::Io {
         path: ext.listen.to_string().into(),
         source,
     };
     let mut started = Instant::now();
-    let socket =
-        WorldSocket::bind(ext.listen, ext.robot_addresses.clone(), limits, started, ext.share_cpu).map_err(io)?;
+    if ext.episode > 1 {
+        socket.new_episode(started);
+    } else {
+        socket.restart_clock(started);
+    }
     if ext.lab_pc.is_some()
         && let Some(mut camera) = app.world_mut().get_resource_mut::<LabCamera>()
     {
@@ -158,8 +211,11 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
     if ext.robot_addresses.len() != n {
         return refuse(format!("{} robot addresses for {n} robots", ext.robot_addresses.len()));
     }
-    if !(ext.body_timeout_s.is_finite() && ext.body_timeout_s > 0.0) {
-        return refuse(format!("body timeout {} s must be above 0", ext.body_timeout_s));
+    if !(ext.body_timeout_s.is_finite() && ext.body_timeout_s > 0.0 && ext.body_timeout_s <= MAX_BODY_TIMEOUT_S) {
+        return refuse(format!(
+            "--body-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
+            omni_robot::robot_config::short(ext.body_timeout_s)
+        ));
     }
     Ok(())
 }
@@ -189,8 +245,8 @@ struct LabSide {
 }
 
 /// The twin's side of the link: the socket, the robots outside and what it measured.
-struct Bridge {
-    socket: WorldSocket,
+struct Bridge<'a> {
+    socket: &'a mut WorldSocket,
     listen: String,
     /// Entity of each robot (from 0).
     entities: Vec<Entity>,
@@ -209,8 +265,8 @@ struct Bridge {
     ended_by: Ending,
 }
 
-impl Bridge {
-    fn new(app: &mut App, scene: &Scene, ext: &ExternalOptions, socket: WorldSocket) -> Self {
+impl<'a> Bridge<'a> {
+    fn new(app: &mut App, scene: &Scene, ext: &ExternalOptions, socket: &'a mut WorldSocket) -> Self {
         let n = scene.robots.len();
         let mut entities = vec![Entity::PLACEHOLDER; n];
         let mut q = app.world_mut().query::<(Entity, &RobotIndex)>();
@@ -264,7 +320,7 @@ impl Bridge {
             let mut ignored = 0;
             self.socket.receive_until(Instant::now() + HOLD_POLL, |a, _| match a {
                 Arrival::Run { control } if control.command == RunCommand::Start && start.is_none() => {
-                    start = Some(control.epoch(Instant::now()));
+                    start = Some(control.run_time_zero(Instant::now()));
                 }
                 _ => ignored += 1,
             })?;
@@ -281,14 +337,17 @@ impl Bridge {
     /// Sends `command` (at run time `at`) to every robot outside and to the lab PC,
     /// [`STOP_REPEATS`] times.
     fn tell_all(&mut self, command: RunCommand, at: f64) {
-        for _ in 0..STOP_REPEATS {
-            for r in self.outside_robots() {
-                self.socket.send_run(r, command, at);
-            }
-            if let Some(pc) = self.lab.lab_pc {
-                self.socket.send_run_to(pc, command, at);
-            }
-        }
+        let to = self.everyone_outside();
+        self.socket.send_run_to(&to, command, at, STOP_REPEATS);
+    }
+
+    /// The addresses of the robots outside and of the lab PC.
+    fn everyone_outside(&self) -> Vec<SocketAddr> {
+        let robots = self
+            .outside_robots()
+            .into_iter()
+            .filter_map(|r| self.socket.robot_address(r));
+        robots.chain(self.lab.lab_pc).collect()
     }
 
     /// Steps `app` on the wall clock from `started` to its end: between steps the
@@ -313,12 +372,8 @@ impl Bridge {
             }
             self.lift_the_silent(app.world_mut(), clock.time());
             if clock.tick.is_multiple_of(start_every) {
-                for r in self.outside_robots() {
-                    self.socket.send_run(r, RunCommand::Start, run_time());
-                }
-                if let Some(pc) = self.lab.lab_pc {
-                    self.socket.send_run_to(pc, RunCommand::Start, run_time());
-                }
+                let to = self.everyone_outside();
+                self.socket.send_run_to(&to, RunCommand::Start, run_time(), 1);
             }
             self.note_inside_headings(app.world_mut());
             app.update();

@@ -1,11 +1,12 @@
 //! The twin's one UDP socket toward the robots outside it: what arrives (wheel commands,
 //! broadcasts, a lab PC's poses, an operator's run control) passes an [`Inbox`] on a
 //! thread of its own; what leaves (camera poses, relayed broadcasts, run control, wheel
-//! states) is framed here with the run's header.
+//! states) is framed here in the lab's name, tagged under its key. The socket lives
+//! across episodes: each episode is a new epoch of what it sends.
 
 use omni_protocol::{
-    Broadcast, CameraPose, DropCounts, Header, Inbox, InboxLimits, LAB, Packet, RunCommand, RunControl, WheelCommand,
-    WheelState, encode,
+    Broadcast, CameraPose, DropCounts, Header, Inbox, InboxLimits, LAB, LabKey, Outgoing, Packet, RunCommand,
+    RunControl, SourceRule, WheelCommand, WheelState,
 };
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -51,29 +52,40 @@ pub struct WorldSocket {
     socket: UdpSocket,
     /// Where each robot of the scene listens (from 0).
     robots: Vec<SocketAddr>,
-    run: u32,
-    seq: u32,
-    arrivals: mpsc::Receiver<(Arrival, f64)>,
-    epoch: Arc<Mutex<Instant>>,
+    out: Outgoing,
+    /// What the thread accepted, with its arrival's run time and the episode it came in.
+    arrivals: mpsc::Receiver<(Arrival, f64, u32)>,
+    /// Arrivals of an episode before this one, taken from the queue after it ended.
+    late_arrivals: u64,
+    clock: Arc<Mutex<RunClock>>,
     counts: Arc<Mutex<DropCounts>>,
     failure: Arc<Mutex<Option<io::Error>>>,
     stop: Arc<AtomicBool>,
     receiver: Option<JoinHandle<()>>,
 }
 
+/// The run's clock as the receiving thread reads it: its zero, and the episode (a new one
+/// ends the robots' epochs in the inbox).
+#[derive(Clone, Copy, Debug)]
+struct RunClock {
+    zero: Instant,
+    episode: u32,
+}
+
 /// How often the receiving thread looks whether it should stop.
 const POLL: Duration = Duration::from_millis(50);
 
 impl WorldSocket {
-    /// Binds `listen` for a run of `limits.run` whose robots listen at `robots`; run time
-    /// counts from `epoch`. A thread of its own takes what arrives, so that a packet's
-    /// arrival is timed when it comes even while the world is busy stepping.
+    /// Binds `listen` for a run of `limits.run` whose robots listen at `robots`, of the
+    /// lab whose key is `key`, taking each sender's packets only from where `sources`
+    /// say; run time counts from `epoch`. A thread of its own takes what arrives, so that
+    /// a packet's arrival is timed when it comes even while the world is busy stepping.
     /// With `spare_first_core` the receiving thread keeps off the first core, which the
     /// world's stepping takes (`super::cpu_share`).
     pub fn bind(
         listen: SocketAddr,
         robots: Vec<SocketAddr>,
-        limits: InboxLimits,
+        (limits, key, sources): (InboxLimits, LabKey, Vec<SourceRule>),
         epoch: Instant,
         spare_first_core: bool,
     ) -> io::Result<Self> {
@@ -84,23 +96,28 @@ impl WorldSocket {
         let counts = Arc::new(Mutex::new(DropCounts::default()));
         let failure = Arc::new(Mutex::new(None));
         let stop = Arc::new(AtomicBool::new(false));
-        let epoch = Arc::new(Mutex::new(epoch));
+        let clock = Arc::new(Mutex::new(RunClock {
+            zero: epoch,
+            episode: 1,
+        }));
         let receiver = {
-            let (counts, failure, stop, epoch) = (counts.clone(), failure.clone(), stop.clone(), epoch.clone());
+            let (counts, failure, stop, clock) = (counts.clone(), failure.clone(), stop.clone(), clock.clone());
+            let inbox_key = key.clone();
             std::thread::Builder::new().name("lab-socket".into()).spawn(move || {
                 if spare_first_core {
                     super::cpu_share::keep_off_the_first_core();
                 }
-                receive(incoming, Inbox::new(limits), epoch, send, counts, failure, stop)
+                let inbox = Inbox::new(limits, inbox_key).with_sources(sources);
+                receive(incoming, inbox, clock, send, counts, failure, stop)
             })?
         };
         Ok(Self {
             socket,
             robots,
-            run: limits.run,
-            seq: 0,
+            out: Outgoing::new(limits.run, LAB, key),
             arrivals,
-            epoch,
+            late_arrivals: 0,
+            clock,
             counts,
             failure,
             stop,
@@ -117,12 +134,27 @@ impl WorldSocket {
     /// that joins a run already going): arrivals are timed and checked for sanity
     /// against it.
     pub fn restart_clock(&self, epoch: Instant) {
-        *self.epoch.lock().expect("the receiving thread does not panic") = epoch;
+        self.clock.lock().expect("the receiving thread does not panic").zero = epoch;
+    }
+
+    /// A new episode: what the socket sends from now on is of a new epoch, which the
+    /// robots take as the lab's after the old one's; what the robots sent in the last one
+    /// is refused as of an old epoch (they number anew from their reset); run time counts
+    /// from `epoch`.
+    pub fn new_episode(&mut self, epoch: Instant) {
+        self.out.next_epoch();
+        let mut clock = self.clock.lock().expect("the receiving thread does not panic");
+        clock.zero = epoch;
+        clock.episode += 1;
     }
 
     /// Packets by what the inbox made of them.
     pub fn counts(&self) -> DropCounts {
-        *self.counts.lock().expect("the receiving thread does not panic")
+        let mut c = *self.counts.lock().expect("the receiving thread does not panic");
+        // Accepted by the inbox, then found to be of an ended episode.
+        c.accepted -= self.late_arrivals;
+        c.old_epoch += self.late_arrivals;
+        c
     }
 
     /// Hands each wheel command and broadcast accepted until `deadline` to `take`, with
@@ -131,22 +163,14 @@ impl WorldSocket {
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.arrivals.recv_timeout(left) {
-                Ok((a, at)) => take(a, at),
+                Ok((a, at, episode)) if episode == self.clock.lock().expect("no panic").episode => take(a, at),
+                Ok(_) => self.late_arrivals += 1,
                 Err(mpsc::RecvTimeoutError::Timeout) => return Ok(()),
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
                     let e = self.failure.lock().expect("no panic").take();
                     return Err(e.unwrap_or_else(|| io::Error::other("the receiving thread stopped")));
                 }
             }
-        }
-    }
-
-    fn header(&mut self, sender: u16, seq: Option<u32>) -> Header {
-        self.seq = self.seq.wrapping_add(1);
-        Header {
-            run: self.run,
-            sender,
-            seq: seq.unwrap_or(self.seq),
         }
     }
 
@@ -160,8 +184,8 @@ impl WorldSocket {
         let Some(&to) = self.robots.get(pose.robot as usize) else {
             return;
         };
-        let h = self.header(LAB, None);
-        self.send(&encode(&Packet::CameraPose(h, pose)), to);
+        let bytes = self.out.frame(Packet::CameraPose(Header::default(), pose));
+        self.send(&bytes, to);
     }
 
     /// Robot `sender`'s broadcast `b`, relayed to robot `to` in the sender's name. Its
@@ -170,26 +194,39 @@ impl WorldSocket {
     /// broadcast.
     pub fn send_broadcast(&mut self, to: usize, sender: usize, b: Broadcast) {
         let Some(&addr) = self.robots.get(to) else { return };
-        let h = self.header(sender as u16, Some((b.stamp.max(0.0) * 1e4) as u32));
-        self.send(&encode(&Packet::Broadcast(h, b)), addr);
+        let seq = (b.stamp.max(0.0) * 1e4) as u32;
+        let bytes = self
+            .out
+            .frame_as(sender as u16, seq, Packet::Broadcast(Header::default(), b));
+        self.send(&bytes, addr);
+    }
+
+    /// Where robot `robot` (from 0) listens.
+    pub fn robot_address(&self, robot: usize) -> Option<SocketAddr> {
+        self.robots.get(robot).copied()
     }
 
     /// Run control `command` at run time `at` (s), to robot `to`.
     pub fn send_run(&mut self, to: usize, command: RunCommand, at: f64) {
         let Some(&addr) = self.robots.get(to) else { return };
-        self.send_run_to(addr, command, at);
+        self.send_run_to(&[addr], command, at, 1);
     }
 
-    /// Run control `command` at run time `at` (s), to whoever listens at `to` (a lab PC).
-    pub fn send_run_to(&mut self, to: SocketAddr, command: RunCommand, at: f64) {
-        let h = self.header(LAB, None);
-        self.send(&encode(&Packet::RunControl(h, RunControl { command, at })), to);
+    /// Run control `command` at run time `at` (s) to each of `to` (robots, a lab PC),
+    /// `repeats` times with one sequence number: UDP may lose one, the receiver acts once.
+    pub fn send_run_to(&mut self, to: &[SocketAddr], command: RunCommand, at: f64, repeats: usize) {
+        let bytes = self
+            .out
+            .frame(Packet::RunControl(Header::default(), RunControl { command, at }));
+        for _ in 0..repeats {
+            to.iter().for_each(|&a| self.send(&bytes, a));
+        }
     }
 
     /// What the wheels of a body did, back to its controller at `to`.
     pub fn send_wheel_state(&mut self, to: SocketAddr, state: WheelState) {
-        let h = self.header(LAB, None);
-        self.send(&encode(&Packet::WheelState(h, state)), to);
+        let bytes = self.out.frame(Packet::WheelState(Header::default(), state));
+        self.send(&bytes, to);
     }
 }
 
@@ -207,13 +244,14 @@ impl Drop for WorldSocket {
 fn receive(
     socket: UdpSocket,
     mut inbox: Inbox,
-    epoch: Arc<Mutex<Instant>>,
-    to_world: mpsc::Sender<(Arrival, f64)>,
+    clock: Arc<Mutex<RunClock>>,
+    to_world: mpsc::Sender<(Arrival, f64, u32)>,
     counts: Arc<Mutex<DropCounts>>,
     failure: Arc<Mutex<Option<io::Error>>>,
     stop: Arc<AtomicBool>,
 ) {
     let mut buf = [0u8; 2048];
+    let mut episode = 1;
     while !stop.load(Ordering::Relaxed) {
         let (n, from) = match socket.recv_from(&mut buf) {
             Ok(r) => r,
@@ -225,8 +263,13 @@ fn receive(
                 return;
             }
         };
-        let now = epoch.lock().expect("no panic").elapsed().as_secs_f64();
-        let arrival = match inbox.accept(&buf[..n], now) {
+        let now_clock = *clock.lock().expect("no panic");
+        if now_clock.episode != episode {
+            episode = now_clock.episode;
+            inbox.end_robot_epochs();
+        }
+        let now = now_clock.zero.elapsed().as_secs_f64();
+        let arrival = match inbox.accept(&buf[..n], from, now) {
             Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
                 robot: h.sender as usize,
                 command,
@@ -248,7 +291,7 @@ fn receive(
         };
         *counts.lock().expect("no panic") = inbox.counts;
         if let Some(a) = arrival
-            && to_world.send((a, now)).is_err()
+            && to_world.send((a, now, episode)).is_err()
         {
             return;
         }
