@@ -495,6 +495,31 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn every_run_command_and_a_broadcast_without_a_mission_read_back() {
+        let key = test_key();
+        let h = header();
+        let mut packets: Vec<Packet> = [RunCommand::Start, RunCommand::Stop, RunCommand::Reset]
+            .map(|command| Packet::RunControl(h, RunControl { command, at: 2.0 }))
+            .to_vec();
+        if let Packet::Broadcast(h, mut b) = one_of_each()[1] {
+            b.mission = None;
+            packets.push(Packet::Broadcast(h, b));
+        }
+        for p in &packets {
+            assert_eq!(decode(&encode(p, &key), &key).as_ref(), Ok(p));
+        }
+        // Without a mission every mission field is zero: a formation index alone is refused.
+        let quiet = encode(&packets[3], &key);
+        assert_eq!(
+            decode(&resealed(&quiet, HEADER_LEN + 58, 1), &key),
+            Err(DecodeError::Undefined("the mission flag"))
+        );
+        // A header and a tag with no body at all: the length is wrong, not the size.
+        let bare = seal(&key, encode(&packets[0], &key)[..HEADER_LEN].to_vec());
+        assert!(matches!(decode(&bare, &key), Err(DecodeError::Length { got: 0, .. })));
+    }
+
+    #[test]
     fn a_packet_changed_anywhere_or_tagged_under_another_key_is_unauthenticated() {
         let key = test_key();
         let other = LabKey::new([7; 32]);

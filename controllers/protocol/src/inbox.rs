@@ -195,23 +195,8 @@ impl Inbox {
             c.out_of_range += 1;
             return None;
         }
-        // A packet of an ended epoch is told as such, whatever its clock says (the last
-        // episode's, ahead of this one's).
-        if self.windows.get(&(h.sender, kind)).is_some_and(|w| w.is_old(h.epoch)) {
-            c.old_epoch += 1;
-            return None;
-        }
-        if kind != Kind::RunControl {
-            let t = packet.time();
-            if t > now + self.limits.max_ahead_s {
-                c.future += 1;
-                return None;
-            }
-            if t < now - self.limits.max_age_s {
-                c.stale += 1;
-                return None;
-            }
-        }
+        // Repeats and packets of an ended epoch are told as such before their clock is
+        // looked at (the last episode's times run ahead of this one's).
         let window = self
             .windows
             .entry((h.sender, kind))
@@ -224,6 +209,17 @@ impl Inbox {
             }
             Admission::OldEpoch => {
                 c.old_epoch += 1;
+                return None;
+            }
+        }
+        if kind != Kind::RunControl {
+            let t = packet.time();
+            if t > now + self.limits.max_ahead_s {
+                c.future += 1;
+                return None;
+            }
+            if t < now - self.limits.max_age_s {
+                c.stale += 1;
                 return None;
             }
         }
@@ -351,6 +347,51 @@ mod tests {
         let earlier = crate::codec::seal(&test_key(), earlier);
         assert_eq!(inbox.accept(&earlier, here(), 1.0), None);
         assert_eq!(inbox.counts.old_epoch, 1);
+    }
+
+    #[test]
+    fn every_reason_counts_as_dropped() {
+        let c = DropCounts {
+            accepted: 1 << 20,
+            malformed: 1,
+            wrong_version: 1 << 1,
+            unauthenticated: 1 << 2,
+            other_run: 1 << 3,
+            unknown_robot: 1 << 4,
+            wrong_address: 1 << 5,
+            out_of_range: 1 << 6,
+            stale: 1 << 7,
+            future: 1 << 8,
+            duplicate: 1 << 9,
+            old_epoch: 1 << 10,
+        };
+        assert_eq!(c.dropped(), (1 << 11) - 1);
+    }
+
+    #[test]
+    fn times_at_the_limits_pass_and_beyond_them_do_not() {
+        let mut inbox = Inbox::new(LIMITS, test_key());
+        let run = LIMITS.run;
+        // At 6.5 s: 0.5 s ahead and 5 s behind are the limits themselves.
+        assert!(inbox.accept(&pose(run, LAB, 1, 0, 7.0), here(), 6.5).is_some());
+        assert!(inbox.accept(&pose(run, LAB, 2, 0, 1.5), here(), 6.5).is_some());
+        assert!(inbox.accept(&pose(run, LAB, 3, 0, 1.4), here(), 6.5).is_none());
+        assert!(inbox.accept(&pose(run, LAB, 4, 0, 7.1), here(), 6.5).is_none());
+        assert_eq!((inbox.counts.stale, inbox.counts.future), (1, 1));
+    }
+
+    /// Regression: after a reset the robots' last commands, still in flight, were taken
+    /// as the new episode's (or counted as from its future).
+    #[test]
+    fn an_ended_episode_ends_the_robots_epochs_not_the_lab_s() {
+        let mut inbox = Inbox::new(LIMITS, test_key());
+        let run = LIMITS.run;
+        assert!(inbox.accept(&pose(run, 1, 1, 0, 1.0), here(), 1.0).is_some());
+        assert!(inbox.accept(&pose(run, LAB, 1, 0, 1.0), here(), 1.0).is_some());
+        inbox.end_robot_epochs();
+        assert!(inbox.accept(&pose(run, 1, 2, 0, 1.0), here(), 1.0).is_none());
+        assert_eq!(inbox.counts.old_epoch, 1);
+        assert!(inbox.accept(&pose(run, LAB, 2, 0, 1.0), here(), 1.0).is_some());
     }
 
     #[test]

@@ -157,7 +157,7 @@ mod tests {
         assert_eq!(hex.len(), 64);
         assert_eq!(LabKey::from_hex(&format!(" {hex}\n")).unwrap(), key);
         assert_eq!(LabKey::from_hex(&hex.to_uppercase()).unwrap(), key);
-        assert!(!format!("{key:?}").contains(&hex[..8]));
+        assert_eq!(format!("{key:?}"), "LabKey(hidden)");
         assert_ne!(LabKey::generate().unwrap(), key, "two keys drawn alike");
     }
 

@@ -85,15 +85,29 @@ mod tests {
     use crate::codec::tests::{one_of_each, test_key};
 
     #[test]
+    fn a_new_epoch_is_the_wall_clock_s_unix_seconds() {
+        let unix = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs();
+        let epoch = epoch_now() as u64;
+        // Not before this second (nor before this code was written), not after the next.
+        assert!(
+            epoch >= unix.max(1_700_000_000) && epoch <= unix + 1,
+            "{epoch} at {unix}"
+        );
+    }
+
+    #[test]
     fn each_kind_counts_on_its_own_and_a_new_epoch_counts_from_one() {
         let mut out = Outgoing::in_epoch(5, 2, test_key(), 100);
         let packets = one_of_each();
         let header = |b: &[u8]| *decode(b, &test_key()).unwrap().header();
-        let seqs: Vec<u32> = [0, 0, 2, 0]
+        let seqs: Vec<u32> = [0, 0, 2, 0, 4, 4, 3]
             .iter()
             .map(|&k| header(&out.frame(packets[k])).seq)
             .collect();
-        assert_eq!(seqs, [1, 2, 1, 3]);
+        assert_eq!(seqs, [1, 2, 1, 3, 1, 2, 1]);
         let h = header(&out.frame(packets[1]));
         assert_eq!((h.run, h.sender, h.epoch), (5, 2, 100));
         out.next_epoch();

@@ -57,10 +57,8 @@ impl SeqWindow {
             return Admission::OldEpoch;
         }
         if epoch > self.epoch {
-            *self = Self {
-                floor: self.floor,
-                ..Self::starting_at(epoch, seq)
-            };
+            // The new epoch is at or past the floor: the floor has done its work.
+            *self = Self::starting_at(epoch, seq);
         }
         let ahead = seq.wrapping_sub(self.newest);
         if ahead != 0 && ahead < 1 << 31 {
@@ -90,8 +88,8 @@ mod tests {
     #[test]
     fn a_duplicate_is_dropped_and_a_reordered_packet_is_not() {
         let mut w = SeqWindow::starting_at(1, 10);
-        let got = run(&mut w, &[(1, 10), (1, 12), (1, 11), (1, 12), (1, 10), (1, 13)]);
-        assert_eq!(got, [New, New, New, Duplicate, Duplicate, New]);
+        let got = run(&mut w, &[(1, 10), (1, 12), (1, 11), (1, 12), (1, 10), (1, 13), (1, 11)]);
+        assert_eq!(got, [New, New, New, Duplicate, Duplicate, New, Duplicate]);
         // 64 behind the newest is too old to tell: a duplicate; 63 behind is not.
         assert_eq!(
             run(&mut w, &[(1, 13 + 100), (1, 13 + 100 - 64), (1, 13 + 100 - 63)]),

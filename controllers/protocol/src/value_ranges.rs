@@ -129,7 +129,72 @@ impl ValueRanges {
 mod tests {
     use super::*;
     use crate::codec::tests::one_of_each;
-    use crate::message::{CameraPose, Header, LAB, RunCommand, RunControl, WheelCommand};
+    use crate::message::{CameraPose, Header, LAB, RunCommand, RunControl, WheelCommand, WheelState};
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
+    }
+
+    #[test]
+    fn the_ranges_are_the_fastest_robot_s_with_their_margins() {
+        let thesis = Reach {
+            wheel_radius: 0.025,
+            centre_to_wheel: 0.1,
+            max_shaft_speed: 4.8,
+            speed_limit: 0.085,
+            max_servo_command: 20.0,
+        };
+        // A second robot: a speed limit above what its wheels allow, no speed limit at all.
+        let fast = Reach {
+            wheel_radius: 0.05,
+            centre_to_wheel: 0.2,
+            max_shaft_speed: 6.0,
+            speed_limit: 0.5,
+            max_servo_command: 10.0,
+        };
+        let r = ValueRanges::of(Some([-1.0, -2.0, 3.0, 4.0]), &[thesis, fast], 90.0);
+        assert_eq!(r.arena, [-1.5, -2.5, 3.5, 4.5]);
+        assert!(close(r.max_speed, 2.0 * 0.5), "{}", r.max_speed);
+        assert!(close(r.max_yaw_rate, 2.0 * 6.0 * 0.05 / 0.2), "{}", r.max_yaw_rate);
+        assert!(
+            close(r.max_wheel_speed, 9.0) && close(r.max_servo_command, 30.0),
+            "{r:?}"
+        );
+        assert_eq!(r.max_run_time_s, 90.0);
+        let unlimited = Reach {
+            speed_limit: f64::INFINITY,
+            ..thesis
+        };
+        let r = ValueRanges::of(None, &[unlimited], 10.0);
+        assert_eq!(r.arena, ValueRanges::LOOSE.arena);
+        assert!(
+            close(r.max_speed, 2.0 * 4.8 * 0.025 * 2.0 / 3f64.sqrt()),
+            "{}",
+            r.max_speed
+        );
+    }
+
+    #[test]
+    fn wheel_angles_may_grow_with_the_run_but_no_further() {
+        let r = ValueRanges {
+            max_wheel_speed: 10.0,
+            max_run_time_s: 100.0,
+            ..ValueRanges::LOOSE
+        };
+        let turned = 10.0 * (100.0 + EARLIEST_S) + MAX_ANGLE;
+        let state = |a: f64| {
+            Packet::WheelState(
+                H,
+                WheelState {
+                    stamp: 1.0,
+                    shaft_speeds: [1.0; 3],
+                    angles: [a, 0.0, -a],
+                },
+            )
+        };
+        assert_eq!(r.violation(&state(turned - 1.0)), None);
+        assert_eq!(r.violation(&state(turned + 1.0)), Some("wheel angle"));
+    }
 
     const H: Header = Header {
         run: 1,
