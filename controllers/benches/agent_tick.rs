@@ -59,6 +59,7 @@ fn config(robot: usize, robots: usize) -> AgentConfig {
             gain: 1.0,
             sensing_factor: 1.5,
         }),
+        avoidance: omni_controllers::agent_config::AvoidanceMode::Thesis,
         target: None,
         formation: Some(std::sync::Arc::new(FormationConfig {
             graph: graph.clone(),

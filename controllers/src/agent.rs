@@ -3,19 +3,28 @@
 //! No global state, no wall clock: everything arrives in [`AgentInput`] and leaves in
 //! [`AgentOutput`]. The same `Agent` runs on a robot and in the twin.
 
-use crate::agent_config::{AgentConfig, AgentConfigError};
+use crate::agent_config::{AgentConfig, AgentConfigError, AvoidanceMode};
 use crate::allocation::{Allocation, BodyVelocity, saturate_wheels};
 use crate::formation::{LocalLink, formation_feedback};
 use crate::geometry::{Pose2, Vec2, body_to_world, saturate, world_to_body, wrap_angle};
 use crate::leader::group_extent;
 use crate::messages::{AgentMessage, MissionBroadcast};
 use crate::mission::{GroupView, MissionCommand, MissionRunner, MissionState};
-use crate::nsb::{AvoidanceTask, FormationTask, MoveToTargetTask, PrioritisedTask, resolve};
+use crate::nsb::{
+    AvoidanceTask, FormationTask, KeepOut, MoveToTargetTask, PrioritisedTask, keep_out, keep_right, kept, resolve,
+};
 use crate::observer::PoseObserver;
 use serde::{Deserialize, Serialize};
 
 /// Most obstacles that take part in one tick's chain (the closest ones in sensing range).
 pub const MAX_OBSTACLE_TASKS: usize = 8;
+
+/// Most robots a robot keeps its distance to at once (the closest in sensing range).
+pub const MAX_ROBOTS_KEPT_OUT: usize = 8;
+
+/// Robots' ids among the circles kept out of are this plus the robot's index (obstacles'
+/// are their index), so that a slide's side is kept per circle.
+const ROBOT_CIRCLE: usize = 1 << 32;
 
 /// What a robot receives for one tick.
 #[derive(Clone, Copy, Debug)]
@@ -108,6 +117,17 @@ pub struct Agent {
     everyone: Vec<Vec2>,
     /// Scratch: obstacle tasks with their obstacle index and distance.
     obstacle_tasks: Vec<(usize, f64, AvoidanceTask)>,
+    /// Scratch (repel mode): the circles kept out of this tick.
+    circles: Vec<KeepOut>,
+    /// The side a robot slides along a circle it heads straight at, kept between ticks.
+    slide_side: Option<(usize, f64)>,
+}
+
+/// What the avoidance made of the velocity asked for.
+struct Avoided {
+    velocity: Vec2,
+    obstacle_active: Option<usize>,
+    collision_with: Option<usize>,
 }
 
 /// What the wheels are told and what the robot will do with it.
@@ -176,6 +196,8 @@ impl Agent {
             robots,
             everyone: Vec::new(),
             obstacle_tasks: Vec::with_capacity(MAX_OBSTACLE_TASKS),
+            circles: Vec::with_capacity(MAX_OBSTACLE_TASKS + MAX_ROBOTS_KEPT_OUT),
+            slide_side: None,
             config,
         })
     }
@@ -218,30 +240,15 @@ impl Agent {
         let heard = self.listen(input, p);
         let command = self.mission_command(t, p, input);
         let (lowest, after_chain) = self.lowest_task_velocity(p, &command, input);
-        let lowest_task = FormationTask::new(p, lowest);
-        // Null-space behavioural control (thesis 3): obstacles (closest first), then the
-        // closest robot, above the formation.
-        self.sense_obstacles(p, input.obstacles);
-        let closest = self.closest_robot_task(p, input);
-        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
-        let mut n = 0;
-        for (_, _, task) in &self.obstacle_tasks {
-            higher[n] = task;
-            n += 1;
-        }
-        if let Some((_, task)) = &closest {
-            higher[n] = task;
-            n += 1;
-        }
-        let chain = resolve(&higher[..n], &lowest_task);
-        let obstacle_active = (0..self.obstacle_tasks.len())
-            .find(|&i| chain.is_active(i))
-            .map(|i| self.obstacle_tasks[i].0);
-        let collision_with = closest
-            .as_ref()
-            .filter(|_| chain.is_active(self.obstacle_tasks.len()))
-            .map(|c| c.0);
-        let drive = self.drive(estimate, chain.velocity + after_chain);
+        let Avoided {
+            velocity,
+            obstacle_active,
+            collision_with,
+        } = match self.config.avoidance {
+            AvoidanceMode::Thesis => self.thesis_chain(p, lowest, after_chain, input),
+            AvoidanceMode::Repel => self.keep_distances(p, lowest + after_chain, input),
+        };
+        let drive = self.drive(estimate, velocity);
 
         let message = AgentMessage {
             robot: self.config.robot,
@@ -358,6 +365,82 @@ impl Agent {
         }
     }
 
+    /// Null-space behavioural control (thesis 3): obstacles (closest first), then the
+    /// closest robot, above the lowest task; `after_chain` added after it.
+    fn thesis_chain(&mut self, p: Vec2, lowest: Vec2, after_chain: Vec2, input: &AgentInput) -> Avoided {
+        let lowest_task = FormationTask::new(p, lowest);
+        self.sense_obstacles(p, input.obstacles);
+        let closest = self.closest_robot_task(p, input);
+        let mut higher: [&dyn PrioritisedTask; MAX_OBSTACLE_TASKS + 1] = [&lowest_task; MAX_OBSTACLE_TASKS + 1];
+        let mut n = 0;
+        for (_, _, task) in &self.obstacle_tasks {
+            higher[n] = task;
+            n += 1;
+        }
+        if let Some((_, task)) = &closest {
+            higher[n] = task;
+            n += 1;
+        }
+        let chain = resolve(&higher[..n], &lowest_task);
+        Avoided {
+            velocity: chain.velocity + after_chain,
+            obstacle_active: (0..self.obstacle_tasks.len())
+                .find(|&i| chain.is_active(i))
+                .map(|i| self.obstacle_tasks[i].0),
+            collision_with: closest
+                .as_ref()
+                .filter(|_| chain.is_active(self.obstacle_tasks.len()))
+                .map(|c| c.0),
+        }
+    }
+
+    /// The velocity closest to `wanted` that keeps `d_o` from every obstacle and `d_c` from
+    /// every robot in sensing range (the closest [`MAX_OBSTACLE_TASKS`] and
+    /// [`MAX_ROBOTS_KEPT_OUT`]), pushing only away (`nsb::keep_out`), `wanted` first
+    /// swerved right of robots it closes in on (`nsb::keep_right`).
+    fn keep_distances(&mut self, p: Vec2, wanted: Vec2, input: &AgentInput) -> Avoided {
+        // The speed the robot will be allowed, first: a formation far from its shape asks
+        // for metres a second, and against that every circle in range would bind, so that
+        // the command would jump where a robot enters the sensing range.
+        let mut wanted = saturate(wanted, self.config.speed_limit);
+        self.circles.clear();
+        if let Some(op) = self.config.obstacle {
+            let range = op.distance * op.sensing_factor;
+            let start = self.circles.len();
+            for (i, o) in input.obstacles.iter().enumerate() {
+                let c = KeepOut::new(i, p, *o, kept(op.distance), op.gain);
+                if c.distance <= range {
+                    self.circles.push(c);
+                }
+            }
+            closest_first(&mut self.circles[start..]);
+            self.circles.truncate(start + MAX_OBSTACLE_TASKS);
+        }
+        let robots_from = self.circles.len();
+        if let Some(cp) = self.config.collision {
+            let range = cp.distance * cp.sensing_factor;
+            let t = input.time;
+            let (me, robots) = (self.config.robot, self.robots);
+            let others = input.neighbours.iter().filter(|m| m.robot != me && m.robot < robots);
+            for m in others {
+                let c = KeepOut::new(ROBOT_CIRCLE + m.robot, p, m.position_at(t), kept(cp.distance), cp.gain);
+                if c.distance <= range {
+                    wanted = keep_right(wanted, c.normal, Vec2::from(m.velocity), c.distance, cp.distance, range);
+                    self.circles.push(c);
+                }
+            }
+            closest_first(&mut self.circles[robots_from..]);
+            self.circles.truncate(robots_from + MAX_ROBOTS_KEPT_OUT);
+        }
+        let kept = keep_out(wanted, &self.circles, &mut self.slide_side);
+        let binding = kept.binding.map(|k| self.circles[k].id);
+        Avoided {
+            velocity: kept.velocity,
+            obstacle_active: binding.filter(|&id| id < ROBOT_CIRCLE),
+            collision_with: binding.filter(|&id| id >= ROBOT_CIRCLE).map(|id| id - ROBOT_CIRCLE),
+        }
+    }
+
     /// An avoidance task for each obstacle within sensing range, closest first (at most
     /// [`MAX_OBSTACLE_TASKS`]).
     fn sense_obstacles(&mut self, p: Vec2, obstacles: &[Vec2]) {
@@ -447,6 +530,11 @@ impl Agent {
     }
 }
 
+/// Sorts `circles` closest first (ties by id).
+fn closest_first(circles: &mut [KeepOut]) {
+    circles.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.id.cmp(&b.id)));
+}
+
 /// The mission command as carried in a broadcast.
 #[derive(Clone, Copy, Debug)]
 struct MissionBroadcastCommand {
@@ -512,6 +600,7 @@ mod tests {
                 sensing_factor: 1.5,
             }),
             collision: None,
+            avoidance: crate::agent_config::AvoidanceMode::Thesis,
             target: Some(TargetParams {
                 position: [0.9, 0.0],
                 gain: 0.5,
@@ -659,5 +748,92 @@ mod tests {
             fo.velocity,
             lo.velocity
         );
+    }
+
+    /// `agents` moved by their own commands, kinematically, at 10 Hz for `seconds`: their
+    /// final poses and the closest any two came.
+    fn simulate_group(agents: &mut [Agent], mut poses: Vec<Pose2>, seconds: f64) -> (Vec<Pose2>, f64) {
+        let mut closest = f64::INFINITY;
+        for k in 0..(seconds * 10.0) as usize {
+            let t = k as f64 * 0.1;
+            let msgs: Vec<AgentMessage> = agents.iter().map(|a| a.last_message()).collect();
+            let outs: Vec<AgentOutput> = agents
+                .iter_mut()
+                .zip(&poses)
+                .map(|(a, p)| {
+                    a.tick(&AgentInput {
+                        time: t,
+                        camera: Some(*p),
+                        neighbours: &msgs,
+                        obstacles: &[],
+                        target: None,
+                    })
+                })
+                .collect();
+            for (p, o) in poses.iter_mut().zip(&outs) {
+                *p = Pose2::new(
+                    p.x + o.velocity.x * 0.1,
+                    p.y + o.velocity.y * 0.1,
+                    p.psi + o.yaw_rate * 0.1,
+                );
+            }
+            for i in 0..poses.len() {
+                for j in i + 1..poses.len() {
+                    closest = closest.min((poses[i].position() - poses[j].position()).norm());
+                }
+            }
+        }
+        (poses, closest)
+    }
+
+    #[test]
+    fn in_repel_mode_the_robot_reaches_its_target_round_the_obstacle() {
+        let start = Pose2::new(-0.9, 0.0, 0.0);
+        let cfg = AgentConfig {
+            avoidance: AvoidanceMode::Repel,
+            ..config(0)
+        };
+        let mut agent = Agent::new(cfg, start, 0.0).unwrap();
+        let (end, closest) = simulate(&mut agent, start, &[Vec2::new(0.0, -0.05)], 40.0, true);
+        assert!((end.position() - Vec2::new(0.9, 0.0)).norm() < 0.01, "{end:?}");
+        assert!(closest > 0.3 - 1e-3, "kept d_o: {closest}");
+    }
+
+    /// Three robots crossing through each other's paths at once: each keeps d_c to both
+    /// the others (one partner at a time let a robot wedged between two drive into one).
+    #[test]
+    fn in_repel_mode_three_robots_crossing_keep_d_c_to_every_partner() {
+        let d_c = 0.3;
+        let starts = [
+            Pose2::new(-0.8, 0.0, 0.0),
+            Pose2::new(0.4, 0.7, 0.0),
+            Pose2::new(0.4, -0.7, 0.0),
+        ];
+        let goals = [[0.8, 0.0], [-0.4, -0.7], [-0.4, 0.7]];
+        let mut agents: Vec<Agent> = (0..3)
+            .map(|i| {
+                let cfg = AgentConfig {
+                    obstacle: None,
+                    collision: Some(AvoidanceParams {
+                        distance: d_c,
+                        gain: 1.0,
+                        sensing_factor: 1.5,
+                    }),
+                    target: Some(TargetParams {
+                        position: goals[i],
+                        gain: 0.5,
+                        speed_limit: 0.085,
+                    }),
+                    avoidance: AvoidanceMode::Repel,
+                    ..config(i)
+                };
+                Agent::new(cfg, starts[i], 0.0).unwrap()
+            })
+            .collect();
+        let (ends, closest) = simulate_group(&mut agents, starts.to_vec(), 60.0);
+        assert!(closest > d_c - 1e-3, "closest {closest} against d_c {d_c}");
+        for (e, g) in ends.iter().zip(goals) {
+            assert!((e.position() - Vec2::from(g)).norm() < 0.02, "{e:?} short of {g:?}");
+        }
     }
 }

@@ -34,6 +34,21 @@ pub struct FormationConfig {
     pub leader_feedback: bool,
 }
 
+/// How a robot keeps `d_o` and `d_c`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AvoidanceMode {
+    /// Only ever pushes away: every obstacle and robot in sensing range is a half-plane of
+    /// velocities (`nsb::keep_out`), applied to the whole command, the mission velocity
+    /// included, so nothing bypasses it.
+    #[default]
+    Repel,
+    /// The thesis' tasks (3.13-3.17, 5.1-5.2): active on a collision course within the
+    /// sensing range, driving the distance to `d` (from outside too), obstacles closest
+    /// first and the closest robot in the NSB chain.
+    Thesis,
+}
+
 /// One robot's controller configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentConfig {
@@ -55,8 +70,11 @@ pub struct AgentConfig {
     pub observer: ObserverGains,
     /// Obstacle avoidance (`d_o`, `lambda_o`), if the robot avoids obstacles.
     pub obstacle: Option<AvoidanceParams>,
-    /// Collision avoidance with the closest robot (`d_c`, `lambda_c`).
+    /// Collision avoidance (`d_c`, `lambda_c`): every robot in range, or the thesis' closest.
     pub collision: Option<AvoidanceParams>,
+    /// How `obstacle` and `collision` act [default: repel].
+    #[serde(default)]
+    pub avoidance: AvoidanceMode,
     /// Own go-to target, used when there is no formation.
     pub target: Option<TargetParams>,
     /// Formation control, shared by the whole group (one copy however many robots).

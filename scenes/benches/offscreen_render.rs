@@ -28,7 +28,17 @@ fn main() {
 
         let mut app = build_render_app(&scene, Fidelity::Full, None, video).unwrap();
         let t = Instant::now();
-        frames = run_rendered(&mut app, every, |_| {});
+        frames.clear();
+        run_rendered(
+            &mut app,
+            every,
+            |_| {},
+            |f| {
+                frames.push(f);
+                Ok(())
+            },
+        )
+        .unwrap();
         rendered = rendered.min(t.elapsed().as_secs_f64());
     }
     let n = frames.len() as f64;

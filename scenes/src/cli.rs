@@ -22,11 +22,16 @@ pub struct Cli {
 pub enum Command {
     /// Run a scene; write poses.csv, agents.csv, summary.json and trajectories.png.
     Run(RunArgs),
-    /// Validate scene files without running them (exit code 2 on the first bad one).
+    /// Validate scene files without running them (exit code 2 on the first bad one), with
+    /// the checks a run at their fidelity makes (the camera's view and the markers at
+    /// full fidelity); print what they allow that is probably not meant.
     Check {
         /// Scene files.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
+        /// Check as this fidelity runs them [default: each scene's own].
+        #[arg(long, value_enum)]
+        fidelity: Option<omni_scene::Fidelity>,
     },
     /// Render what the overhead camera sees during a run: PNG frames and truth.jsonl.
     Render(crate::camera::render_command::RenderArgs),
@@ -225,23 +230,7 @@ pub fn main() -> ExitCode {
     omni_logs::files::clean_up_on_signals();
     match cli.command {
         Command::Run(args) => run(args),
-        Command::Check { scenes } => {
-            for s in scenes {
-                match Scene::load(&s) {
-                    Ok(scene) => crate::outln!(
-                        "{}: ok ({} robots, {} s)",
-                        s.display(),
-                        scene.robots.len(),
-                        scene.duration
-                    ),
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
-            ExitCode::SUCCESS
-        }
+        Command::Check { scenes, fidelity } => check(&scenes, fidelity),
         Command::List { dir } => list(&dir),
         Command::Export(args) => crate::output::mcap_export::export_main(&args),
         Command::Sweep(args) => crate::sweep::sweep_command::sweep_main(args),
@@ -325,6 +314,35 @@ fn quiet_runtime_dir() {
         // SAFETY: called first thing in `main`, before any thread exists.
         unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
     }
+}
+
+/// `omnitwin check`: each scene loaded and held to the checks of a run at `fidelity`.
+fn check(scenes: &[PathBuf], fidelity: Option<omni_scene::Fidelity>) -> ExitCode {
+    for s in scenes {
+        let scene = match Scene::load(s) {
+            Ok(scene) => scene,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        let at = fidelity.unwrap_or(scene.fidelity);
+        if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, at) {
+            eprintln!("error: at {} fidelity: {why}", at.name());
+            return ExitCode::from(2);
+        }
+        for w in omni_scene::scene_warnings::warnings(&scene) {
+            eprintln!("warning: {w}");
+        }
+        crate::outln!(
+            "{}: ok at {} fidelity ({} robots, {} s)",
+            s.display(),
+            at.name(),
+            scene.robots.len(),
+            scene.duration
+        );
+    }
+    ExitCode::SUCCESS
 }
 
 fn list(dir: &std::path::Path) -> ExitCode {
@@ -448,6 +466,9 @@ fn run(args: RunArgs) -> ExitCode {
         };
         eprintln!("error: {asked}{why}");
         return ExitCode::from(2);
+    }
+    for w in omni_scene::scene_warnings::warnings(&scene) {
+        eprintln!("warning: {w}");
     }
     let bytes = scene.log_bytes();
     if bytes > LARGE_LOGS_BYTES {

@@ -1,3 +1,3 @@
 //! The camera calibration, from `omni-camera` (one type for the renderer and the tracker).
 
-pub use omni_camera::{CalibrationError, CameraCalibration};
+pub use omni_camera::{BUILT_IN_CAMERAS, CalibrationError, CameraCalibration};

@@ -563,7 +563,9 @@ impl TwinWorld {
                 continue;
             };
             let key = if a <= b { (a, b) } else { (b, a) };
-            // Rapier also keeps speculative contacts a little apart; only touching counts.
+            // Rapier also keeps speculative contacts a little apart, and its solver gives
+            // some of them an impulse while the shapes are still centimetres apart
+            // (robots 21 mm apart in crossing-triangles.toml): only touching counts.
             let (impulse, gap): (Real, Real) = match &pair.contacts {
                 PairContacts::Rigid(r) => r
                     .manifolds
@@ -572,7 +574,7 @@ impl TwinWorld {
                     .fold((0.0, Real::MAX), |(i, g), p| (i + p.data.impulse, g.min(p.dist))),
                 PairContacts::Soft { .. } => (pair.total_impulse_magnitude(), 0.0),
             };
-            if gap > TOUCHING_GAP && impulse <= 0.0 {
+            if gap > TOUCHING_GAP {
                 continue;
             }
             let force = impulse as f64 / self.dt;

@@ -4,6 +4,7 @@ pub mod activator;
 pub mod avoidance_task;
 pub mod chain;
 pub mod formation_task;
+pub mod keep_out;
 pub mod target_task;
 pub mod task;
 
@@ -11,5 +12,6 @@ pub use activator::CircleActivator;
 pub use avoidance_task::{AvoidanceParams, AvoidanceTask};
 pub use chain::{ChainOutput, resolve};
 pub use formation_task::FormationTask;
+pub use keep_out::{KeepOut, KeptOut, keep_out, keep_right, kept};
 pub use target_task::MoveToTargetTask;
 pub use task::{PrioritisedTask, TaskEvaluation};

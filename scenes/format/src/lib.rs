@@ -12,6 +12,7 @@ mod placement;
 pub mod profile;
 pub mod scene_family;
 pub mod scene_override;
+pub mod scene_warnings;
 pub mod schema;
 pub mod span_index;
 mod validate;
@@ -60,8 +61,26 @@ pub struct Target {
     pub position: Vec2,
     /// Reached within this distance (m).
     pub tolerance: f64,
-    /// Marker colour.
-    pub colour: Colour,
+    /// Marker colour: the scene's, or the first no robot's marker uses; `None`: none is
+    /// free (patterns take every colour), so the disc is drawn in [`TARGET_GREY`], which
+    /// no marker is.
+    pub colour: Option<Colour>,
+}
+
+/// The target disc's colour when every marker colour is a robot's (camera RGB).
+pub const TARGET_GREY: [u8; 3] = [205, 205, 205];
+
+/// Whether a robot wears `c` (as its centre, a pattern dot, or the heading marker every
+/// robot has) when the robots' centres are `robots` under `markers`.
+pub fn marker_colour(c: Colour, robots: &[Colour], markers: MarkerLayout) -> bool {
+    robots.contains(&c)
+        || c == Colour::Yellow
+        || (markers == MarkerLayout::Pattern && marker_layout::PATTERN_DOT_COLOURS.contains(&c))
+}
+
+/// The first colour of the palette that no robot wears under `markers`, if one is free.
+pub fn free_colour(robots: &[Colour], markers: MarkerLayout) -> Option<Colour> {
+    Colour::ALL.into_iter().find(|&c| !marker_colour(c, robots, markers))
 }
 
 /// The formation as the scene defines it, with shape names.

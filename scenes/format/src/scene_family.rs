@@ -27,7 +27,7 @@ fn ring_text(
     colour: impl Fn(usize) -> &'static str,
 ) -> String {
     t.push_str(
-        "[controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = { k_pos = 5.0, k_heading = 5.0 }\n\
+        "[controller]\nrate = 10.0\nheading_gain = 5.0\nobserver = { k_pos = 5.0, k_heading = 5.0 }\navoidance = \"thesis\"\n\
          collision = { distance = 0.3, gain = 1.0 }\n[formation]\ntopology = \"ring\"\n\
          [[formation.shapes]]\nname = \"spread\"\npositions = [",
     );
@@ -51,9 +51,6 @@ fn ring_text(
 
 /// Marker colours the camera tells apart (yellow marks headings).
 const MARKER_COLOURS: [&str; 5] = ["blue", "red", "green", "cyan", "magenta"];
-
-/// The 1920x1080 camera of the large `full` family: 2.5 m up, about 6 x 3.4 m of floor.
-pub const WIDE_CAMERA: &str = include_str!("../../../twin/cameras/wide-1080p.json");
 
 /// Columns of the large `full` family's grid (0.5 m apart; 11 x 6 fit the wide view).
 const WIDE_COLUMNS: usize = 11;
@@ -98,9 +95,9 @@ pub fn camera_grid(n: usize, seconds: f64) -> Result<Scene, String> {
     });
     let mut scene = Scene::parse(&t, Path::new("camera-grid.toml")).map_err(|e| e.to_string())?;
     if wide {
+        // The 1920x1080 camera: 2.5 m up, about 6 x 3.4 m of floor.
         scene.camera.calibration =
-            omni_twin::camera_calibration::CameraCalibration::parse(WIDE_CAMERA, "wide-1080p.json")
-                .map_err(|e| e.to_string())?;
+            omni_twin::camera_calibration::CameraCalibration::built_in("wide-1080p").expect("the wide camera ships");
     }
     Ok(scene)
 }

@@ -220,6 +220,9 @@ pub struct ControllerSpec {
     pub obstacle: Option<AvoidanceSpec>,
     /// Collision avoidance.
     pub collision: Option<AvoidanceSpec>,
+    /// How obstacle and collision avoidance act: `repel` (default) or `thesis`.
+    #[serde(default)]
+    pub avoidance: omni_controllers::agent_config::AvoidanceMode,
     /// Own go-to task towards `[target]` (single-agent scenes).
     pub goto: Option<GotoSpec>,
 }
@@ -375,6 +378,16 @@ pub enum Colour {
 }
 
 impl Colour {
+    /// Every colour, in the order a free one is picked.
+    pub const ALL: [Self; 6] = [
+        Self::Blue,
+        Self::Red,
+        Self::Green,
+        Self::Cyan,
+        Self::Yellow,
+        Self::Magenta,
+    ];
+
     /// The name used in files and logs.
     pub fn name(self) -> &'static str {
         match self {
@@ -440,15 +453,11 @@ pub struct TargetSpec {
     /// Distance (m) within which the target counts as reached (default 0.02).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Marker colour (default blue).
-    #[serde(default = "blue")]
-    pub colour: Colour,
+    /// Marker colour [default: the first colour no robot's marker uses, else a grey the
+    /// tracker does not look for].
+    pub colour: Option<Colour>,
 }
 
 fn default_tolerance() -> f64 {
     0.02
-}
-
-fn blue() -> Colour {
-    Colour::Blue
 }

@@ -8,6 +8,7 @@ use super::profile::RobotHardware;
 use super::schema::*;
 use super::span_index::SpanIndex;
 use super::{Scene, SceneFormation, Target};
+use omni_controllers::agent_config::AvoidanceMode;
 use omni_controllers::agent_config::{FormationConfig, TargetParams};
 use omni_controllers::formation::{FormationGraph, FormationShape, GraphError, Link, ShapeError};
 use omni_controllers::mission::{InitMovePlan, MissionPlan, SearchRescuePlan};
@@ -248,7 +249,7 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
     let formation = raw
         .formation
         .as_ref()
-        .map(|f| formation(ctx, f, robots.len(), collision))
+        .map(|f| formation(ctx, f, robots.len(), collision, c.avoidance))
         .transpose()?;
     let dynamic_collision_distance = dynamic_collision_distance(ctx, &raw, collision, formation.as_ref())?;
     let mission = mission(
@@ -304,7 +305,10 @@ fn target_and_goto(ctx: &Ctx, raw: &SceneFile) -> Result<(Option<Target>, Option
         Some(t) => Some(Target {
             position: Vec2::from(t.position),
             tolerance: ctx.positive("target.tolerance", t.tolerance)?,
-            colour: t.colour,
+            colour: t.colour.or_else(|| {
+                let robots: Vec<_> = raw.robots.iter().map(|r| r.colour).collect();
+                crate::free_colour(&robots, raw.robot.markers)
+            }),
         }),
         None => None,
     };
@@ -400,6 +404,7 @@ impl AgentParts {
                 },
                 obstacle: self.obstacle,
                 collision: self.collision,
+                avoidance: c.avoidance,
                 target: self.goto,
                 formation: shared_formation.clone(),
                 mission,
@@ -459,10 +464,22 @@ fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, S
             format!("must be in [0, 1/rate) = [0, {:.4}) s, found {}", 1.0 / c.rate, c.phase),
         ));
     }
+    use omni_twin::camera_calibration::CameraCalibration;
+    // A shipped camera by its name, else a file relative to the scene's folder.
     let calibration = match &c.calibration {
-        None => omni_twin::camera_calibration::CameraCalibration::default_lab(),
-        Some(p) => omni_twin::camera_calibration::CameraCalibration::load(&dir.join(p))
-            .map_err(|e| ctx.err("camera.calibration", e.to_string()))?,
+        None => CameraCalibration::default_lab(),
+        Some(p) => match CameraCalibration::built_in(p) {
+            Some(c) => c,
+            None => CameraCalibration::load(&dir.join(p)).map_err(|e| {
+                ctx.err(
+                    "camera.calibration",
+                    format!(
+                        "{e} (a file relative to the scene's folder, or a camera that ships: {})",
+                        omni_twin::camera_calibration::BUILT_IN_CAMERAS.join(", ")
+                    ),
+                )
+            })?,
+        },
     };
     let local = dir.join(&c.degrade);
     let named = if omni_twin::degradation_preset::preset(&c.degrade).is_some() || !local.exists() {
@@ -511,6 +528,7 @@ fn formation(
     f: &FormationSpec,
     robots: usize,
     collision: Option<AvoidanceParams>,
+    avoidance: AvoidanceMode,
 ) -> Result<(SceneFormation, FormationMode), SceneError> {
     let pairs: Vec<[usize; 2]> = match (&f.links, f.topology) {
         (Some(l), None) => l.clone(),
@@ -579,14 +597,25 @@ fn formation(
             _ => return Err(ctx.err(&base, "give exactly one of `positions` or `offsets`")),
         }
         .map_err(|(field, e)| ctx.err(&field, e.to_string()))?;
-        // Thesis 5.2.1 assumes the formation respects d_c; otherwise it can never be reached.
+        // Thesis 5.2.1 assumes the formation respects d_c (the default avoidance keeps its
+        // margin beyond it); otherwise it can never be reached.
         if let Some(cp) = collision {
-            let close = placement::pairs_closer_than(shape.positions(), cp.distance);
+            let (floor, beyond) = match avoidance {
+                AvoidanceMode::Thesis => (cp.distance, String::new()),
+                AvoidanceMode::Repel => (
+                    omni_controllers::nsb::kept(cp.distance),
+                    format!(
+                        " and the {} % the avoidance keeps beyond it",
+                        omni_controllers::nsb::keep_out::MARGIN * 100.0
+                    ),
+                ),
+            };
+            let close = placement::pairs_closer_than(shape.positions(), floor);
             if let Some(&(a, b, d)) = close.iter().min_by_key(|c| (c.0, c.1)) {
                 return Err(ctx.err(
                     &format!("{base}.{}", if s.positions.is_some() { "positions" } else { "offsets" }),
                     format!(
-                        "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}: it can never be reached",
+                        "puts robots {} and {} {d:.3} m apart, closer than controller.collision.distance {}{beyond}: it can never be reached",
                         a + 1,
                         b + 1,
                         cp.distance

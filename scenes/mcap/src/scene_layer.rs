@@ -88,12 +88,14 @@ pub fn static_layer(scene: &Scene) -> SceneUpdate {
     if let Some(t) = &scene.target {
         let mut e = entity("target".into(), "world");
         let c = [t.position.x, t.position.y];
-        e.cylinders.push(disc(c, 0.03, 0.005, colour(t.colour, 1.0)));
+        // The target's marker colour, or the figure's dark grey for its grey disc.
+        let tc = |a| t.colour.map_or(rgba(0.31, 0.31, 0.31, a), |c| colour(c, a));
+        e.cylinders.push(disc(c, 0.03, 0.005, tc(1.0)));
         e.lines.push(line(
             line_primitive::Type::LineLoop,
             circle(c, t.tolerance, 0.001),
             0.01,
-            colour(t.colour, 0.8),
+            tc(0.8),
         ));
         entities.push(e);
     }

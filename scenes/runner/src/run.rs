@@ -32,10 +32,29 @@ pub fn build_render_app(
 }
 
 /// Advances a rendering `app` to its end, `every` world steps per update, capturing the
-/// frame of each update; returns the frames (RGBA8) in order.
+/// frame of each update and handing each frame (RGBA8) to `take` in order as soon as it is
+/// read back (the renderer returns them an update or two late, in any order); the first
+/// error of `take` ends the run.
 #[cfg(feature = "render")]
-pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) -> Vec<Vec<u8>> {
+pub fn run_rendered(
+    app: &mut App,
+    every: u64,
+    mut progress: impl FnMut(f64),
+    mut take: impl FnMut(Vec<u8>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     use crate::render::{CaptureRequest, CapturedFrames};
+    // The number of the next frame to hand on; those read back before it wait.
+    let next = std::cell::Cell::new(0u64);
+    let mut hand_on = |app: &App| -> std::io::Result<()> {
+        let mut store = app.world().resource::<CapturedFrames>().0.lock().expect("frames");
+        store.sort_by_key(|f| std::cmp::Reverse(f.0));
+        while store.last().is_some_and(|f| f.0 == next.get()) {
+            let (_, rgba) = store.pop().expect("just seen");
+            next.set(next.get() + 1);
+            take(rgba)?;
+        }
+        Ok(())
+    };
     // Two updates without stepping first: the camera is spawned and its target prepared
     // on the GPU, so the first frame captured shows t = 0 rather than an empty texture.
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
@@ -57,20 +76,20 @@ pub fn run_rendered(app: &mut App, every: u64, mut progress: impl FnMut(f64)) ->
         app.insert_resource(TimeUpdateStrategy::FixedTimesteps(n));
         app.world_mut().resource_mut::<CaptureRequest>().now = true;
         app.update();
+        hand_on(app)?;
         progress(clock.tick as f64 / (clock.end + 1) as f64);
     }
     // Read-back trails the render by an update or two.
-    let wanted = app.world().resource::<CaptureRequest>().requested as usize;
+    let wanted = app.world().resource::<CaptureRequest>().requested;
     app.insert_resource(TimeUpdateStrategy::FixedTimesteps(0));
     for _ in 0..10 {
-        if app.world().resource::<CapturedFrames>().0.lock().expect("frames").len() >= wanted {
+        hand_on(app)?;
+        if next.get() >= wanted {
             break;
         }
         app.update();
     }
-    let mut frames = std::mem::take(&mut *app.world().resource::<CapturedFrames>().0.lock().expect("frames"));
-    frames.sort_by_key(|f| f.0);
-    frames.into_iter().map(|f| f.1).collect()
+    hand_on(app)
 }
 
 /// Runs `scene` at `opts.fidelity` and writes `poses.csv`, `agents.csv`,
@@ -164,13 +183,20 @@ fn drive_to_end(mut app: App, scene: &Scene, opts: &RunOptions) -> Result<RunRep
         }
         bar.set_position((f * 1000.0) as u64);
     };
+    // With a video, the frames are encoded as they come: the wall time includes it.
     #[cfg(feature = "render")]
-    let frames = match opts.video {
-        Some(v) => Some(run_rendered(
-            &mut app,
-            ((v.every / scene.step).round() as u64).max(1),
-            progress,
-        )),
+    let videos = match opts.video {
+        Some(v) => {
+            let io = |source| RunError::Io {
+                path: opts.out_dir.clone(),
+                source,
+            };
+            let mut sink =
+                crate::output::video_sink::VideoSink::open(&opts.out_dir, v.size[0], v.size[1], v.every).map_err(io)?;
+            let every = ((v.every / scene.step).round() as u64).max(1);
+            run_rendered(&mut app, every, progress, |f| sink.take(f)).map_err(io)?;
+            Some(sink.finish().map_err(io)?)
+        }
         None => {
             run_to_end(&mut app, progress);
             None
@@ -181,6 +207,6 @@ fn drive_to_end(mut app: App, scene: &Scene, opts: &RunOptions) -> Result<RunRep
     let wall = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     #[cfg(not(feature = "render"))]
-    let frames = None;
-    finish_run(app.world_mut(), scene, opts, wall, frames)
+    let videos = None;
+    finish_run(app.world_mut(), scene, opts, wall, videos)
 }

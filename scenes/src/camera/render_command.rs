@@ -11,7 +11,8 @@ use std::process::ExitCode;
 pub struct RenderArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
-    /// Camera calibration (JSON, OpenCV conventions) [default: the built-in lab camera].
+    /// Camera calibration (JSON, OpenCV conventions) [default: the scene's camera,
+    /// `[camera] calibration`, else the built-in lab camera].
     #[arg(long)]
     pub calib: Option<PathBuf>,
     /// Output folder.
@@ -39,15 +40,16 @@ pub struct RenderArgs {
 /// Renders the run's frames (and the video); exit 2 for a bad scene or flag.
 pub fn render_main(args: &RenderArgs) -> ExitCode {
     let (out, frames, fidelity, video) = (&args.out, args.frames, args.fidelity, args.video.as_deref());
-    let scene = match crate::scene_args::load_scene(&args.scene, &[], &[], args.duration) {
+    let mut scene = match crate::scene_args::load_scene(&args.scene, &[], &[], args.duration) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
+    // Regression: the built-in lab camera was used whatever the scene's [camera] said.
     let calib = match args.calib.as_deref().map(CameraCalibration::load) {
-        None => CameraCalibration::default_lab(),
+        None => scene.camera.calibration.clone(),
         Some(Ok(c)) => c,
         Some(Err(e)) => {
             eprintln!("error: {e}");
@@ -56,6 +58,16 @@ pub fn render_main(args: &RenderArgs) -> ExitCode {
     };
     if frames == 0 {
         eprintln!("error: --frames must be at least 1");
+        return ExitCode::from(2);
+    }
+    // Frames of robots the camera does not see are no frames of the run.
+    scene.camera.calibration = calib.clone();
+    if let Some(what) = omni_scene::camera_view::out_of_view(&scene) {
+        eprintln!(
+            "error: {}",
+            omni_scene::camera_view::out_of_view_message(&scene, &what)
+                .replace("or run it at --fidelity dynamic", "or give `--calib` one that does")
+        );
         return ExitCode::from(2);
     }
     let degradations = match omni_twin::degradation::Degradations::named_or_file(&args.degrade) {

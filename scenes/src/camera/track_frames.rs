@@ -19,7 +19,7 @@ pub(crate) fn tracker_inputs(
 ) -> Result<(Calibration, TrackerConfig), String> {
     let calib = match calib {
         Some(p) => Calibration::load(p).map_err(|e| e.to_string())?,
-        None => serde_json::from_str(include_str!("../../../twin/cameras/lab.json")).expect("built-in calibration"),
+        None => Calibration::default_lab(),
     };
     let config: TrackerConfig = match config {
         Some(p) => TrackerConfig::load(p)?,

@@ -25,7 +25,14 @@ pub fn print_report(s: &Summary) {
         .collect();
     crate::outln!("  mission: {}", states.join(" -> "));
     if let Some(f) = &s.final_formation {
-        crate::outln!("  formation '{}': final link error {:.4} m", f.shape, f.error_m);
+        crate::outln!(
+            "  formation '{}': final link error {:.4} m; over the last tenth (from {:.1} s) mean {:.4} m, max {:.4} m",
+            f.shape,
+            f.error_m,
+            f.tail_from_s,
+            f.tail_mean_error_m,
+            f.tail_max_error_m
+        );
     }
     let approach = |name: &str, a: &omni_runner::output::summary::ClosestApproach, what: &str| {
         let safety = a

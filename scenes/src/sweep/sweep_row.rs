@@ -48,9 +48,10 @@ impl SweepRow {
     pub fn from_summary(run: &PlannedRun, s: &Summary) -> Self {
         let contacts = s.contacts.as_ref();
         let touched = contacts.is_some_and(|c| c.robot_robot + c.robot_obstacle > 0);
+        // Below the logs' micrometre a margin is no breach, only rounding.
         let breached = [&s.min_robot_distance, &s.min_obstacle_distance]
             .iter()
-            .any(|a| a.as_ref().and_then(|a| a.margin_m).is_some_and(|m| m < 0.0));
+            .any(|a| a.as_ref().and_then(|a| a.margin_m).is_some_and(|m| m < -1e-6));
         let missed = s.target.as_ref().is_some_and(|t| !t.reached);
         let outcome = if touched {
             "contact"

@@ -7,6 +7,7 @@ mod cli;
 #[cfg(any(feature = "render", feature = "window"))]
 mod common;
 mod export;
+mod first_scene;
 mod lab_attacks;
 mod lab_bad_input;
 mod lab_pc;

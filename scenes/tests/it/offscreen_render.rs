@@ -100,3 +100,48 @@ fn pattern_dots_are_drawn_where_they_are() {
     common::robots_drawn_where_they_are(&scene, dir.path(), 0.5, 800, 640);
     common::pattern_dots_drawn_where_they_are(&scene, dir.path(), 0.5, 800, 640);
 }
+
+/// Regression: `--render offscreen` held every frame for the GIF: the 60 s hexagon took
+/// 2.2 GB. Encoded as they come, its peak stays far below 500 MB (the process's own
+/// high-water mark, read from /proc while it runs).
+#[test]
+fn a_long_rendered_run_streams_its_frames_and_keeps_its_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = crate::binary::omnitwin()
+        .args([
+            "run",
+            "scenes/examples/hexagon-past-obstacles.toml",
+            "--render",
+            "offscreen",
+            "--no-mcap",
+            "--out",
+        ])
+        .arg(dir.path())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak_kib = 0u64;
+    while child.try_wait().unwrap().is_none() {
+        if let Some(kib) = std::fs::read_to_string(&status).ok().and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("VmHWM:"))?.to_string();
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        }) {
+            peak_kib = peak_kib.max(kib);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(peak_kib > 0, "the process was seen");
+    assert!(peak_kib < 500 * 1024, "peak resident memory {} MB", peak_kib / 1024);
+    // 601 frames, each in the GIF and the MP4; the report's wall time includes encoding.
+    assert!(dir.path().join("video.gif").metadata().unwrap().len() > 1_000_000);
+    assert!(dir.path().join("video.mp4").metadata().unwrap().len() > 100_000);
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        report.contains("video.gif") && report.contains("encoded in"),
+        "{report}"
+    );
+}

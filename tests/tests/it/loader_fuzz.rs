@@ -292,7 +292,7 @@ fn camera_calibration_loader_never_panics() {
     let file = |p: &Path| CameraCalibration::load(p).map(|_| ()).map_err(|e| e.to_string());
     fuzz(
         "camera-calibration",
-        &[read("twin/cameras/lab.json")],
+        &[read("twin/camera-model/cameras/lab.json")],
         Loader { text, file },
     );
 }

@@ -5,6 +5,7 @@ mod bad_files;
 mod closed_form_formation;
 mod determinism;
 mod dynamic_outcomes;
+mod example_outcomes;
 mod faults;
 mod full_honesty;
 mod full_logs;

@@ -60,6 +60,9 @@ pub struct CameraCalibration {
     pub tvec: [f64; 3],
 }
 
+/// The cameras that ship, by the name `[camera] calibration` takes.
+pub const BUILT_IN_CAMERAS: [&str; 2] = ["lab", "wide-1080p"];
+
 /// The largest camera file read (bytes): calibrations, degradation presets and tracker
 /// settings are a few kB.
 pub const MAX_CAMERA_FILE_BYTES: u64 = 1 << 20;
@@ -84,7 +87,19 @@ pub fn read_camera_file(path: &std::path::Path) -> std::io::Result<String> {
 impl CameraCalibration {
     /// The default lab camera: 640x480, 2.5 m above a 2.4 x 1.8 m arena, mild barrel distortion.
     pub fn default_lab() -> Self {
-        Self::parse(include_str!("../../cameras/lab.json"), "<built-in lab.json>").expect("valid built-in calibration")
+        Self::built_in("lab").expect("the lab camera ships")
+    }
+
+    /// A camera that ships with omnitwin, by name ([`BUILT_IN_CAMERAS`]): `lab` (640x480,
+    /// 2.5 m above the 2.4 x 1.8 m lab arena) or `wide-1080p` (1920x1080, 2.5 m up, about
+    /// 6 x 3.4 m of floor).
+    pub fn built_in(name: &str) -> Option<Self> {
+        let text = match name {
+            "lab" => include_str!("../cameras/lab.json"),
+            "wide-1080p" => include_str!("../cameras/wide-1080p.json"),
+            _ => return None,
+        };
+        Some(Self::parse(text, &format!("<built-in {name}>")).expect("the cameras that ship are valid"))
     }
 
     /// Reads a calibration file.
@@ -344,7 +359,7 @@ mod tests {
     }
 
     fn lab_with(from: &str, to: &str) -> Result<CameraCalibration, CalibrationError> {
-        let good = include_str!("../../cameras/lab.json");
+        let good = include_str!("../cameras/lab.json");
         assert!(good.contains(from), "{from}");
         CameraCalibration::parse(&good.replace(from, to), "cam.json")
     }
@@ -396,7 +411,7 @@ mod tests {
         let e = lab_with("\"rvec\": [3.141592653589793, 0.0, 0.0]", "\"rvec\": [0.0, 0.0, 0.0]").unwrap_err();
         assert!(e.to_string().contains("tvec"), "{e}");
         // Above the floor and looking up.
-        let up = include_str!("../../cameras/lab.json")
+        let up = include_str!("../cameras/lab.json")
             .replace("[3.141592653589793, 0.0, 0.0]", "[0.0, 0.0, 0.0]")
             .replace("[0.0, 0.0, 2.5]", "[0.0, 0.0, -2.5]");
         let e = CameraCalibration::parse(&up, "cam.json").unwrap_err();
@@ -405,7 +420,7 @@ mod tests {
             "{e}"
         );
         // Above the floor, looking at the horizon.
-        let level = include_str!("../../cameras/lab.json")
+        let level = include_str!("../cameras/lab.json")
             .replace("[3.141592653589793, 0.0, 0.0]", "[1.5707963267948966, 0.0, 0.0]")
             .replace("[0.0, 0.0, 2.5]", "[0.0, 2.5, 0.0]");
         let e = CameraCalibration::parse(&level, "cam.json").unwrap_err();
@@ -419,7 +434,7 @@ mod tests {
     fn bad_calibrations_name_the_field() {
         let e = CameraCalibration::parse(r#"{"image_size": [0, 480]}"#, "x.json").unwrap_err();
         assert!(e.to_string().contains("x.json"), "{e}");
-        let good = include_str!("../../cameras/lab.json");
+        let good = include_str!("../cameras/lab.json");
         let e =
             CameraCalibration::parse(&good.replace("600.0, 0.0, 320.0", "-600.0, 0.0, 320.0"), "x.json").unwrap_err();
         assert!(e.to_string().contains("camera_matrix"), "{e}");

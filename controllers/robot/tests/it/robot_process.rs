@@ -48,6 +48,7 @@ pub fn agent() -> AgentConfig {
         },
         obstacle: None,
         collision: None,
+        avoidance: omni_controllers::agent_config::AvoidanceMode::Repel,
         target: Some(TargetParams {
             position: [0.5, 0.0],
             gain: 1.0,

@@ -24,6 +24,12 @@ pub struct FormationOutcome {
     pub shape: String,
     /// Max over links of `|z_k - z_k^d|` at the end (m).
     pub error_m: f64,
+    /// Its mean over the run's last tenth (m), every step from `tail_from_s`.
+    pub tail_mean_error_m: f64,
+    /// Its largest value over the run's last tenth (m).
+    pub tail_max_error_m: f64,
+    /// When the last tenth began (s).
+    pub tail_from_s: f64,
 }
 
 /// A mission state and when it was entered.
@@ -53,11 +59,11 @@ pub struct TargetOutcome {
 /// Contacts of a `dynamic` run (from `contacts.csv`).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ContactSummary {
-    /// Robot-robot contacts that started.
+    /// Robot-robot touches (a bounce within 50 ms counted once).
     pub robot_robot: usize,
-    /// Robot-obstacle contacts that started.
+    /// Robot-obstacle touches.
     pub robot_obstacle: usize,
-    /// Robot-wall contacts that started.
+    /// Robot-wall touches.
     pub robot_wall: usize,
     /// The first contact, in words.
     pub first: Option<String>,

@@ -45,6 +45,43 @@ pub fn rgb(c: Colour) -> RGBColor {
     }
 }
 
+/// Colours for robots whose markers do not tell them apart on paper (patterns, or
+/// centres shared): one per robot, cycling past ten.
+const ROBOT_PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Robot `i`'s colour in a figure: its centre colour when every robot's centre differs
+/// (the thesis' layout), else a colour of its own, so that no two robots share one.
+pub fn robot_colour(scene: &Scene, i: usize) -> RGBColor {
+    let centre = scene.robots[i].colour;
+    let unique = scene.markers == omni_scene::MarkerLayout::Colour
+        && scene.robots.iter().filter(|r| r.colour == centre).count() == 1;
+    if unique {
+        rgb(centre)
+    } else {
+        ROBOT_PALETTE[i % ROBOT_PALETTE.len()]
+    }
+}
+
+/// The target's colour in a figure: its marker's, or dark grey for the grey disc.
+pub fn target_colour(scene: &Scene) -> RGBColor {
+    scene
+        .target
+        .as_ref()
+        .and_then(|t| t.colour)
+        .map_or(RGBColor(80, 80, 80), rgb)
+}
+
 /// A closed polygon approximating the circle of radius `r` (m) around `c`.
 pub fn circle(c: (f64, f64), r: f64) -> Vec<(f64, f64)> {
     (0..=72)
@@ -223,11 +260,12 @@ pub fn draw(path: &Path, scene: &Scene, tracks: &[Vec<TrackPoint>], summary: &Su
     }
     if let Some(t) = &scene.target {
         let c = (t.position.x, t.position.y);
+        let tc = target_colour(scene);
         chart
-            .draw_series(std::iter::once(Cross::new(c, 10, rgb(t.colour).stroke_width(3))))
+            .draw_series(std::iter::once(Cross::new(c, 10, tc.stroke_width(3))))
             .map_err(|x| e(&x))?
             .label("target")
-            .legend(move |(x, y)| Cross::new((x + 10, y), 6, rgb(t.colour).stroke_width(3)));
+            .legend(move |(x, y)| Cross::new((x + 10, y), 6, tc.stroke_width(3)));
     }
     draw_legend(&mut chart).map_err(|x| e(&x))?;
     footer
@@ -270,15 +308,16 @@ fn draw_floor(chart: &mut FloorChart, scene: &Scene, tracks: &[Vec<TrackPoint>])
 
 /// Robot `i`'s path (dashed, solid while it avoids), its start cross and its final
 /// footprint, with its legend entry.
-fn draw_track(
-    chart: &mut FloorChart,
+fn draw_track<'a, 'b: 'a>(
+    chart: &mut FloorChart<'a, 'b>,
     scene: &Scene,
     i: usize,
     track: &[TrackPoint],
     min_step: f64,
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
-    let colour = rgb(scene.robots[i].colour);
+    let colour = robot_colour(scene, i);
+    let marker = rgb(scene.robots[i].colour);
     // Runs of equal avoidance state; each run shares its end point with the next.
     let mut start = 0;
     while start + 1 < track.len() {
@@ -312,8 +351,13 @@ fn draw_track(
     chart
         .draw_series(std::iter::once(Circle::new((last.x, last.y), 5, colour.filled())))
         .map_err(|x| e(&x))?
-        .label(format!("robot {}", i + 1))
-        .legend(move |(x, y)| Rectangle::new([(x + 2, y - 6), (x + 18, y + 6)], colour.filled()));
+        .label(legend_label(scene, i))
+        .legend(move |(x, y)| {
+            // The robot's colour here, its marker's centre colour as a dot on it.
+            EmptyElement::at((x, y))
+                + Rectangle::new([(2, -6), (18, 6)], colour.filled())
+                + Circle::new((10, 0), 3, marker.filled())
+        });
     chart
         .draw_series(std::iter::once(PathElement::new(
             circle((last.x, last.y), scene.profile.footprint_radius),
@@ -321,6 +365,18 @@ fn draw_track(
         )))
         .map_err(|x| e(&x))?;
     Ok(())
+}
+
+/// Robot `i`'s legend entry: its number, and its marker (centre colour, pattern code).
+fn legend_label(scene: &Scene, i: usize) -> String {
+    let centre = scene.robots[i].colour.name();
+    if scene.markers == omni_scene::MarkerLayout::Pattern {
+        let colours: Vec<Colour> = scene.robots.iter().map(|r| r.colour).collect();
+        let code = omni_scene::marker_layout::robot_codes(&colours)[i];
+        format!("robot {} ({centre} centre, code {code})", i + 1)
+    } else {
+        format!("robot {} ({centre})", i + 1)
+    }
 }
 
 /// The footer: the legend of the line styles and the run's outcome.

@@ -156,9 +156,11 @@ pub fn draw(
     }
     if let Some(t) = &scene.target {
         let c = map.px(t.position.x, t.position.y);
-        gizmos.circle_2d(c, map.len(t.tolerance.max(0.02)), colour(t.colour));
-        gizmos.line_2d(c - Vec2::X * 8.0, c + Vec2::X * 8.0, colour(t.colour));
-        gizmos.line_2d(c - Vec2::Y * 8.0, c + Vec2::Y * 8.0, colour(t.colour));
+        let [r, g, b] = t.colour.map_or(omni_scene::TARGET_GREY, Colour::camera_rgb);
+        let tc = Color::srgb_u8(r, g, b);
+        gizmos.circle_2d(c, map.len(t.tolerance.max(0.02)), tc);
+        gizmos.line_2d(c - Vec2::X * 8.0, c + Vec2::X * 8.0, tc);
+        gizmos.line_2d(c - Vec2::Y * 8.0, c + Vec2::Y * 8.0, tc);
     }
     let mut rows: Vec<_> = robots.iter().collect();
     rows.sort_by_key(|r| r.0.0);

@@ -82,8 +82,8 @@ pub fn tracker_config(scene: &Scene) -> TrackerConfig {
         object_height: omni_scene::camera_view::OBSTACLE_HEIGHT,
         ..Default::default()
     };
-    if let Some(t) = &scene.target {
-        config.object_heights.insert(t.colour.name().into(), 0.0);
+    if let Some(c) = scene.target.as_ref().and_then(|t| t.colour) {
+        config.object_heights.insert(c.name().into(), 0.0);
     }
     config
 }

@@ -1,4 +1,5 @@
-//! Safety metrics over the whole run: closest robot pair and closest robot-obstacle approach.
+//! Safety metrics over the whole run: closest robot pair and closest robot-obstacle
+//! approach; and how well the final formation held over the run's last tenth.
 
 pub use super::approach::{Approach, closer};
 use super::clock::{SimClock, SimSet};
@@ -16,6 +17,64 @@ pub struct SafetyMetrics {
     pub robots: Option<Approach>,
     /// Closest robot to an obstacle centre.
     pub obstacle: Option<Approach>,
+    /// The final shape's error over the last tenth of the run.
+    pub formation_tail: FormationTail,
+}
+
+/// The final shape's error (max over links of `|z_k - z_k^d|`, m) at every step of the
+/// run's last tenth: one instant of an oscillation says little.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct FormationTail {
+    /// When the tail began (s).
+    pub from_s: f64,
+    /// Steps measured.
+    pub samples: u64,
+    /// Sum of the errors (m), for the mean.
+    pub sum_m: f64,
+    /// Largest error (m).
+    pub max_m: f64,
+}
+
+impl FormationTail {
+    /// The mean error over the tail (m); 0 before it began.
+    pub fn mean_m(&self) -> f64 {
+        if self.samples == 0 {
+            0.0
+        } else {
+            self.sum_m / self.samples as f64
+        }
+    }
+}
+
+/// The final shape's error, every step of the run's last tenth.
+fn measure_formation_tail(
+    clock: Res<SimClock>,
+    scene: Res<super::run_scene::RunScene>,
+    mut metrics: ResMut<SafetyMetrics>,
+    robots: Query<(&RobotIndex, &TrueState)>,
+    mut positions: Local<Vec<Vec2>>,
+) {
+    let scene = &scene.0;
+    let from = 0.9 * scene.duration;
+    let (Some(f), Some((_, shape))) = (&scene.formation, scene.final_shape()) else {
+        return;
+    };
+    if clock.time() < from - 1e-9 {
+        return;
+    }
+    positions.clear();
+    positions.resize(scene.robots.len(), Vec2::zeros());
+    for (i, s) in &robots {
+        positions[i.0] = Vec2::new(s.0.x, s.0.y);
+    }
+    let error = shape.error(&f.graph, &positions);
+    let tail = &mut metrics.formation_tail;
+    if tail.samples == 0 {
+        tail.from_s = clock.time();
+    }
+    tail.samples += 1;
+    tail.sum_m += error;
+    tail.max_m = tail.max_m.max(error);
 }
 
 /// Above this many robots the closest pair is found from a list of close pairs
@@ -86,7 +145,7 @@ pub struct MetricsPlugin;
 
 impl Plugin for MetricsPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(FixedUpdate, measure.in_set(SimSet::Record));
+        app.add_systems(FixedUpdate, (measure, measure_formation_tail).in_set(SimSet::Record));
     }
 }
 

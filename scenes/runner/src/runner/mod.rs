@@ -379,13 +379,14 @@ pub fn run_until(app: &mut App, tick: u64) {
     }
 }
 
-/// Closes the logs of a finished run in `world` and writes its summary, video and plot.
+/// Closes the logs of a finished run in `world` and writes its summary and plot; `videos`
+/// are the video files the run wrote as it went and each video's encoding time (s).
 pub(crate) fn finish_run(
     world: &mut World,
     scene: &Scene,
     opts: &RunOptions,
     wall: f64,
-    frames: Option<Vec<Vec<u8>>>,
+    videos: Option<crate::output::WrittenVideos>,
 ) -> Result<RunReport, RunError> {
     let dir = &opts.out_dir;
     let io = |path: &Path| {
@@ -424,15 +425,12 @@ pub(crate) fn finish_run(
     omni_logs::files::write_atomically(&summary_path, json.as_bytes()).map_err(io(&summary_path))?;
     files.push(summary_path);
 
-    #[cfg(feature = "render")]
-    let encoded = match (frames, opts.video) {
-        (Some(frames), Some(v)) => write_videos(dir, &frames, v, &mut files)?,
-        _ => Vec::new(),
-    };
-    #[cfg(not(feature = "render"))]
-    let encoded = {
-        drop(frames);
-        Vec::new()
+    let encoded = match videos {
+        Some(v) => {
+            files.extend(v.files);
+            v.encoded
+        }
+        None => Vec::new(),
     };
     if opts.plot {
         let path = dir.join("trajectories.png");
@@ -447,38 +445,6 @@ pub(crate) fn finish_run(
         encoded,
         camera_images,
     })
-}
-
-/// `last_frame.png`, `video.gif` and (with FFmpeg) `video.mp4` of the frames captured at
-/// `v`'s settings, added to `files`; returns each video with its encoding time (s).
-#[cfg(feature = "render")]
-fn write_videos(
-    dir: &Path,
-    frames: &[Vec<u8>],
-    v: VideoSettings,
-    files: &mut Vec<PathBuf>,
-) -> Result<Vec<(PathBuf, f64)>, RunError> {
-    let io = |source| RunError::Io {
-        path: dir.to_path_buf(),
-        source,
-    };
-    let delay = (v.every * 1000.0).round() as u32;
-    let began = std::time::Instant::now();
-    let written = crate::output::video::write(dir, frames, v.size[0], v.size[1], delay).map_err(io)?;
-    if written.is_empty() {
-        return Err(RunError::Render("no frame came back from the renderer".into()));
-    }
-    let mut encoded = vec![(dir.join("video.gif"), began.elapsed().as_secs_f64())];
-    files.extend(written);
-    let began = std::time::Instant::now();
-    match crate::output::mp4::write(dir, frames, v.size[0], v.size[1], 1.0 / v.every).map_err(io)? {
-        Some(mp4) => {
-            encoded.push((mp4.clone(), began.elapsed().as_secs_f64()));
-            files.push(mp4);
-        }
-        None => eprintln!("video.mp4 not written: no ffmpeg on the PATH (`make setup` installs it)"),
-    }
-    Ok(encoded)
 }
 
 /// Every file a run may write into its folder. A run removes those of them it did not
@@ -552,6 +518,9 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
         .map(|(f, (name, shape))| FormationOutcome {
             shape: name.clone(),
             error_m: shape.error(&f.graph, &positions),
+            tail_mean_error_m: metrics.formation_tail.mean_m(),
+            tail_max_error_m: metrics.formation_tail.max_m,
+            tail_from_s: metrics.formation_tail.from_s,
         });
     let mut q = world.query::<(&RobotIndex, &Controller)>();
     let leader = q.iter(world).find(|(i, _)| i.0 == 0).map(|(_, c)| c);
@@ -623,9 +592,31 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
     }
 }
 
-/// Counts of contacts that started, by kind, and the first one.
+/// Two parties that part and touch again within this (s) touched once: the chassis
+/// bounces for a few milliseconds against a wall or another robot.
+pub const BOUNCE_S: f64 = 0.05;
+
+/// The contacts that started a touch: a start within [`BOUNCE_S`] of the same pair's last
+/// end is that touch going on.
+fn touches(events: &[ContactEvent]) -> Vec<&ContactEvent> {
+    let mut ended: std::collections::BTreeMap<(Party, Party), f64> = std::collections::BTreeMap::new();
+    let mut out = Vec::new();
+    for e in events {
+        match e.phase {
+            ContactPhase::Started if ended.get(&(e.a, e.b)).is_none_or(|&t| e.time - t > BOUNCE_S) => out.push(e),
+            ContactPhase::Started => {}
+            ContactPhase::Ended => {
+                ended.insert((e.a, e.b), e.time);
+            }
+        }
+    }
+    out
+}
+
+/// Counts of touches (a bounce counted once), by kind, and the first one.
 fn contact_summary(events: &[ContactEvent]) -> ContactSummary {
-    let started = || events.iter().filter(|e| e.phase == ContactPhase::Started);
+    let touches = touches(events);
+    let started = || touches.iter().copied();
     let count = |f: fn(Party) -> bool| started().filter(|e| f(e.b)).count();
     ContactSummary {
         robot_robot: count(|p| matches!(p, Party::Robot(_))),
@@ -648,6 +639,30 @@ pub(crate) mod plugin_test_app;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Regression: a 3 ms bounce was counted as two contacts.
+    #[test]
+    fn a_bounce_is_one_touch_and_a_second_touch_later_is_another() {
+        let e = |time, phase, b| ContactEvent {
+            time,
+            phase,
+            a: Party::Robot(0),
+            b,
+            peak_force_n: 1.0,
+            impact_speed: 0.1,
+        };
+        use ContactPhase::{Ended, Started};
+        let events = [
+            e(1.000, Started, Party::Robot(1)),
+            e(1.010, Ended, Party::Robot(1)),
+            e(1.013, Started, Party::Robot(1)),
+            e(1.020, Ended, Party::Robot(1)),
+            e(1.015, Started, Party::Wall),
+            e(3.000, Started, Party::Robot(1)),
+        ];
+        let s = contact_summary(&events);
+        assert_eq!((s.robot_robot, s.robot_wall), (2, 1));
+    }
 
     #[test]
     fn each_fidelity_installs_its_plant_its_sensing_and_one_shared_scene() {
