@@ -19,8 +19,9 @@ use std::sync::Arc;
 /// from being lost between polygon edges; small against any distance a lab measures.
 const ROBOT_CONTACT_SKIN: Real = 0.001;
 
-/// Contact points closer than this (m) count as touching even before any force.
-const TOUCHING_GAP: Real = 5e-4;
+/// Contact points closer than this (m) count as touching even before any force: the
+/// solver holds a robot about its skin away, so touching is the skin plus half a millimetre.
+const TOUCHING_GAP: Real = ROBOT_CONTACT_SKIN + 5e-4;
 
 /// Something a robot can touch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

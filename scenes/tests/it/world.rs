@@ -103,8 +103,11 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
             ),
             &key,
         );
+        // Paced, so that the flood's backlog in the kernel's buffer does not drop them.
+        std::thread::sleep(Duration::from_millis(20));
         for _ in 0..100 {
             let _ = stray.send_to(&other_run, &twin);
+            std::thread::sleep(Duration::from_micros(500));
         }
         (before, resident_kib(world_pid))
     });
