@@ -4,9 +4,9 @@
 //! [`AgentOutput`]. The same `Agent` runs on a robot and in the twin.
 
 use crate::agent_config::{AgentConfig, AgentConfigError, AvoidanceMode};
-use crate::allocation::{Allocation, BodyVelocity, saturate_wheels};
+use crate::base_drive::{BaseDrive, WheelDrive};
 use crate::formation::{LocalLink, formation_feedback};
-use crate::geometry::{Pose2, Vec2, body_to_world, saturate, world_to_body, wrap_angle};
+use crate::geometry::{Pose2, Vec2, saturate, wrap_angle};
 use crate::leader::group_extent;
 use crate::messages::{AgentMessage, MissionBroadcast};
 use crate::mission::{GroupView, MissionCommand, MissionRunner, MissionState};
@@ -99,7 +99,7 @@ pub struct AgentOutput {
 #[derive(Clone, Debug)]
 pub struct Agent {
     config: AgentConfig,
-    allocation: Allocation,
+    base: BaseDrive,
     observer: PoseObserver,
     /// This robot's links in each formation shape.
     local_links: Vec<Vec<LocalLink>>,
@@ -130,21 +130,11 @@ struct Avoided {
     collision_with: Option<usize>,
 }
 
-/// What the wheels are told and what the robot will do with it.
-struct Drive {
-    wheel_speeds: [f64; 3],
-    servo_commands: [f64; 3],
-    /// World velocity the saturated wheels give (m/s).
-    velocity: Vec2,
-    /// Yaw rate they give (rad/s).
-    yaw_rate: f64,
-}
-
 impl Agent {
     /// Starts an agent at pose `initial` (its belief before the first camera pose) at time `t0`.
     pub fn new(config: AgentConfig, initial: Pose2, t0: f64) -> Result<Self, AgentConfigError> {
         config.validate()?;
-        let allocation = Allocation::new(&config.geometry).map_err(AgentConfigError::Allocation)?;
+        let base = BaseDrive::of(&config).map_err(AgentConfigError::Allocation)?;
         let observer = PoseObserver::new(initial, config.observer, config.period);
         let (local_links, robots, leader_offsets) = match &config.formation {
             Some(f) => (
@@ -181,7 +171,7 @@ impl Agent {
             ids
         });
         Ok(Self {
-            allocation,
+            base,
             observer,
             local_links,
             listens_to,
@@ -472,28 +462,13 @@ impl Agent {
     }
 
     /// The chain's velocity saturated, the heading held, the wheels allocated and
-    /// saturated (thesis 2.2); the observer learns what the wheels will really do.
-    fn drive(&mut self, estimate: Pose2, velocity: Vec2) -> Drive {
-        let cfg = &self.config;
-        let wanted = saturate(velocity, cfg.speed_limit);
-        let yaw_rate = -cfg.heading_gain * wrap_angle(estimate.psi);
-        let body = world_to_body(estimate.psi, wanted);
-        let omega = self.allocation.wheel_speeds(BodyVelocity {
-            vx: body.x,
-            vy: body.y,
-            r: yaw_rate,
-        });
-        let (omega, _) = saturate_wheels(omega, cfg.max_shaft_speed);
-        let servo_commands = omega.map(|w| cfg.servo.command_for(w));
-        let achieved = self.allocation.body_velocity(omega);
-        let velocity = body_to_world(estimate.psi, Vec2::new(achieved.vx, achieved.vy));
-        self.observer.set_command(velocity, achieved.r);
-        Drive {
-            wheel_speeds: omega,
-            servo_commands,
-            velocity,
-            yaw_rate: achieved.r,
-        }
+    /// saturated (thesis 2.2, [`BaseDrive`]); the observer learns what the wheels will
+    /// really do.
+    fn drive(&mut self, estimate: Pose2, velocity: Vec2) -> WheelDrive {
+        let yaw_rate = -self.config.heading_gain * wrap_angle(estimate.psi);
+        let d = self.base.drive(estimate.psi, velocity, yaw_rate);
+        self.observer.set_command(d.velocity, d.yaw_rate);
+        d
     }
 
     /// The leader runs the mission; the others follow the leader's last broadcast.

@@ -24,8 +24,12 @@ pub struct RobotConfig {
     pub key: LabKey,
     /// Robots in the run.
     pub robots: u16,
-    /// The robot's unchanged controller configuration (its `robot` field is its index).
+    /// The robot's unchanged controller configuration (its `robot` field is its index):
+    /// what every law shares, and the thesis' parameters.
     pub agent: AgentConfig,
+    /// The control law it runs and the law's own parameters [default: the thesis'].
+    #[serde(default)]
+    pub controller: omni_controllers::controller_kind::ControllerChoice,
     /// Its belief before the first camera pose: x, y (m), psi (rad).
     pub start: [f64; 3],
     /// Where poses, broadcasts and run control arrive (UDP).
@@ -211,6 +215,14 @@ impl RobotConfig {
             ));
         }
         self.agent.validate().map_err(|e| format!("field `agent`: {e}"))?;
+        let law = self
+            .controller
+            .law()
+            .map_err(|e| format!("field `controller.kind`: {e}"))?;
+        law.check(&self.controller.params).map_err(|e| match e.field.as_str() {
+            "" => format!("field `controller.params`: {}", e.message),
+            f => format!("field `controller.params.{f}`: {}", e.message),
+        })?;
         if !self.start.iter().all(|v| v.is_finite() && v.abs() <= 1000.0) {
             return Err(format!(
                 "field `start`: {:?} must be finite and within 1000 m (and rad)",

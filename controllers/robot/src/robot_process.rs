@@ -6,8 +6,8 @@ use super::drive::{Drive, DriveError};
 use super::robot_config::RobotConfig;
 use super::robot_report::{Ending, RobotReport, signal_name};
 use super::wire::{broadcast_of, message_of};
-use omni_controllers::{Agent, AgentInput, AgentMessage, Pose2, Vec2};
-use omni_logs::agent_log::{AGENTS_HEADER, write_agent};
+use omni_controllers::{AgentInput, AgentMessage, ControlledRobot, Pose2, Vec2};
+use omni_logs::agent_log::{agents_header, write_tick};
 use omni_logs::csv_writer::CsvWriter;
 use omni_logs::quantiles::quantiles;
 use omni_protocol::{Header, Inbox, LAB, Outgoing, Packet, RunCommand, WheelCommand};
@@ -50,7 +50,7 @@ enum EpisodeEnd {
 /// One robot's process.
 pub struct RobotProcess {
     cfg: RobotConfig,
-    agent: Agent,
+    agent: ControlledRobot,
     drive: Box<dyn Drive>,
     socket: UdpSocket,
     inbox: Inbox,
@@ -104,14 +104,14 @@ pub fn episode_dir(out_dir: &Path, k: u32) -> PathBuf {
     }
 }
 
-fn open_log(dir: &Path) -> Result<CsvWriter, RobotError> {
+fn open_log(dir: &Path, header: &str) -> Result<CsvWriter, RobotError> {
     let io = |what: &Path| {
         let what = what.display().to_string();
         move |source| RobotError::Io { what, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let path = dir.join("agents.csv");
-    CsvWriter::create(&path, AGENTS_HEADER).map_err(io(&path))
+    CsvWriter::create(&path, header).map_err(io(&path))
 }
 
 impl RobotProcess {
@@ -122,7 +122,7 @@ impl RobotProcess {
             what: cfg.listen.to_string(),
             source,
         })?;
-        let log = open_log(out_dir)?;
+        let log = open_log(out_dir, &agents_header(agent.controller().columns()))?;
         let inbox = Inbox::new(cfg.inbox_limits(), cfg.key.clone()).with_sources(cfg.sources());
         Ok(Self {
             heard: vec![None; cfg.robots as usize],
@@ -148,9 +148,12 @@ impl RobotProcess {
         })
     }
 
-    fn fresh_agent(cfg: &RobotConfig) -> Result<Agent, RobotError> {
+    fn fresh_agent(cfg: &RobotConfig) -> Result<ControlledRobot, RobotError> {
         let start = Pose2::new(cfg.start[0], cfg.start[1], cfg.start[2]);
-        Agent::new(cfg.agent.clone(), start, 0.0).map_err(|e| RobotError::Agent(e.to_string()))
+        let controller = cfg.controller.build(&cfg.agent, start).map_err(RobotError::Agent)?;
+        let base =
+            omni_controllers::base_drive::BaseDrive::of(&cfg.agent).map_err(|e| RobotError::Agent(e.to_string()))?;
+        Ok(ControlledRobot::new(cfg.agent.robot, controller, base))
     }
 
     /// The address it listens on (its configured one, the port chosen when that was 0).
@@ -391,7 +394,11 @@ impl RobotProcess {
                 source,
             })?;
         }
-        self.log = Some(open_log(&episode_dir(&self.out_dir, self.report.episodes + 1))?);
+        let header = agents_header(self.agent.controller().columns());
+        self.log = Some(open_log(
+            &episode_dir(&self.out_dir, self.report.episodes + 1),
+            &header,
+        )?);
         self.agent = Self::fresh_agent(&self.cfg)?;
         self.started = None;
         self.heard.iter_mut().for_each(|h| *h = None);
@@ -444,7 +451,7 @@ impl RobotProcess {
         self.report.ticks += 1;
         let bytes = self.out.frame(Packet::Broadcast(
             Header::default(),
-            broadcast_of(&out.message, out.record.estimate.psi, out.yaw_rate),
+            broadcast_of(&out.message, out.record.estimate.psi, out.drive.yaw_rate),
         ));
         for peer in &self.cfg.peers {
             // A peer not up yet is no reason to stop: the broadcast is simply lost.
@@ -452,12 +459,12 @@ impl RobotProcess {
         }
         self.drive.command(&WheelCommand {
             stamp: now,
-            wheel_speeds: out.wheel_speeds,
-            servo_commands: out.servo_commands,
+            wheel_speeds: out.drive.wheel_speeds,
+            servo_commands: out.drive.servo_commands,
         })?;
         self.awaiting_body = camera.map(|c| (now, c.2));
         if let Some(log) = self.log.as_mut() {
-            write_agent(log, &out.record, camera.map(|c| c.1)).map_err(|source| RobotError::Io {
+            write_tick(log, &out.record, camera.map(|c| c.1)).map_err(|source| RobotError::Io {
                 what: "agents.csv".into(),
                 source,
             })?;

@@ -130,8 +130,11 @@ pub struct Scene {
     pub obstacles: Vec<Obstacle>,
     /// Target.
     pub target: Option<Target>,
-    /// One controller configuration per robot.
+    /// One controller configuration per robot: what every law shares (the robot's base,
+    /// period, observer, avoidance) and the thesis' own parameters.
     pub agents: Vec<AgentConfig>,
+    /// The control law every robot runs, with its own parameters (checked).
+    pub controller: omni_controllers::controller_kind::ControllerChoice,
     /// Formation, if any.
     pub formation: Option<SceneFormation>,
     /// The mission.

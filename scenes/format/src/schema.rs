@@ -223,8 +223,17 @@ pub struct ControllerSpec {
     /// How obstacle and collision avoidance act: `repel` (default) or `thesis`.
     #[serde(default)]
     pub avoidance: omni_controllers::agent_config::AvoidanceMode,
+    /// The control law, by name (default `thesis`; `omni_controllers::controller_kind`).
+    #[serde(default = "thesis")]
+    pub kind: String,
+    /// The law's own parameters (its table; the thesis' are the fields above).
+    pub params: Option<toml::Value>,
     /// Own go-to task towards `[target]` (single-agent scenes).
     pub goto: Option<GotoSpec>,
+}
+
+fn thesis() -> String {
+    "thesis".into()
 }
 
 /// Observer gains (1/s); `k / rate` must lie in (0, 1].

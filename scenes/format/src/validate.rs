@@ -10,6 +10,7 @@ use super::span_index::SpanIndex;
 use super::{Scene, SceneFormation, Target};
 use omni_controllers::agent_config::AvoidanceMode;
 use omni_controllers::agent_config::{FormationConfig, TargetParams};
+use omni_controllers::controller_kind::ControllerChoice;
 use omni_controllers::formation::{FormationGraph, FormationShape, GraphError, Link, ShapeError};
 use omni_controllers::mission::{InitMovePlan, MissionPlan, SearchRescuePlan};
 use omni_controllers::nsb::AvoidanceParams;
@@ -269,7 +270,9 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         goto,
     }
     .configs(ctx, &raw, &profile, formation.as_ref(), mission, robots.len())?;
+    let controller = controller_choice(ctx, c)?;
     Ok(Scene {
+        controller,
         file: ctx.file.to_path_buf(),
         overrides: Vec::new(),
         markers: raw.robot.markers,
@@ -296,6 +299,29 @@ fn build(ctx: &Ctx, raw: SceneFile) -> Result<Scene, SceneError> {
         network: network(ctx, &raw.network)?,
         faults,
     })
+}
+
+/// `[controller] kind` and its `params`: a law this program knows, its parameters checked
+/// by the law itself (the field named within `controller.params`).
+fn controller_choice(ctx: &Ctx, c: &ControllerSpec) -> Result<ControllerChoice, SceneError> {
+    let params = match &c.params {
+        None => serde_json::Value::Null,
+        Some(t) => serde_json::to_value(t).map_err(|e| ctx.err("controller.params", e.to_string()))?,
+    };
+    let choice = ControllerChoice {
+        kind: c.kind.clone(),
+        params,
+    };
+    let law = choice.law().map_err(|why| ctx.err("controller.kind", why))?;
+    law.check(&choice.params).map_err(|e| {
+        let field = if e.field.is_empty() {
+            "controller.params".to_string()
+        } else {
+            format!("controller.params.{}", e.field)
+        };
+        ctx.err(&field, e.message)
+    })?;
+    Ok(choice)
 }
 
 /// The `[target]` and the controller's go-to task towards it (which needs one).

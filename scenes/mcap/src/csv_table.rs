@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug)]
 pub struct CsvTable {
     path: PathBuf,
-    columns: Vec<&'static str>,
+    columns: Vec<String>,
     text: String,
     /// Each row's line number and the index of its first field in `spans`.
     rows: Vec<(usize, usize)>,
@@ -30,7 +30,43 @@ pub const MAX_CSV_BYTES: u64 = 4 << 30;
 impl CsvTable {
     /// Reads `path`, which must start with `header` (this version's) and end with a line
     /// end (a file cut short mid-row is refused).
-    pub fn read(path: &Path, header: &'static str) -> Result<Self, ExportError> {
+    pub fn read(path: &Path, header: &str) -> Result<Self, ExportError> {
+        Self::read_checked(path, &|found| found == header, header)
+    }
+
+    /// Reads an `agents.csv`: the common columns of every controller's and, between them,
+    /// the controller's own (letters, digits and `_`).
+    pub fn read_agents(path: &Path) -> Result<Self, ExportError> {
+        use omni_logs::agent_log::{AGENTS_HEAD, AGENTS_TAIL};
+        let fits = |found: &str| {
+            let Some(own) = found
+                .strip_prefix(AGENTS_HEAD)
+                .and_then(|rest| rest.strip_suffix(AGENTS_TAIL))
+            else {
+                return false;
+            };
+            own == ","
+                || own
+                    .strip_prefix(',')
+                    .and_then(|o| o.strip_suffix(','))
+                    .is_some_and(|o| {
+                        o.split(',')
+                            .all(|c| !c.is_empty() && c.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_'))
+                    })
+        };
+        Self::read_checked(
+            path,
+            &fits,
+            &format!("{AGENTS_HEAD},<the controller's columns>,{AGENTS_TAIL}"),
+        )
+    }
+
+    /// The columns of its header.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    fn read_checked(path: &Path, fits: &dyn Fn(&str) -> bool, expected: &str) -> Result<Self, ExportError> {
         let bytes = omni_logs::files::read_bytes_capped(path, MAX_CSV_BYTES).map_err(|source| ExportError::Read {
             path: path.to_path_buf(),
             source,
@@ -50,14 +86,14 @@ impl CsvTable {
         let body = text.strip_suffix('\n').unwrap_or(&text);
         let mut lines = body.split('\n').take_while(|_| !text.is_empty());
         let found = lines.next().unwrap_or("");
-        if found != header {
+        if !fits(found) {
             return Err(ExportError::Header {
                 path: path.to_path_buf(),
                 found: found.to_string(),
-                expected: header,
+                expected: expected.to_string(),
             });
         }
-        let columns: Vec<&'static str> = header.split(',').collect();
+        let columns: Vec<String> = found.split(',').map(str::to_string).collect();
         if text.len() > u32::MAX as usize {
             return Err(ExportError::Truncated {
                 path: path.to_path_buf(),
@@ -78,7 +114,7 @@ impl CsvTable {
                 return Err(ExportError::Csv {
                     path: path.to_path_buf(),
                     line: i + 2,
-                    column: "",
+                    column: String::new(),
                     why: format!("{} fields where the header has {}", spans.len() - first, columns.len()),
                 });
             }
@@ -111,8 +147,8 @@ impl CsvTable {
 }
 
 impl<'a> CsvRow<'a> {
-    fn index(&self, column: &'static str) -> usize {
-        self.table.columns.iter().position(|c| *c == column).unwrap_or_else(|| {
+    fn index(&self, column: &str) -> usize {
+        self.table.columns.iter().position(|c| c == column).unwrap_or_else(|| {
             panic!(
                 "column `{column}` is not in the header of {}",
                 self.table.path.display()
@@ -121,29 +157,29 @@ impl<'a> CsvRow<'a> {
     }
 
     /// The error for `column` of this row.
-    pub fn error(&self, column: &'static str, why: impl Into<String>) -> ExportError {
+    pub fn error(&self, column: &str, why: impl Into<String>) -> ExportError {
         ExportError::Csv {
             path: self.table.path.clone(),
             line: self.line,
-            column,
+            column: column.to_string(),
             why: why.into(),
         }
     }
 
     /// The text in `column`.
-    pub fn text(&self, column: &'static str) -> &'a str {
+    pub fn text(&self, column: &str) -> &'a str {
         let (a, b) = self.fields[self.index(column)];
         &self.table.text[a as usize..b as usize]
     }
 
     /// A finite number in `column`.
-    pub fn number(&self, column: &'static str) -> Result<f64, ExportError> {
+    pub fn number(&self, column: &str) -> Result<f64, ExportError> {
         self.maybe_number(column)?
             .ok_or_else(|| self.error(column, "empty where a number belongs"))
     }
 
     /// A finite number in `column`, `None` when empty.
-    pub fn maybe_number(&self, column: &'static str) -> Result<Option<f64>, ExportError> {
+    pub fn maybe_number(&self, column: &str) -> Result<Option<f64>, ExportError> {
         let text = self.text(column);
         if text.is_empty() {
             return Ok(None);
@@ -156,14 +192,14 @@ impl<'a> CsvRow<'a> {
     }
 
     /// A whole number in `column`.
-    pub fn count(&self, column: &'static str) -> Result<u64, ExportError> {
+    pub fn count(&self, column: &str) -> Result<u64, ExportError> {
         let text = self.text(column);
         text.parse::<u64>()
             .map_err(|_| self.error(column, format!("`{text}` is not a whole number")))
     }
 
     /// A time in `column` (s, at least 0) as nanoseconds.
-    pub fn time_ns(&self, column: &'static str) -> Result<u64, ExportError> {
+    pub fn time_ns(&self, column: &str) -> Result<u64, ExportError> {
         let t = self.number(column)?;
         if !(0.0..=crate::MAX_TIME_S).contains(&t) {
             let text = self.text(column);

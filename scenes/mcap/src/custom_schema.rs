@@ -21,16 +21,17 @@ pub enum Kind {
     Numbers,
 }
 
-/// A message type of the `omnitwin` protobuf package.
+/// A message type of the `omnitwin` protobuf package: the run's own (static) or a
+/// controller's, whose fields come from its log's header.
 #[derive(Debug)]
-pub struct CustomSchema {
+pub struct CustomSchema<'f> {
     /// Message name (`AgentRecord`), in package `omnitwin`.
-    pub name: &'static str,
+    pub name: &'f str,
     /// Fields in tag order (tag = position + 1), each with its unit in the name's doc.
-    pub fields: &'static [(&'static str, Kind)],
+    pub fields: &'f [(&'f str, Kind)],
 }
 
-impl CustomSchema {
+impl<'f> CustomSchema<'f> {
     /// `omnitwin.<name>`, the MCAP schema name.
     pub fn full_name(&self) -> String {
         format!("omnitwin.{}", self.name)
@@ -59,7 +60,7 @@ impl CustomSchema {
             name: Some(format!("omnitwin/{}.proto", self.name)),
             package: Some("omnitwin".into()),
             message_type: vec![DescriptorProto {
-                name: Some(self.name.into()),
+                name: Some(self.name.to_string()),
                 field: self.fields.iter().enumerate().map(field).collect(),
                 ..Default::default()
             }],
@@ -70,7 +71,7 @@ impl CustomSchema {
     }
 
     /// An encoder of one message, fields given in table order.
-    pub fn message(&'static self) -> CustomMessage {
+    pub fn message(&self) -> CustomMessage<'_> {
         CustomMessage {
             schema: self,
             next: 0,
@@ -81,13 +82,13 @@ impl CustomSchema {
 
 /// One message being encoded; each call writes the next field of the table.
 #[derive(Debug)]
-pub struct CustomMessage {
-    schema: &'static CustomSchema,
+pub struct CustomMessage<'s> {
+    schema: &'s CustomSchema<'s>,
     next: usize,
     buf: Vec<u8>,
 }
 
-impl CustomMessage {
+impl CustomMessage<'_> {
     fn tag(&mut self, kind: Kind) -> u32 {
         let (name, want) = self.schema.fields[self.next];
         assert_eq!(want, kind, "field `{name}` of {} written as {kind:?}", self.schema.name);
@@ -143,7 +144,7 @@ impl CustomMessage {
 }
 
 /// One controller tick of one robot: what it received and computed (`agents.csv`'s row).
-pub static AGENT_RECORD: CustomSchema = CustomSchema {
+pub static AGENT_RECORD: CustomSchema<'static> = CustomSchema {
     name: "AgentRecord",
     fields: &[
         ("robot", Kind::Count),
@@ -174,7 +175,7 @@ pub static AGENT_RECORD: CustomSchema = CustomSchema {
 };
 
 /// One robot's three wheels at one log period (`wheels.csv`'s rows of that time).
-pub static WHEEL_STATE: CustomSchema = CustomSchema {
+pub static WHEEL_STATE: CustomSchema<'static> = CustomSchema {
     name: "WheelState",
     fields: &[
         ("robot", Kind::Count),

@@ -30,7 +30,7 @@ pub enum ExportError {
         /// Its first line.
         found: String,
         /// This version's header.
-        expected: &'static str,
+        expected: String,
     },
     /// A log cut short.
     #[error("{path}: truncated: {why}; run the scene again (the run that wrote it did not finish)")]
@@ -48,7 +48,7 @@ pub enum ExportError {
         /// Line (from 1).
         line: usize,
         /// Column name (empty for the row as a whole).
-        column: &'static str,
+        column: String,
         /// What is wrong.
         why: String,
     },

@@ -3,7 +3,7 @@
 
 use crate::csv_table::{CsvRow, CsvTable};
 use crate::error::ExportError;
-use omni_logs::agent_log::AGENTS_HEADER;
+use omni_logs::agent_log::{AGENTS_HEAD, AGENTS_HEADER, AGENTS_TAIL};
 use omni_runner::runner::dynamic_plant::{CONTACTS_HEADER, WHEELS_HEADER};
 use omni_runner::runner::fault_injector::FAULTS_HEADER;
 use omni_runner::runner::lab_tracker::TRACKER_HEADER;
@@ -32,6 +32,28 @@ pub struct AgentRow {
     pub camera: Option<([f64; 3], Option<f64>)>,
     /// The observer's estimate `[x (m), y (m), psi (rad)]`.
     pub estimate: [f64; 3],
+    /// The controller's own cells: the thesis' typed, any other's as written.
+    pub own: OwnCells,
+    /// Commanded `[vx (m/s), vy (m/s), r (rad/s)]`.
+    pub command: [f64; 3],
+    /// Wheel speeds (rad/s).
+    pub wheel_speeds: [f64; 3],
+    /// Servo commands.
+    pub servo_commands: [f64; 3],
+}
+
+/// A controller's own cells of one `agents.csv` row.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OwnCells {
+    /// The thesis controller's.
+    Thesis(ThesisCells),
+    /// Another controller's, in [`RunLogs::agent_columns`] order, as written.
+    Columns(Vec<String>),
+}
+
+/// The thesis controller's own columns of one tick.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThesisCells {
     /// Neighbours heard.
     pub neighbours: u64,
     /// Mission state name.
@@ -48,12 +70,16 @@ pub struct AgentRow {
     pub collision_with: u64,
     /// The group's obstacle task is active.
     pub group_obstacle_active: bool,
-    /// Commanded `[vx (m/s), vy (m/s), r (rad/s)]`.
-    pub command: [f64; 3],
-    /// Wheel speeds (rad/s).
-    pub wheel_speeds: [f64; 3],
-    /// Servo commands.
-    pub servo_commands: [f64; 3],
+}
+
+impl AgentRow {
+    /// The thesis controller's cells, if it wrote the row.
+    pub fn thesis(&self) -> Option<&ThesisCells> {
+        match &self.own {
+            OwnCells::Thesis(t) => Some(t),
+            OwnCells::Columns(_) => None,
+        }
+    }
 }
 
 /// A contact starting or ending (`contacts.csv`).
@@ -127,6 +153,8 @@ pub struct RunLogs {
     pub poses: Vec<PoseRow>,
     /// `agents.csv`.
     pub agents: Vec<AgentRow>,
+    /// The controller's own columns of `agents.csv` (between the common ones).
+    pub agent_columns: Vec<String>,
     /// `contacts.csv` (`dynamic` and `full` fidelity).
     pub contacts: Vec<ContactRow>,
     /// `wheels.csv` (`dynamic` and `full` fidelity).
@@ -202,9 +230,20 @@ impl RunLogs {
             log_period,
         )?;
 
+        let agents_table = CsvTable::read_agents(&dir.join("agents.csv"))?;
+        let thesis = agents_table.columns().join(",") == AGENTS_HEADER;
+        let head = AGENTS_HEAD.split(',').count();
+        let tail = AGENTS_TAIL.split(',').count();
+        let all = agents_table.columns();
+        let agent_columns = all[head..all.len() - tail].to_vec();
         let mut agents = Vec::new();
-        for r in table("agents.csv", AGENTS_HEADER, true)?.expect("required").rows() {
-            agents.push(agent_row(&r, robot(&r, "robot")?)?);
+        for r in agents_table.rows() {
+            let own = if thesis {
+                OwnCells::Thesis(thesis_cells(&r)?)
+            } else {
+                OwnCells::Columns(agent_columns.iter().map(|c| r.text(c).to_string()).collect())
+            };
+            agents.push(agent_row(&r, robot(&r, "robot")?, own)?);
         }
         let mut contacts = Vec::new();
         for r in table("contacts.csv", CONTACTS_HEADER, dynamic)?
@@ -276,6 +315,7 @@ impl RunLogs {
             robots,
             poses,
             agents,
+            agent_columns,
             contacts,
             wheels,
             tracker,
@@ -375,7 +415,7 @@ fn check_reaches_end(
     Ok(())
 }
 
-fn agent_row(r: &CsvRow<'_>, robot: usize) -> Result<AgentRow, ExportError> {
+fn agent_row(r: &CsvRow<'_>, robot: usize, own: OwnCells) -> Result<AgentRow, ExportError> {
     let camera = match r.count("camera")? {
         0 => None,
         1 => Some((
@@ -384,13 +424,22 @@ fn agent_row(r: &CsvRow<'_>, robot: usize) -> Result<AgentRow, ExportError> {
         )),
         n => return Err(r.error("camera", format!("{n} where 0 (no pose) or 1 (a pose) belongs"))),
     };
-    let pair = |a, b| -> Result<[f64; 2], ExportError> { Ok([r.number(a)?, r.number(b)?]) };
     let triple = |a, b, c| -> Result<[f64; 3], ExportError> { Ok([r.number(a)?, r.number(b)?, r.number(c)?]) };
     Ok(AgentRow {
         t: r.time_ns("t")?,
         robot,
         camera,
         estimate: triple("est_x", "est_y", "est_psi")?,
+        own,
+        command: triple("vx", "vy", "r")?,
+        wheel_speeds: triple("w1", "w2", "w3")?,
+        servo_commands: triple("servo1", "servo2", "servo3")?,
+    })
+}
+
+fn thesis_cells(r: &CsvRow<'_>) -> Result<ThesisCells, ExportError> {
+    let pair = |a, b| -> Result<[f64; 2], ExportError> { Ok([r.number(a)?, r.number(b)?]) };
+    Ok(ThesisCells {
         neighbours: r.count("neighbours")?,
         mission_state: r.text("mission_state").to_string(),
         formation: r.count("formation")?,
@@ -399,8 +448,5 @@ fn agent_row(r: &CsvRow<'_>, robot: usize) -> Result<AgentRow, ExportError> {
         obstacle_active: r.count("obstacle_active")?,
         collision_with: r.count("collision_with")?,
         group_obstacle_active: r.count("group_obstacle_active")? != 0,
-        command: triple("vx", "vy", "r")?,
-        wheel_speeds: triple("w1", "w2", "w3")?,
-        servo_commands: triple("servo1", "servo2", "servo3")?,
     })
 }

@@ -3,11 +3,11 @@
 //! and `omnitwin export` of the same folder give the same file.
 
 use crate::camera_topics::{calibration, camera_transform, detections_on_floor, detections_on_image, image};
-use crate::custom_schema::{AGENT_RECORD, WHEEL_STATE};
+use crate::custom_schema::{AGENT_RECORD, CustomSchema, Kind, WHEEL_STATE};
 use crate::error::ExportError;
 use crate::primitives::{stamp, vector, yaw};
 use crate::recording::{McapReport, Recording, Topic};
-use crate::run_logs::{AgentRow, RunLogs, TrackerRow, WheelRow};
+use crate::run_logs::{AgentRow, OwnCells, RunLogs, ThesisCells, TrackerRow, WheelRow};
 use crate::scene_layer::{Avoiding, avoidance_layer, belief_frame, links_layer, static_layer, truth_frame};
 use foxglove::messages::{FrameTransform, FrameTransforms, Log, SceneUpdate, log};
 use omni_runner::runner::camera_archive::CameraImage;
@@ -30,7 +30,7 @@ pub fn write_run_mcap(dir: &Path, scene: &Scene, images: &[CameraImage]) -> Resu
     check_scene(&logs, scene)?;
     let mut rec = Recording::default();
     world_and_scene(&mut rec, &logs, scene);
-    agents(&mut rec, &logs);
+    agents(&mut rec, &logs, &scene.controller.kind);
     wheels(&mut rec, &logs.wheels);
     camera(&mut rec, &logs, scene, images);
     log_messages(&mut rec, &logs);
@@ -145,10 +145,10 @@ fn avoiding(scene: &Scene, rows: &[AgentRow]) -> Vec<Avoiding> {
     };
     let obstacle = |k: usize| scene.obstacles.get(k).map(|o| [o.position.x, o.position.y]);
     let mut active = Vec::new();
-    for r in rows {
+    for (r, c) in rows.iter().filter_map(|r| Some((r, r.thesis()?))) {
         let from = [r.estimate[0], r.estimate[1]];
-        if let Some(what) = (r.obstacle_active > 0)
-            .then(|| obstacle(r.obstacle_active as usize - 1))
+        if let Some(what) = (c.obstacle_active > 0)
+            .then(|| obstacle(c.obstacle_active as usize - 1))
             .flatten()
         {
             active.push(Avoiding {
@@ -156,7 +156,7 @@ fn avoiding(scene: &Scene, rows: &[AgentRow]) -> Vec<Avoiding> {
                 what,
                 robot: false,
             });
-        } else if r.group_obstacle_active {
+        } else if c.group_obstacle_active {
             // The group's task avoids the obstacle nearest the group; shown from each robot.
             let nearest = scene
                 .obstacles
@@ -172,7 +172,7 @@ fn avoiding(scene: &Scene, rows: &[AgentRow]) -> Vec<Avoiding> {
                 robot: false,
             }));
         }
-        if let Some(what) = (r.collision_with > 0).then(|| estimate(r.collision_with)).flatten() {
+        if let Some(what) = (c.collision_with > 0).then(|| estimate(c.collision_with)).flatten() {
             active.push(Avoiding {
                 from,
                 what,
@@ -183,36 +183,123 @@ fn avoiding(scene: &Scene, rows: &[AgentRow]) -> Vec<Avoiding> {
     active
 }
 
-/// `/robotN/agent`: every controller tick's record.
-fn agents(rec: &mut Recording, logs: &RunLogs) {
+/// `/robotN/agent`: every controller tick's record; the thesis controller's as
+/// [`AGENT_RECORD`], another's with its own columns from the log's header.
+fn agents(rec: &mut Recording, logs: &RunLogs, kind: &str) {
+    if logs.agents.iter().all(|a| a.thesis().is_some()) {
+        let topics: Vec<Topic> = (0..logs.robots)
+            .map(|i| rec.custom(&format!("/robot{}/agent", i + 1), &AGENT_RECORD))
+            .collect();
+        for a in &logs.agents {
+            let bytes = thesis_record(a, a.thesis().expect("checked above"));
+            rec.raw(topics[a.robot], a.t, a.t, bytes);
+        }
+        return;
+    }
+    let fields = own_fields(logs);
+    let name = format!("AgentRecord{}", camel_case(kind));
+    let schema = CustomSchema {
+        name: &name,
+        fields: &fields,
+    };
     let topics: Vec<Topic> = (0..logs.robots)
-        .map(|i| rec.custom(&format!("/robot{}/agent", i + 1), &AGENT_RECORD))
+        .map(|i| rec.custom(&format!("/robot{}/agent", i + 1), &schema))
         .collect();
     for a in &logs.agents {
         let (camera, exposed) = a.camera.unwrap_or(([0.0; 3], None));
-        let mut m = AGENT_RECORD
-            .message()
-            .count(a.robot as u64 + 1)
-            .text(&a.mission_state)
-            .count(a.formation)
-            .flag(a.camera.is_some());
+        let mut m = schema.message().count(a.robot as u64 + 1).flag(a.camera.is_some());
         for v in camera.into_iter().chain([exposed.unwrap_or(0.0)]).chain(a.estimate) {
             m = m.number(v);
         }
-        m = m.count(a.neighbours);
-        for v in a.mission_velocity.into_iter().chain(a.lowest_velocity) {
-            m = m.number(v);
+        if let OwnCells::Columns(cells) = &a.own {
+            for (cell, (_, kind)) in cells.iter().zip(&fields[COMMON_HEAD.len()..]) {
+                m = match kind {
+                    Kind::Number => m.number(cell.parse().unwrap_or(f64::NAN)),
+                    _ => m.text(cell),
+                };
+            }
         }
-        m = m
-            .count(a.obstacle_active)
-            .count(a.collision_with)
-            .flag(a.group_obstacle_active);
         for v in a.command {
             m = m.number(v);
         }
         let bytes = m.numbers(&a.wheel_speeds).numbers(&a.servo_commands).finish();
         rec.raw(topics[a.robot], a.t, a.t, bytes);
     }
+}
+
+/// The fields every controller's record starts with.
+const COMMON_HEAD: [(&str, Kind); 9] = [
+    ("robot", Kind::Count),
+    ("camera_pose", Kind::Flag),
+    ("camera_x", Kind::Number),
+    ("camera_y", Kind::Number),
+    ("camera_psi", Kind::Number),
+    ("camera_exposed", Kind::Number),
+    ("est_x", Kind::Number),
+    ("est_y", Kind::Number),
+    ("est_psi", Kind::Number),
+];
+
+/// The fields every controller's record ends with.
+const COMMON_TAIL: [(&str, Kind); 5] = [
+    ("vx", Kind::Number),
+    ("vy", Kind::Number),
+    ("r", Kind::Number),
+    ("wheel_speeds", Kind::Numbers),
+    ("servo_commands", Kind::Numbers),
+];
+
+/// A controller's record fields: its own columns numbers where every row's cell is a
+/// finite number (a plot in a viewer), text otherwise.
+fn own_fields(logs: &RunLogs) -> Vec<(&str, Kind)> {
+    let numeric = |k: usize| {
+        logs.agents.iter().all(|a| match &a.own {
+            OwnCells::Columns(c) => c[k].parse::<f64>().is_ok_and(f64::is_finite),
+            OwnCells::Thesis(_) => false,
+        })
+    };
+    let own = logs.agent_columns.iter().enumerate().map(|(k, c)| {
+        let kind = if numeric(k) { Kind::Number } else { Kind::Text };
+        (c.as_str(), kind)
+    });
+    COMMON_HEAD.into_iter().chain(own).chain(COMMON_TAIL).collect()
+}
+
+/// `rendezvous` -> `Rendezvous`, `my_law` -> `MyLaw`: a protobuf message name's part.
+fn camel_case(kind: &str) -> String {
+    kind.split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            let mut c = w.chars();
+            c.next()
+                .map_or_else(String::new, |f| f.to_ascii_uppercase().to_string() + c.as_str())
+        })
+        .collect()
+}
+
+fn thesis_record(a: &AgentRow, c: &ThesisCells) -> Vec<u8> {
+    let (camera, exposed) = a.camera.unwrap_or(([0.0; 3], None));
+    let mut m = AGENT_RECORD
+        .message()
+        .count(a.robot as u64 + 1)
+        .text(&c.mission_state)
+        .count(c.formation)
+        .flag(a.camera.is_some());
+    for v in camera.into_iter().chain([exposed.unwrap_or(0.0)]).chain(a.estimate) {
+        m = m.number(v);
+    }
+    m = m.count(c.neighbours);
+    for v in c.mission_velocity.into_iter().chain(c.lowest_velocity) {
+        m = m.number(v);
+    }
+    m = m
+        .count(c.obstacle_active)
+        .count(c.collision_with)
+        .flag(c.group_obstacle_active);
+    for v in a.command {
+        m = m.number(v);
+    }
+    m.numbers(&a.wheel_speeds).numbers(&a.servo_commands).finish()
 }
 
 /// `/robotN/wheels`: each robot's three wheels at each log period (`dynamic`, `full`).
@@ -279,10 +366,10 @@ fn log_messages(rec: &mut Recording, logs: &RunLogs) {
     let topic = rec.foxglove::<Log>("/log");
     let mut entries: Vec<(u64, Log)> = Vec::new();
     let mut state: Vec<Option<&str>> = vec![None; logs.robots];
-    for a in &logs.agents {
-        if state[a.robot] != Some(a.mission_state.as_str()) {
-            state[a.robot] = Some(&a.mission_state);
-            let text = format!("robot {}: mission state {}", a.robot + 1, a.mission_state);
+    for (a, c) in logs.agents.iter().filter_map(|a| Some((a, a.thesis()?))) {
+        if state[a.robot] != Some(c.mission_state.as_str()) {
+            state[a.robot] = Some(&c.mission_state);
+            let text = format!("robot {}: mission state {}", a.robot + 1, c.mission_state);
             entries.push((a.t, entry(a.t, log::Level::Info, "mission", text)));
         }
     }

@@ -124,7 +124,8 @@ pub(crate) fn open_app(scene: &Scene, opts: &RunOptions) -> Result<App, RunError
         let path = path.to_path_buf();
         move |source| RunError::Io { path, source }
     };
-    let recorder = Recorder::create(dir, scene.robots.len(), scene.log_every).map_err(io(dir))?;
+    let recorder =
+        Recorder::create(dir, scene.robots.len(), scene.log_every, scene.controller.columns()).map_err(io(dir))?;
     let mut app = match opts.video {
         #[cfg(feature = "window")]
         _ if opts.window => crate::render::window::build_window_app(scene, opts.fidelity, Some(recorder))?,

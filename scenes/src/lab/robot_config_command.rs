@@ -67,6 +67,7 @@ pub fn robot_configs(scene: &Scene, ports: &LabPorts, peers: Peers, key: &LabKey
                 key: key.clone(),
                 robots: n as u16,
                 agent: scene.agents[i].clone(),
+                controller: scene.controller.clone(),
                 start: [p.x, p.y, p.psi],
                 listen: listen[i],
                 peers: match peers {

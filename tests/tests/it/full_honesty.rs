@@ -4,6 +4,8 @@
 //! frame lost, no pose ever arrives, the observers dead-reckon from the wrong start, and
 //! the robots end where they believe the target is, 18 cm from where it really is.
 
+use omni_controllers::base_drive::BaseDrive;
+use omni_controllers::controller::ControlledRobot;
 use omni_controllers::{Agent, Pose2};
 use omni_runner::runner::robot::{Controller, RobotIndex};
 use omni_runner::runner::{Fidelity, build_app, run_to_end, true_states};
@@ -23,7 +25,9 @@ fn run(blind: bool) -> (f64, f64) {
     for (i, mut c) in q.iter_mut(app.world_mut()) {
         let p = scene.robots[i.0].pose;
         let wrong = Pose2::new(p.x + OFFSET[0], p.y + OFFSET[1], p.psi);
-        c.agent = Agent::new(scene.agents[i.0].clone(), wrong, 0.0).unwrap();
+        let agent = Agent::new(scene.agents[i.0].clone(), wrong, 0.0).unwrap();
+        let base = BaseDrive::of(&scene.agents[i.0]).unwrap();
+        c.robot = ControlledRobot::new(i.0, Box::new(agent), base);
     }
     run_to_end(&mut app, |_| {});
     let truth = true_states(app.world_mut());
@@ -31,7 +35,7 @@ fn run(blind: bool) -> (f64, f64) {
     let worst = q
         .iter(app.world())
         .map(|(i, c)| {
-            let m = c.agent.last_message();
+            let m = c.robot.controller().last_message();
             (m.position[0] - truth[i.0].x).hypot(m.position[1] - truth[i.0].y)
         })
         .fold(0.0, f64::max);

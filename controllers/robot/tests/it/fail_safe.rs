@@ -51,6 +51,7 @@ pub fn pwm_config(chip: &Path, lab: Option<SocketAddr>) -> RobotConfig {
         lab,
         arena: Some([-2.0, -2.0, 2.0, 2.0]),
         max_run_time_s: 600.0,
+        controller: Default::default(),
         body: BodyConfig::Pwm {
             channels: std::array::from_fn(|m| PwmChannel {
                 chip: chip.to_path_buf(),

@@ -80,6 +80,7 @@ fn process(
         lab,
         arena: Some([-2.0, -2.0, 2.0, 2.0]),
         max_run_time_s: 600.0,
+        controller: Default::default(),
         body: BodyConfig::Twin {
             address: body.local_addr().unwrap(),
         },

@@ -205,11 +205,11 @@ pub fn draw(
             gizmos.circle_2d(body(&offset), map.len(diameter / 2.0), dot);
         }
         if let Some(rec) = &c.last {
-            if rec.obstacle_active.is_some() || rec.collision_with.is_some() || rec.group_obstacle_active {
+            if rec.avoiding {
                 gizmos.circle_2d(p, r + 6.0, Color::srgb_u8(220, 30, 30));
             }
             if i.0 == 0 {
-                leader_state = Some(rec.mission_state.name());
+                leader_state = rec.status;
             }
         }
     }

@@ -6,7 +6,7 @@ use super::neighbour_grid::{NeighbourGrid, SPARSE_ABOVE};
 use super::robot::{BaseCommand, CameraInbox, Controller};
 use super::tick_latency::TickLatency;
 use bevy::prelude::*;
-use omni_controllers::{AgentInput, AgentMessage, AgentRecord, Vec2};
+use omni_controllers::{AgentInput, AgentMessage, TickRecord, Vec2};
 
 /// The ideal network: the latest broadcast of every robot, delivered instantly. Receivers
 /// extrapolate each message to their own time with the sender's commanded velocity.
@@ -43,7 +43,7 @@ pub struct WorldKnowledge {
 /// Agent records of the current step with the exposure time (s) of the camera pose each
 /// tick used, for the recorder.
 #[derive(Resource, Debug, Default)]
-pub struct AgentRecords(pub Vec<(AgentRecord, Option<f64>)>);
+pub struct AgentRecords(pub Vec<(TickRecord, Option<f64>)>);
 
 /// Present when something (the recorder) takes this step's [`AgentRecords`]; without it
 /// the controllers keep no records.
@@ -124,7 +124,7 @@ fn tick_agents(
         let neighbours: &[AgentMessage] = match heard {
             // At `full` fidelity each robot hears its own share of the lossy network.
             Some(h) => &h.0,
-            None if sparse => handout.pick(&controller.agent, latest, buffers),
+            None if sparse => handout.pick(controller.robot.controller(), latest, buffers),
             None => latest,
         };
         let input = AgentInput {
@@ -135,13 +135,14 @@ fn tick_agents(
             target: knowledge.target,
         };
         let started = timed.then(std::time::Instant::now);
-        let out = controller.agent.tick(&input);
+        let out = controller.robot.tick(&input);
         let nanos = started.map(|s| s.elapsed().as_nanos() as u64);
+        let d = out.drive;
         **command = BaseCommand {
-            velocity: [out.velocity.x, out.velocity.y],
-            yaw_rate: out.yaw_rate,
-            wheel_speeds: out.wheel_speeds,
-            servo_commands: out.servo_commands,
+            velocity: [d.velocity.x, d.velocity.y],
+            yaw_rate: d.yaw_rate,
+            wheel_speeds: d.wheel_speeds,
+            servo_commands: d.servo_commands,
         };
         controller.last = Some(out.record);
         TickResult {
@@ -194,7 +195,7 @@ impl NeighbourHandout {
     /// in `buffers` (indices, messages).
     fn pick<'a>(
         &self,
-        agent: &omni_controllers::Agent,
+        agent: &dyn omni_controllers::Controller,
         latest: &'a [AgentMessage],
         buffers: &'a mut (Vec<usize>, Vec<AgentMessage>),
     ) -> &'a [AgentMessage] {

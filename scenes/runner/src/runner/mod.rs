@@ -32,7 +32,7 @@ use ideal_sensing::IdealSensingPlugin;
 use kinematic_plant::{KinematicPlant, KinematicPlantPlugin};
 use metrics::{MetricsPlugin, SafetyMetrics};
 use omni_controllers::mission::{MissionPlan, MissionState};
-use omni_controllers::{Agent, Vec2};
+use omni_controllers::{ControlledRobot, Vec2};
 use omni_scene::Scene;
 use omni_twin::TwinWorld;
 use omni_twin::seed::SplitMix64;
@@ -227,7 +227,10 @@ pub(crate) fn populate(
     }
     app.insert_resource(schedule);
     // Robots announce themselves before the first tick.
-    let reach = q.iter(app.world()).map(|c| c.agent.sensing_range()).fold(0.0, f64::max);
+    let reach = q
+        .iter(app.world())
+        .map(|c| c.robot.controller().sensing_range())
+        .fold(0.0, f64::max);
     app.insert_resource(Network {
         latest: messages,
         reach,
@@ -298,12 +301,9 @@ fn spawn_robots(
     let mut floor_spread = SplitMix64::new(scene.seed ^ 0xF100_5EED);
     let mut messages = Vec::with_capacity(scene.robots.len());
     let mut controller_phase = SplitMix64::new(scene.seed ^ 0x0070_6861_7365);
-    for (i, (start, config)) in scene.robots.iter().zip(&scene.agents).enumerate() {
-        let agent = Agent::new(config.clone(), start.pose, 0.0).map_err(|e| RunError::Agent {
-            robot: i + 1,
-            message: e.to_string(),
-        })?;
-        messages.push(agent.last_message());
+    for (i, start) in scene.robots.iter().enumerate() {
+        let agent = controlled_robot(scene, i).map_err(|message| RunError::Agent { robot: i + 1, message })?;
+        messages.push(agent.controller().last_message());
         let p = start.pose;
         let mut robot = app.world_mut().spawn((
             RobotIndex(i),
@@ -314,7 +314,7 @@ fn spawn_robots(
                 ..Default::default()
             }),
             Controller {
-                agent,
+                robot: agent,
                 every: scene.agent_every,
                 // At `full` fidelity each robot's clock has its own phase, as in the lab.
                 phase: if fidelity == Fidelity::Full {
@@ -531,8 +531,8 @@ fn summarise(scene: &Scene, fidelity: Fidelity, world: &mut World, wall: f64) ->
     let history = external_leader
         .or_else(|| {
             leader
-                .and_then(|c| c.agent.mission())
-                .map(|m| m.machine().history().to_vec())
+                .and_then(|c| c.robot.controller().mission_history())
+                .map(|h| h.to_vec())
         })
         .unwrap_or_else(|| vec![(MissionState::Run, 0.0)]);
     let mission_states = history
@@ -611,6 +611,14 @@ fn touches(events: &[ContactEvent]) -> Vec<&ContactEvent> {
         }
     }
     out
+}
+
+/// Robot `i`'s controller, the law `scene` chooses, with its base.
+pub fn controlled_robot(scene: &Scene, i: usize) -> Result<ControlledRobot, String> {
+    let config = &scene.agents[i];
+    let controller = scene.controller.build(config, scene.robots[i].pose)?;
+    let base = omni_controllers::base_drive::BaseDrive::of(config).map_err(|e| e.to_string())?;
+    Ok(ControlledRobot::new(i, controller, base))
 }
 
 /// Counts of touches (a bounce counted once), by kind, and the first one.

@@ -5,7 +5,6 @@ use super::robot::{BaseCommand, CameraInbox, Controller, RobotIndex, TrueState};
 use super::run_scene::RunScene;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
-use omni_controllers::Agent;
 use omni_scene::{Scene, SceneOverride};
 use omni_twin::PlanarState;
 use std::path::Path;
@@ -53,13 +52,15 @@ pub fn steps(app: &mut App, n: u32) {
 /// step 0) and empty inbox and command.
 pub fn spawn_robot(app: &mut App, scene: &Scene, i: usize, state: PlanarState, every: u64) -> Entity {
     let pose = omni_controllers::Pose2::new(state.x, state.y, state.psi);
-    let agent = Agent::new(scene.agents[i].clone(), pose, 0.0).expect("a shipped scene's agent");
+    let mut scene = scene.clone();
+    scene.robots[i].pose = pose;
+    let robot = super::controlled_robot(&scene, i).expect("a shipped scene's controller");
     app.world_mut()
         .spawn((
             RobotIndex(i),
             TrueState(state),
             Controller {
-                agent,
+                robot,
                 every,
                 phase: 0,
                 last: None,

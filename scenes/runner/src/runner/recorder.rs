@@ -4,7 +4,7 @@ use super::agents::{AgentRecords, RecordAgents};
 use super::clock::{SimClock, SimSet};
 use super::robot::{Controller, RobotIndex, TrueState};
 use bevy::prelude::*;
-use omni_logs::agent_log::{AGENTS_HEADER, write_agent};
+use omni_logs::agent_log::{agents_header, write_tick};
 use omni_logs::csv_writer::CsvWriter;
 use std::io;
 use std::path::Path;
@@ -37,10 +37,10 @@ pub struct Recorder {
 
 impl Recorder {
     /// Opens `poses.csv` and `agents.csv` in `dir`.
-    pub fn create(dir: &Path, robots: usize, log_every: u64) -> io::Result<Self> {
+    pub fn create(dir: &Path, robots: usize, log_every: u64, columns: &[&str]) -> io::Result<Self> {
         Ok(Self {
             poses: Some(CsvWriter::create(&dir.join("poses.csv"), POSES_HEADER)?),
-            agents: Some(CsvWriter::create(&dir.join("agents.csv"), AGENTS_HEADER)?),
+            agents: Some(CsvWriter::create(&dir.join("agents.csv"), &agents_header(columns))?),
             log_every,
             tracks: vec![Vec::new(); robots],
             error: None,
@@ -70,7 +70,7 @@ fn record(
         if let Some(w) = rec.agents.as_mut() {
             records.0.sort_by_key(|r| r.0.robot);
             for (r, exposed_at) in records.0.drain(..) {
-                write_agent(w, &r, exposed_at)?;
+                write_tick(w, &r, exposed_at)?;
             }
         }
         if !clock.tick.is_multiple_of(rec.log_every) {
@@ -88,9 +88,7 @@ fn record(
                 w.f(truth.0.psi);
                 w.end()?;
             }
-            let avoiding = controller
-                .and_then(|c| c.last)
-                .is_some_and(|r| r.obstacle_active.is_some() || r.collision_with.is_some() || r.group_obstacle_active);
+            let avoiding = controller.and_then(|c| c.last).is_some_and(|r| r.avoiding);
             if let Some(track) = rec.tracks.get_mut(index.0) {
                 track.push(TrackPoint {
                     x: truth.0.x,
@@ -123,6 +121,7 @@ mod tests {
     use super::super::agents::{AgentsPlugin, Network};
     use super::super::plugin_test_app::{app_for, at, spawn_robot, steps, thesis_scene};
     use super::*;
+    use omni_controllers::thesis_controller::THESIS_COLUMNS;
 
     #[test]
     fn poses_are_logged_at_the_log_period_and_every_controller_tick_in_agents_csv() {
@@ -131,11 +130,18 @@ mod tests {
         let n = scene.robots.len();
         let mut app = app_for(&scene);
         app.add_plugins((AgentsPlugin, RecorderPlugin))
-            .insert_resource(Recorder::create(dir.path(), n, 2).unwrap());
+            .insert_resource(Recorder::create(dir.path(), n, 2, &THESIS_COLUMNS).unwrap());
         let mut messages = Vec::new();
         for (i, r) in scene.robots.iter().enumerate() {
             let e = spawn_robot(&mut app, &scene, i, at(r.pose.x, r.pose.y, r.pose.psi), 1);
-            messages.push(app.world().get::<Controller>(e).unwrap().agent.last_message());
+            messages.push(
+                app.world()
+                    .get::<Controller>(e)
+                    .unwrap()
+                    .robot
+                    .controller()
+                    .last_message(),
+            );
         }
         app.world_mut().resource_mut::<Network>().latest = messages;
         steps(&mut app, 5); // ticks 0 to 4: poses at 0, 2 and 4, agents at every tick
@@ -159,7 +165,7 @@ mod tests {
             lines[1 + n]
         );
         let agents = read("agents.csv");
-        assert_eq!(agents.lines().next(), Some(AGENTS_HEADER));
+        assert_eq!(agents.lines().next(), Some(omni_logs::agent_log::AGENTS_HEADER));
         assert_eq!(agents.lines().count(), 1 + 5 * n);
         // Rows come in robot order within each tick.
         let robots: Vec<&str> = agents

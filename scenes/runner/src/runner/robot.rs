@@ -1,7 +1,7 @@
 //! Components every simulated robot carries, whatever the fidelity.
 
 use bevy::prelude::*;
-use omni_controllers::{Agent, AgentRecord, Pose2};
+use omni_controllers::{ControlledRobot, Pose2, TickRecord};
 use omni_twin::PlanarState;
 
 /// The robot's index (0-based; logs count from 1).
@@ -53,14 +53,14 @@ pub struct BaseCommand {
 /// The robot's own controller and when it ticks.
 #[derive(Component, Debug)]
 pub struct Controller {
-    /// The unchanged robot code.
-    pub agent: Agent,
+    /// The unchanged robot code with the base it drives.
+    pub robot: ControlledRobot,
     /// Ticks every this many world steps.
     pub every: u64,
     /// Offset of its first tick (steps).
     pub phase: u64,
     /// Its latest log record.
-    pub last: Option<AgentRecord>,
+    pub last: Option<TickRecord>,
 }
 
 impl Controller {
