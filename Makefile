@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak lab-demo stress ci bench calibration-check coverage-scan slurm-check break-check
+.PHONY: setup demo test lint lint-rest fuzz soak lab-demo lockstep-demo stress ci bench calibration-check coverage-scan slurm-check break-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -71,12 +71,18 @@ lab-demo: setup
 	cargo test --workspace $(FEATURES) --no-run
 	scripts/lab-demo
 
+# 4.7 at dynamic fidelity in lockstep with four `omnitwin-robot` and four Python robots,
+# each twice: how fast, and whether the two runs are alike; runs/lockstep-demo.
+lockstep-demo: setup
+	cargo test --workspace $(FEATURES) --no-run
+	scripts/lockstep-demo
+
 # The scaling table of the README (runs/stress/stress.md), on the release build.
 stress: setup
 	cargo build --release -p omni-scenes
 	$(CARGO_TARGET_DIR)/release/omnitwin stress --out runs/stress
 
-ci: lint test fuzz demo soak lab-demo
+ci: lint test fuzz demo soak lab-demo lockstep-demo
 
 bench: setup
 	cargo bench --bench agent_tick --bench scene_run

@@ -39,7 +39,7 @@ BODIES = {
     WHEEL_STATE: struct.Struct("<ddddddd"),  # stamp, 3 shaft speeds, 3 wheel angles
     RUN_CONTROL: struct.Struct("<B7xd"),  # command, reserved, at
 }
-START, STOP, RESET = 1, 2, 3
+START, STOP, RESET, STEP = 1, 2, 3, 4
 # How many sequence numbers behind the newest are still told apart from duplicates.
 WINDOW = 64
 # Poses this far (m) beyond the arena's walls are still taken (a camera's noise at a wall).
@@ -201,22 +201,86 @@ def wheel_speeds(geometry, vx, vy, r):
 
 
 def wait_for_start(link, wait):
-    """The monotonic time of the lab's run time 0, or None if no start came within `wait` s."""
-    begun = time.monotonic()
+    """("wall", the monotonic time of the lab's run time 0), or in lockstep ("step", the
+    first step's run time, the packets that came before it), or None if no start came
+    within `wait` s."""
+    begun, early = time.monotonic(), []
     while time.monotonic() - begun < wait:
         p = link.receive(0.1)
         if p and p[0] == RUN_CONTROL and p[1] == LAB and p[2][0] == START:
             # Run time counts from the start's `at`, so a robot started late joins.
-            return time.monotonic() - p[2][1]
+            return "wall", time.monotonic() - p[2][1]
+        if p and p[0] == RUN_CONTROL and p[1] == LAB and p[2][0] == STEP:
+            # A world in lockstep starts with its first step, after that tick's pose.
+            return "step", (p[2][1], early)
+        if p and p[0] in (POSE, BROADCAST) and len(early) < 1024:
+            early.append(p)
     return None
+
+
+def control(args, cfg, pose):
+    """One tick's wheel speeds, servo commands and body velocity for a pose (x, y, psi)."""
+    agent = cfg["agent"]
+    geometry, points = agent["geometry"], agent["servo"]["points"]
+    speed_limit, max_shaft = agent["speed_limit"], agent["max_shaft_speed"]
+    goal = args.goal_xy
+    x, y, psi = pose
+    # Proportional to the goal, limited to the robot's top speed; heading held at 0.
+    vx, vy = args.gain * (goal[0] - x), args.gain * (goal[1] - y)
+    speed = math.hypot(vx, vy)
+    if speed > speed_limit:
+        vx, vy = vx * speed_limit / speed, vy * speed_limit / speed
+    r = -2.0 * math.atan2(math.sin(psi), math.cos(psi))
+    # World velocity to the body frame, then to the wheels.
+    c, s = math.cos(psi), math.sin(psi)
+    w = wheel_speeds(geometry, c * vx + s * vy, -s * vx + c * vy, r)
+    scale = max(1.0, max(abs(v) for v in w) / max_shaft)
+    w = [v / scale for v in w]
+    servo = [servo_command(points, v) for v in w]
+    return w, servo, (vx, vy, r)
+
+
+def lockstep_episode(link, args, cfg, first, report):
+    """Drives one episode in lockstep: a tick at each step's run time as it comes, the
+    broadcast before the wheel command that answers it; 'stopped' or 'reset'."""
+    at, early = first
+    pose, newest, last_pose_at = None, -math.inf, at
+    pending = list(early)
+    while True:
+        for kind, sender, fields in pending:
+            if kind == POSE and sender == LAB and fields[0] == link.me and fields[3] > newest:
+                newest, pose, last_pose_at = fields[3], fields[4:7], at
+                report["poses"] += 1
+        pending = []
+        if pose is None or at - last_pose_at > args.pose_timeout:
+            report["pose_timeouts"] += pose is not None
+            link.send(WHEEL_COMMAND, link.body, at, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        else:
+            w, servo, (vx, vy, r) = control(args, cfg, pose)
+            for peer in link.peers:
+                link.send(BROADCAST, peer, at, *pose, vx, vy, r, 0, 0, 0, 0, 0.0, 0.0)
+            link.send(WHEEL_COMMAND, link.body, at, *w, *servo)
+            report["ticks"] += 1
+        # What comes until the next step is for its tick.
+        waited = time.monotonic()
+        while True:
+            p = link.receive(0.05)
+            if p is None:
+                if time.monotonic() - waited > args.start_wait:
+                    return "stopped"
+                continue
+            kind, sender, fields = p
+            if kind == RUN_CONTROL and sender == LAB and fields[0] == STEP and fields[1] > at:
+                at = fields[1]
+                break
+            if kind == RUN_CONTROL and sender == LAB and fields[0] in (STOP, RESET):
+                return "stopped" if fields[0] == STOP else "reset"
+            pending.append(p)
 
 
 def episode(link, args, cfg, started, report):
     """Drives one episode from its start; 'stopped' or 'reset'."""
-    agent = cfg["agent"]
-    geometry, points, period = agent["geometry"], agent["servo"]["points"], agent["period"]
-    speed_limit, max_shaft = agent["speed_limit"], agent["max_shaft_speed"]
-    goal = args.goal_xy
+    period = cfg["agent"]["period"]
 
     def now():
         return time.monotonic() - started
@@ -246,22 +310,10 @@ def episode(link, args, cfg, started, report):
             report["pose_timeouts"] += pose is not None
             stop()
             continue
-        x, y, psi = pose
-        # Proportional to the goal, limited to the robot's top speed; heading held at 0.
-        vx, vy = args.gain * (goal[0] - x), args.gain * (goal[1] - y)
-        speed = math.hypot(vx, vy)
-        if speed > speed_limit:
-            vx, vy = vx * speed_limit / speed, vy * speed_limit / speed
-        r = -2.0 * math.atan2(math.sin(psi), math.cos(psi))
-        # World velocity to the body frame, then to the wheels.
-        c, s = math.cos(psi), math.sin(psi)
-        w = wheel_speeds(geometry, c * vx + s * vy, -s * vx + c * vy, r)
-        scale = max(1.0, max(abs(v) for v in w) / max_shaft)
-        w = [v / scale for v in w]
-        servo = [servo_command(points, v) for v in w]
+        w, servo, (vx, vy, r) = control(args, cfg, pose)
         link.send(WHEEL_COMMAND, link.body, t, *w, *servo)
         for peer in link.peers:
-            link.send(BROADCAST, peer, t, x, y, psi, vx, vy, r, 0, 0, 0, 0, 0.0, 0.0)
+            link.send(BROADCAST, peer, t, *pose, vx, vy, r, 0, 0, 0, 0, 0.0, 0.0)
         report["ticks"] += 1
 
 
@@ -293,11 +345,13 @@ def main():
     report = {"robot": link.me, "ending": "never-started", "episodes": 0, "ticks": 0, "poses": 0, "pose_timeouts": 0}
     # Each reset ends an episode and waits for the next start.
     while True:
-        started = wait_for_start(link, args.start_wait)
-        if started is None:
+        start = wait_for_start(link, args.start_wait)
+        if start is None:
             break
         report["episodes"] += 1
-        if episode(link, args, cfg, started, report) == "stopped":
+        clock, started = start
+        run = lockstep_episode if clock == "step" else episode
+        if run(link, args, cfg, started, report) == "stopped":
             report["ending"] = "stopped"
             break
         # The next episode's packets in a new epoch, told from this one's.

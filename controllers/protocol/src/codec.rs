@@ -227,6 +227,7 @@ pub fn decode(datagram: &[u8], key: &LabKey) -> Result<Packet, DecodeError> {
                 1 => RunCommand::Start,
                 2 => RunCommand::Stop,
                 3 => RunCommand::Reset,
+                4 => RunCommand::Step,
                 _ => return Err(DecodeError::Undefined("the run command")),
             };
             r.zero(7, "run control reserved bytes")?;
@@ -445,6 +446,27 @@ pub(crate) mod tests {
         }
     }
 
+    #[test]
+    fn a_lockstep_step_has_its_pinned_bytes_and_tag() {
+        // A step at run time 0.5 s of the golden header (docs/protocol.md).
+        let Packet::RunControl(h, _) = one_of_each()[4] else {
+            unreachable!("the fifth golden packet is run control")
+        };
+        let step = Packet::RunControl(
+            h,
+            RunControl {
+                command: RunCommand::Step,
+                at: 0.5,
+            },
+        );
+        let want = format!(
+            "{}0400000000000000000000000000e03f{}",
+            golden_header(5, "ffff", 16),
+            "1f690bf962eb33d98a304b117c7e0128"
+        );
+        assert_eq!(hex(&encode(&step, &test_key())), want);
+    }
+
     /// `bytes` with one byte changed and the tag made anew, as a sender with the key but
     /// a bug would send it.
     fn resealed(bytes: &[u8], at: usize, value: u8) -> Vec<u8> {
@@ -483,7 +505,7 @@ pub(crate) mod tests {
         );
         let run = encode(&one_of_each()[4], &key);
         assert_eq!(
-            decode(&resealed(&run, HEADER_LEN, 4), &key),
+            decode(&resealed(&run, HEADER_LEN, 5), &key),
             Err(DecodeError::Undefined("the run command"))
         );
         // A broadcast without a mission carries zeros there.
@@ -498,7 +520,7 @@ pub(crate) mod tests {
     fn every_run_command_and_a_broadcast_without_a_mission_read_back() {
         let key = test_key();
         let h = header();
-        let mut packets: Vec<Packet> = [RunCommand::Start, RunCommand::Stop, RunCommand::Reset]
+        let mut packets: Vec<Packet> = [RunCommand::Start, RunCommand::Stop, RunCommand::Reset, RunCommand::Step]
             .map(|command| Packet::RunControl(h, RunControl { command, at: 2.0 }))
             .to_vec();
         if let Packet::Broadcast(h, mut b) = one_of_each()[1] {
@@ -509,7 +531,7 @@ pub(crate) mod tests {
             assert_eq!(decode(&encode(p, &key), &key).as_ref(), Ok(p));
         }
         // Without a mission every mission field is zero: a formation index alone is refused.
-        let quiet = encode(&packets[3], &key);
+        let quiet = encode(&packets[4], &key);
         assert_eq!(
             decode(&resealed(&quiet, HEADER_LEN + 58, 1), &key),
             Err(DecodeError::Undefined("the mission flag"))

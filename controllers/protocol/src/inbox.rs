@@ -115,6 +115,8 @@ pub struct Inbox {
     pub counts: DropCounts,
     /// One window per (sender, kind): at most (robots + 1) x 5 entries.
     windows: BTreeMap<(u16, Kind), SeqWindow>,
+    /// The last packet of this run that was authentic but refused for its numbers.
+    refused: Option<(u16, Kind)>,
 }
 
 impl Inbox {
@@ -126,7 +128,15 @@ impl Inbox {
             sources: Vec::new(),
             counts: DropCounts::default(),
             windows: BTreeMap::new(),
+            refused: None,
         }
+    }
+
+    /// The sender and kind of the last packet of this run that carried the lab's tag but
+    /// numbers no robot can take (not finite, or out of range), once: a world in
+    /// lockstep takes it as that robot's answer, refused, and steps on.
+    pub fn take_refused(&mut self) -> Option<(u16, Kind)> {
+        self.refused.take()
     }
 
     /// The same inbox taking each sender's packets only from where `rules` say.
@@ -162,6 +172,18 @@ impl Inbox {
                 c.unauthenticated += 1;
                 return None;
             }
+            Err(DecodeError::NotFinite(_)) => {
+                c.malformed += 1;
+                // The tag was checked before the numbers: the header is the sender's.
+                let run = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+                let sender = u16::from_le_bytes([bytes[8], bytes[9]]);
+                if run == self.limits.run
+                    && let Some(kind) = Kind::from_code(bytes[3])
+                {
+                    self.refused = Some((sender, kind));
+                }
+                return None;
+            }
             Err(_) => {
                 c.malformed += 1;
                 return None;
@@ -193,6 +215,7 @@ impl Inbox {
         }
         if self.limits.ranges.violation(&packet).is_some() {
             c.out_of_range += 1;
+            self.refused = Some((h.sender, packet.kind()));
             return None;
         }
         // Repeats and packets of an ended epoch are told as such before their clock is
@@ -433,6 +456,45 @@ mod tests {
         assert_eq!(inbox.counts.out_of_range, 1);
         // It did not advance the window: the real pose with the next number passes.
         assert!(inbox.accept(&pose(LIMITS.run, LAB, 2, 0, 1.0), here(), 1.0).is_some());
+    }
+
+    #[test]
+    fn an_authentic_packet_refused_for_its_numbers_names_its_sender_once_and_a_forged_one_does_not() {
+        let mut inbox = Inbox::new(LIMITS, test_key());
+        let good = pose(LIMITS.run, 2, 1, 0, 1.0)[..HEADER_LEN + 48].to_vec();
+        let mut nan = good.clone();
+        nan[HEADER_LEN + 16..HEADER_LEN + 24].copy_from_slice(&f64::NAN.to_le_bytes());
+        let mut far = good.clone();
+        far[HEADER_LEN + 16..HEADER_LEN + 24].copy_from_slice(&1e308f64.to_le_bytes());
+        for bad in [nan.clone(), far] {
+            assert_eq!(inbox.accept(&crate::codec::seal(&test_key(), bad), here(), 1.0), None);
+            assert_eq!(inbox.take_refused(), Some((2, Kind::CameraPose)));
+            assert_eq!(inbox.take_refused(), None, "once");
+        }
+        let stranger = crate::lab_key::LabKey::new([7; 32]);
+        assert_eq!(
+            inbox.accept(&crate::codec::seal(&stranger, nan.clone()), here(), 1.0),
+            None
+        );
+        let mut other_run = nan;
+        other_run[4] ^= 1;
+        assert_eq!(
+            inbox.accept(&crate::codec::seal(&test_key(), other_run), here(), 1.0),
+            None
+        );
+        assert_eq!(
+            inbox.take_refused(),
+            None,
+            "a forged or another run's packet names no one"
+        );
+        assert_eq!(
+            (
+                inbox.counts.malformed,
+                inbox.counts.out_of_range,
+                inbox.counts.unauthenticated
+            ),
+            (2, 1, 1)
+        );
     }
 
     #[test]

@@ -145,6 +145,10 @@ pub enum RunCommand {
     Stop = 2,
     /// Back to the start pose and the start of the mission.
     Reset = 3,
+    /// Lockstep: tick now, at run time `at`, on the world's simulated clock, and answer
+    /// with the wheel command stamped `at` (after the tick's broadcast). The first one
+    /// starts a run in lockstep; a robot's clock then moves only with them.
+    Step = 4,
 }
 
 /// Start, stop or reset of a run.

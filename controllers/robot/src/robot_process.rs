@@ -78,6 +78,12 @@ pub struct RobotProcess {
     pose_transit: Vec<f64>,
     /// Nonzero once a signal asked the process to stop: the signal's number.
     interrupt: Arc<AtomicUsize>,
+    /// In lockstep (the run started with a step), the last step's run time (s): the
+    /// robot's clock is the world's simulated one.
+    lockstep: Option<f64>,
+    /// How long a lockstep run waits for the next step before it takes the world as
+    /// gone (s): the start wait.
+    step_wait: f64,
     report: RobotReport,
 }
 
@@ -90,6 +96,10 @@ const FINE_STEP_S: f64 = 0.0002;
 
 /// The longest a wait goes without looking whether a signal came (s).
 const SIGNAL_POLL_S: f64 = 0.05;
+
+/// The most poses and broadcasts kept from before a lockstep run's first step (a pose
+/// and a broadcast of each robot, with room).
+const MAX_EARLY: usize = 1024;
 
 /// The most tick lateness samples kept (28 h at 10 Hz); later ticks are not sampled.
 const MAX_LATENESS_SAMPLES: usize = 1_000_000;
@@ -145,6 +155,8 @@ impl RobotProcess {
             lateness: Vec::new(),
             pose_transit: Vec::new(),
             interrupt: Arc::new(AtomicUsize::new(0)),
+            lockstep: None,
+            step_wait: 60.0,
         })
     }
 
@@ -203,6 +215,7 @@ impl RobotProcess {
     }
 
     fn run_inner(&mut self, start_wait: f64, duration: Option<f64>) -> Result<(), RobotError> {
+        self.step_wait = start_wait;
         loop {
             if !self.wait_for_start(start_wait)? {
                 return Ok(());
@@ -220,6 +233,9 @@ impl RobotProcess {
 
     /// Ticks one episode from run time 0 until it ends.
     fn episode(&mut self, duration: Option<f64>) -> Result<EpisodeEnd, RobotError> {
+        if self.lockstep.is_some() {
+            return self.lockstep_episode(duration);
+        }
         let period = self.cfg.agent.period;
         let mut k: u64 = 0;
         loop {
@@ -242,9 +258,88 @@ impl RobotProcess {
         }
     }
 
-    /// Run time now (s).
+    /// Run time now (s): the wall clock's since the start, or in lockstep the last step's.
     fn now(&self) -> f64 {
+        if let Some(at) = self.lockstep {
+            return at;
+        }
         self.started.map_or(0.0, |s| s.elapsed().as_secs_f64())
+    }
+
+    /// One episode in lockstep: a tick at each step's run time, as soon as it comes, until
+    /// the lab's stop or reset, `duration`, a signal, or a world silent for the start wait.
+    fn lockstep_episode(&mut self, duration: Option<f64>) -> Result<EpisodeEnd, RobotError> {
+        let mut at = self.lockstep.unwrap_or(0.0);
+        loop {
+            if duration.is_some_and(|d| at > d + 1e-9) {
+                return Ok(EpisodeEnd::Over(Ending::Duration));
+            }
+            self.lockstep = Some(at);
+            self.tick(at)?;
+            at = match self.receive_step()? {
+                Ok(next) => next,
+                Err(end) => return Ok(end),
+            };
+        }
+    }
+
+    /// Takes packets until the world's next step (its run time), or the episode's end.
+    fn receive_step(&mut self) -> Result<Result<f64, EpisodeEnd>, RobotError> {
+        let mut buf = [0u8; 2048];
+        let waiting = Instant::now();
+        // What the world sends before a step is stamped up to that step's time: the inbox
+        // reads it against the tick to come.
+        let inbox_time = self.now() + self.cfg.agent.period;
+        loop {
+            if self.interrupted() {
+                return Ok(Err(EpisodeEnd::Over(Ending::Signal)));
+            }
+            if waiting.elapsed().as_secs_f64() > self.step_wait {
+                eprintln!(
+                    "robot {}: no step from the world for {:.0} s after t = {:.2} s: it is gone",
+                    self.cfg.agent.robot + 1,
+                    self.step_wait,
+                    self.now()
+                );
+                return Ok(Err(EpisodeEnd::Over(Ending::WorldSilent)));
+            }
+            self.socket
+                .set_nonblocking(false)
+                .and_then(|()| {
+                    self.socket
+                        .set_read_timeout(Some(Duration::from_secs_f64(SIGNAL_POLL_S)))
+                })
+                .map_err(|e| self.socket_error(e))?;
+            let (n, from) = match self.socket.recv_from(&mut buf) {
+                Ok(r) => r,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock
+                            | std::io::ErrorKind::TimedOut
+                            | std::io::ErrorKind::ConnectionRefused
+                    ) =>
+                {
+                    continue;
+                }
+                Err(e) => return Err(self.socket_error(e)),
+            };
+            match self.inbox.accept(&buf[..n], from, inbox_time) {
+                // A step repeated, or one older than the tick done, asks nothing new.
+                Some(Packet::RunControl(h, r)) if h.sender == LAB && r.command == RunCommand::Step => {
+                    if r.at > self.now() {
+                        return Ok(Ok(r.at));
+                    }
+                    continue;
+                }
+                Some(packet) => {
+                    if let Some(end) = self.take(packet, inbox_time) {
+                        return Ok(Err(end));
+                    }
+                }
+                None => {}
+            }
+        }
     }
 
     /// The signal that asked the process to stop, if one did: noted in the report.
@@ -262,6 +357,7 @@ impl RobotProcess {
     /// time (the inbox refuses a later `at`).
     fn wait_for_start(&mut self, wait: f64) -> Result<bool, RobotError> {
         let begun = Instant::now();
+        let mut early = Vec::new();
         let mut buf = [0u8; 2048];
         while begun.elapsed().as_secs_f64() < wait {
             if self.interrupted() {
@@ -280,11 +376,25 @@ impl RobotProcess {
                     // Run time starts when the lab's did: a robot started late joins at `at`.
                     self.started = Some(r.run_time_zero(Instant::now()));
                     self.last_pose_at = self.now();
+                    self.report.before_start += early.len() as u64;
                     return Ok(true);
                 }
+                // A world in lockstep starts the run with its first step, after what is
+                // for that first tick (its pose, the others' broadcasts).
+                Some(Packet::RunControl(h, r)) if h.sender == LAB && r.command == RunCommand::Step => {
+                    self.started = Some(Instant::now());
+                    self.lockstep = Some(r.at);
+                    self.last_pose_at = r.at;
+                    for p in std::mem::take(&mut early) {
+                        self.take(p, r.at);
+                    }
+                    return Ok(true);
+                }
+                Some(p @ (Packet::CameraPose(..) | Packet::Broadcast(..))) if early.len() < MAX_EARLY => early.push(p),
                 _ => self.report.before_start += 1,
             }
         }
+        self.report.before_start += early.len() as u64;
         Ok(false)
     }
 
@@ -374,7 +484,8 @@ impl RobotProcess {
                 RunCommand::Stop => return Some(EpisodeEnd::Over(Ending::Stopped)),
                 RunCommand::Reset => return Some(EpisodeEnd::Reset),
                 // The lab repeats its start while the run goes; the clock is already set.
-                RunCommand::Start => {}
+                // A step outside lockstep is no one's: a wall-clock run keeps its time.
+                RunCommand::Start | RunCommand::Step => {}
             },
             _ => {}
         }
@@ -401,6 +512,7 @@ impl RobotProcess {
         )?);
         self.agent = Self::fresh_agent(&self.cfg)?;
         self.started = None;
+        self.lockstep = None;
         self.heard.iter_mut().for_each(|h| *h = None);
         (self.pose, self.newest_exposure, self.last_pose_at) = (None, None, 0.0);
         self.awaiting_body = None;

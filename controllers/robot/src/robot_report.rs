@@ -15,6 +15,8 @@ pub enum Ending {
     NeverStarted,
     /// SIGINT, SIGTERM or SIGHUP: the wheels stopped and the log closed first.
     Signal,
+    /// A run in lockstep whose world sent no step for the start wait: it is gone.
+    WorldSilent,
 }
 
 /// What a robot process reports at its end.

@@ -112,3 +112,49 @@ fn a_program_that_did_not_register_the_law_names_the_ones_it_knows() {
     assert_eq!(s.controller.kind, "rendezvous");
     assert_eq!(s.controller.columns(), omnitwin_rendezvous::COLUMNS);
 }
+
+#[test]
+fn the_law_s_own_robot_program_runs_it_in_lockstep_against_the_twin_as_the_twin_runs_it() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("world");
+    let robot = env!("CARGO_BIN_EXE_rendezvous-robot");
+    let cmd = format!("{robot} --config {{config}} --out {{out}}");
+    let scene = scene();
+    let o = twin(&[
+        "world",
+        scene.to_str().unwrap(),
+        "--lockstep",
+        "--fidelity",
+        "dynamic",
+        "--external",
+        "all",
+        "--controller-cmd",
+        &cmd,
+        "--no-plot",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Each robot's program logged the law's own columns; the group gathered as in `run`.
+    let mut ends = Vec::new();
+    for k in 1..=4 {
+        let agents = std::fs::read_to_string(dir.join(format!("robot-{k}/agents.csv"))).unwrap();
+        let mut lines = agents.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert!(
+            header.contains(&"spread") && header.contains(&"centroid_x"),
+            "{header:?}"
+        );
+        let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+        let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+        ends.push([
+            last[col("est_x")].parse::<f64>().unwrap(),
+            last[col("est_y")].parse::<f64>().unwrap(),
+        ]);
+    }
+    let near = (0..4)
+        .flat_map(|i| (i + 1..4).map(move |j| (i, j)))
+        .map(|(i, j)| (ends[i][0] - ends[j][0]).hypot(ends[i][1] - ends[j][1]))
+        .fold(f64::MAX, f64::min);
+    assert!((near - 0.341).abs() < 0.02, "closest pair {near} m");
+}

@@ -9,14 +9,20 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, clap::Args)]
 pub struct LabKeyArg {
     /// The lab's key: a file of 64 hexadecimal digits, the same for every program of the
-    /// lab (`omnitwin robot-config --out DIR` writes DIR/lab.key).
+    /// lab (`omnitwin robot-config --out DIR` writes DIR/lab.key); a world that starts its
+    /// robots itself (`--controller-cmd`) makes one of its own.
     #[arg(long, value_name = "FILE")]
-    pub key_file: PathBuf,
+    pub key_file: Option<PathBuf>,
 }
 
 impl LabKeyArg {
     /// The key in the file, or what is wrong with it, the flag named.
     pub fn load(&self) -> Result<LabKey, String> {
-        LabKey::load(&self.key_file).map_err(|e| format!("--key-file {e}"))
+        let Some(path) = &self.key_file else {
+            return Err(
+                "give the lab's key: --key-file DIR/lab.key (`omnitwin robot-config --out DIR` writes it)".into(),
+            );
+        };
+        LabKey::load(path).map_err(|e| format!("--key-file {e}"))
     }
 }

@@ -2,6 +2,7 @@
 //! `omnitwin-robot`, the lab PC on a camera or a video, and the twin as the world those
 //! robots run in.
 
+pub mod controller_processes;
 pub mod lab_key_arg;
 pub mod lab_pc;
 pub mod lab_pc_command;

@@ -1,10 +1,12 @@
-//! `omnitwin world`: the twin as the lab's world on the wall clock, playing the bodies,
-//! the camera, the lab PC and the network for robots whose controllers run outside it,
-//! or taking a real lab PC's poses; started, stopped and reset by the lab if it asks.
+//! `omnitwin world`: the twin as the lab's world, on the wall clock or in lockstep on
+//! simulated time, playing the bodies, the camera, the lab PC and the network for robots
+//! whose controllers run outside it (started by the lab, or by the world itself with
+//! `--controller-cmd`), or taking a real lab PC's poses; started, stopped and reset by
+//! the lab if it asks.
 
 use super::lab_key_arg::LabKeyArg;
 use super::lab_ports::LabPorts;
-use omni_runner::external::{ExternalOptions, WorldEvent, bind_world, run_external};
+use omni_runner::external::{ExternalOptions, WorldEvent, bind_world, run_external_watched};
 use omni_runner::runner::external_stats::{Ending, ExternalStats};
 use omni_runner::runner::{RunOptions, RunReport};
 use std::path::PathBuf;
@@ -13,8 +15,26 @@ use std::process::ExitCode;
 /// Arguments of `omnitwin world`.
 #[derive(Debug, clap::Args)]
 pub struct WorldArgs {
-    /// The scene file (TOML); it runs at full fidelity.
+    /// The scene file (TOML).
     pub scene: PathBuf,
+    /// Fidelity: `full` (the camera, the lab PC and the network), or `dynamic` (ideal
+    /// sensing and network; lockstep only).
+    #[arg(long, value_enum, default_value_t = omni_scene::Fidelity::Full)]
+    pub fidelity: omni_scene::Fidelity,
+    /// Run in lockstep on simulated time: at each tick of a robot outside, send it what
+    /// it would receive and a step, and wait for its wheel command before stepping on; as
+    /// fast as the controllers answer, and reproducible byte for byte.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// In lockstep, how long one tick waits for the robots' answers (s of wall time)
+    /// before the run fails naming the robot and the tick.
+    #[arg(long, default_value_t = omni_runner::external::DEFAULT_TICK_TIMEOUT_S)]
+    pub tick_timeout: f64,
+    /// Start each robot outside with this shell command (`{config}` its configuration,
+    /// `{robot}` its number, `{out}` its folder OUT/robot-K), on ports the OS chooses and
+    /// a key of the run's own: `'omnitwin-robot --config {config} --out {out}'`.
+    #[arg(long, value_name = "COMMAND")]
+    pub controller_cmd: Option<String>,
     /// Robots whose controllers run outside (from 1, comma-separated, `all` or `none`):
     /// their processes take the poses and broadcasts and send wheel commands.
     #[arg(long, default_value = "none")]
@@ -104,11 +124,33 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return fail(e),
     };
-    let robot_addresses = match args.ports.robots(n) {
-        Ok(a) => a,
-        Err(e) => return fail(e),
+    match (args.lockstep, args.fidelity) {
+        (true, omni_scene::Fidelity::Kinematic) => {
+            return fail("robots outside the twin drive wheels: give --fidelity dynamic or full, not kinematic".into());
+        }
+        (false, f) if f != omni_scene::Fidelity::Full => {
+            return fail(format!(
+                "--fidelity {}: on the wall clock the world runs full fidelity (the camera, the lab PC and the network); add --lockstep for dynamic",
+                f.name()
+            ));
+        }
+        _ => {}
+    }
+    if args.controller_cmd.is_some() && robots.is_empty() {
+        return fail("--controller-cmd starts the robots outside: name them with --external (`all`, or 1,3)".into());
+    }
+    let own_ports = args.controller_cmd.is_some();
+    let robot_addresses = match own_ports {
+        true => match super::controller_processes::free_addresses(args.ports.host, n) {
+            Ok(a) => a,
+            Err(e) => return fail(format!("ports for the robots on {}: {e}", args.ports.host)),
+        },
+        false => match args.ports.robots(n) {
+            Ok(a) => a,
+            Err(e) => return fail(e),
+        },
     };
-    if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, omni_scene::Fidelity::Full) {
+    if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, args.fidelity) {
         return fail(why);
     }
     let lab_pc = match args.camera {
@@ -118,7 +160,12 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
             Err(e) => return fail(e),
         },
     };
-    let key = match args.key.load() {
+    // The world's own programs get a key of this run's alone.
+    let key = match own_ports {
+        true => omni_protocol::LabKey::generate().map_err(|e| e.to_string()),
+        false => args.key.load(),
+    };
+    let key = match key {
         Ok(k) => k,
         Err(e) => return fail(e),
     };
@@ -132,7 +179,10 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
     }
     let mut ext = ExternalOptions {
         robots,
-        listen: args.ports.twin(),
+        listen: match own_ports {
+            true => std::net::SocketAddr::new(args.ports.host, 0),
+            false => args.ports.twin(),
+        },
         robot_addresses,
         run: args.ports.run_of(&scene),
         body_timeout_s: args.body_timeout,
@@ -140,12 +190,13 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         hold: args.hold,
         lab_pc,
         episode: 1,
+        lockstep: args.lockstep.then_some(args.tick_timeout),
     };
     let out_dir = args
         .out
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-world", scene.name)));
     let mut opts = RunOptions {
-        fidelity: omni_scene::Fidelity::Full,
+        fidelity: args.fidelity,
         out_dir: out_dir.clone(),
         progress: false,
         plot: !args.no_plot,
@@ -154,22 +205,63 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         camera_images: false,
     };
     crate::outln!(
-        "world: {} on {} for {:.0} s, robots {} outside, camera {} (run {})",
+        "world: {} on {} for {:.0} s{}, robots {} outside, camera {} (run {})",
         scene.name,
         ext.listen,
         scene.duration,
+        if args.lockstep { " in lockstep" } else { "" },
         numbered(&ext.robots),
         lab_pc.map_or_else(|| "the twin's".to_string(), |a| format!("outside (lab PC at {a})")),
         ext.run
     );
-    let mut socket = match bind_world(&scene, &ext, key) {
+    let mut socket = match bind_world(&scene, &ext, key.clone()) {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
-    // Each reset ends an episode; the next runs the scene anew into `episode-K/`, on the
-    // same socket in a new epoch.
+    let mut programs = match &args.controller_cmd {
+        Some(cmd) => {
+            let world = match socket.local_addr() {
+                Ok(a) => a,
+                Err(e) => return fail(format!("the world's socket: {e}")),
+            };
+            let started = super::controller_processes::ControllerProcesses::start(
+                cmd,
+                &scene,
+                &ext.robots,
+                (world, &ext.robot_addresses),
+                &key,
+                ext.run,
+                &out_dir,
+            );
+            match started {
+                Ok(p) => Some(p),
+                Err(e) => return fail(e),
+            }
+        }
+        None => None,
+    };
+    let code = run_episodes(&scene, &mut opts, &mut ext, &mut socket, &mut programs, &out_dir);
+    let Some(p) = programs else { return code };
+    let failed = p.finish();
+    for f in &failed {
+        eprintln!("error: {f}");
+    }
+    if failed.is_empty() { code } else { ExitCode::FAILURE }
+}
+
+/// Runs the world's episodes (each reset ends one; the next runs the scene anew into
+/// `episode-K/`, on the same socket in a new epoch).
+fn run_episodes(
+    scene: &omni_scene::Scene,
+    opts: &mut RunOptions,
+    ext: &mut ExternalOptions,
+    socket: &mut omni_runner::external::WorldSocket,
+    programs: &mut Option<super::controller_processes::ControllerProcesses>,
+    out_dir: &std::path::Path,
+) -> ExitCode {
     loop {
-        let report = match run_external(&scene, &opts, &ext, &mut socket, say) {
+        let mut watch = || programs.as_mut().and_then(|p| p.exited());
+        let report = match run_external_watched(scene, opts, ext, socket, say, &mut watch) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -248,6 +340,7 @@ fn ending(x: &ExternalStats) -> String {
         Ending::End => "ran its duration",
         Ending::Stop => "stopped by the lab",
         Ending::Reset => "reset by the lab: the next episode starts",
+        Ending::Failed => "failed: a robot outside exited or did not answer",
     };
     format!("episode {} {how}{held}{pc}", x.episode)
 }

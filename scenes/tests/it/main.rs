@@ -12,6 +12,7 @@ mod lab_attacks;
 mod lab_bad_input;
 mod lab_pc;
 mod lab_processes;
+mod lockstep;
 #[cfg(feature = "render")]
 mod offscreen_render;
 mod process_determinism;

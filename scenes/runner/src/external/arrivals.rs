@@ -18,7 +18,7 @@ impl Bridge<'_> {
     /// Acts on what came from outside at run time `now` (s).
     pub(super) fn take(&mut self, world: &mut World, arrival: Arrival, now: f64) {
         let robot = match arrival {
-            Arrival::Command { robot, .. } | Arrival::Broadcast { robot, .. } => robot,
+            Arrival::Command { robot, .. } | Arrival::Broadcast { robot, .. } | Arrival::Refused { robot } => robot,
             Arrival::Pose { pose } => return self.take_lab_pc_pose(world, pose),
             Arrival::Run { control } => return self.take_run_control(control.command),
         };
@@ -31,7 +31,21 @@ impl Bridge<'_> {
             return;
         }
         match arrival {
+            Arrival::Refused { .. } => {
+                o.stats.refused += 1;
+                if let Some(l) = self.lockstep.as_mut() {
+                    l.answered(robot);
+                }
+            }
+            Arrival::Command { command, .. }
+                if self.lockstep.as_ref().is_some_and(|l| !l.asks(robot, command.stamp)) =>
+            {
+                o.stats.unasked += 1;
+            }
             Arrival::Command { command, from, .. } => {
+                if let Some(l) = self.lockstep.as_mut() {
+                    l.answered(robot);
+                }
                 if o.newest_stamp.is_some_and(|t| command.stamp < t) {
                     o.stats.out_of_order += 1;
                     return;
@@ -71,7 +85,11 @@ impl Bridge<'_> {
                 {
                     self.leader_states.push((state, message.stamp));
                 }
-                world.resource_mut::<AgentOutbox>().0.push(message);
+                match self.lockstep.as_mut() {
+                    // Into the network in robot order once the tick's answers are in.
+                    Some(l) => l.heard.push(message),
+                    None => world.resource_mut::<AgentOutbox>().0.push(message),
+                }
             }
             Arrival::Pose { .. } | Arrival::Run { .. } => {}
         }
@@ -103,7 +121,8 @@ impl Bridge<'_> {
         self.ended_by = match command {
             RunCommand::Stop => Ending::Stop,
             RunCommand::Reset => Ending::Reset,
-            RunCommand::Start => return,
+            // Steps are the world's own; a start while running one it already heard.
+            RunCommand::Start | RunCommand::Step => return,
         };
     }
 

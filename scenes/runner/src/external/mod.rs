@@ -5,6 +5,7 @@
 
 mod arrivals;
 mod cpu_share;
+mod lockstep;
 mod world_socket;
 
 use crate::run::{open_app, prepare};
@@ -17,6 +18,7 @@ use crate::runner::robot::{BaseCommand, Controller, ExternalBody, RobotIndex};
 use crate::runner::{Fidelity, RunError, RunOptions, RunReport, finish_run};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+pub use lockstep::Lockstep;
 use omni_controllers::mission::MissionState;
 use omni_logs::quantiles::quantiles;
 use omni_protocol::{CameraPose, InboxLimits, Kind, LAB, LabKey, Origin, RunCommand, SourceRule, ValueRanges};
@@ -55,7 +57,13 @@ pub struct ExternalOptions {
     /// The episode (from 1). Each reset ends one; the next is a new run of the scene,
     /// and the robots outside and the lab PC hear the reset before its start.
     pub episode: u32,
+    /// Lockstep on simulated time, waiting this long (s of wall time) for each tick's
+    /// answers; `None` runs on the wall clock.
+    pub lockstep: Option<f64>,
 }
+
+/// How long a lockstep tick waits for its answers by default (s).
+pub const DEFAULT_TICK_TIMEOUT_S: f64 = 5.0;
 
 /// What the world tells its caller as a run goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -147,7 +155,21 @@ pub fn run_external(
     opts: &RunOptions,
     ext: &ExternalOptions,
     socket: &mut WorldSocket,
+    on_event: impl FnMut(WorldEvent),
+) -> Result<RunReport, RunError> {
+    run_external_watched(scene, opts, ext, socket, on_event, &mut || None)
+}
+
+/// [`run_external`] with `watch` saying why a robot's program is gone, if it is (the
+/// world started them): in lockstep that ends the run as failed, its logs written up to
+/// then, and the error names it.
+pub fn run_external_watched(
+    scene: &Scene,
+    opts: &RunOptions,
+    ext: &ExternalOptions,
+    socket: &mut WorldSocket,
     mut on_event: impl FnMut(WorldEvent),
+    watch: &mut dyn FnMut() -> Option<String>,
 ) -> Result<RunReport, RunError> {
     check(scene, opts, ext)?;
     let scene = prepare(scene, opts)?;
@@ -180,29 +202,61 @@ pub fn run_external(
         bridge.tell_all(RunCommand::Reset, 0.0);
     }
     on_event(WorldEvent::Started);
-    let result = bridge.run(&mut app, started);
+    let result = match ext.lockstep {
+        Some(_) => bridge.run_lockstep(&mut app, watch),
+        None => bridge.run(&mut app, started),
+    };
+    // Counted before the robots hear the end (what they send as they stop is not the
+    // run's, and would make two lockstep runs differ).
+    let report = bridge.report();
+    let end_at = match ext.lockstep {
+        Some(_) => app.world().resource::<crate::runner::clock::SimClock>().time(),
+        None => started.elapsed().as_secs_f64(),
+    };
     // Whatever ended the run (but a reset, after which the next episode starts), the
     // robots outside and the lab PC hear that it is over.
     if bridge.ended_by != Ending::Reset {
-        bridge.tell_all(RunCommand::Stop, started.elapsed().as_secs_f64());
+        bridge.tell_all(RunCommand::Stop, end_at);
     }
+    let failure = bridge.failure.take();
     result.map_err(io)?;
     let wall = started.elapsed().as_secs_f64();
-    let report = bridge.report();
     app.insert_resource(report);
-    finish_run(app.world_mut(), scene, opts, wall, None)
+    let report = finish_run(app.world_mut(), scene, opts, wall, None)?;
+    match failure {
+        Some(why) => Err(RunError::External(format!(
+            "{why}; the logs up to then are in {}",
+            opts.out_dir.display()
+        ))),
+        None => Ok(report),
+    }
 }
 
 fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), RunError> {
     let refuse = |why: String| Err(RunError::External(why));
-    if opts.fidelity != Fidelity::Full {
-        return refuse(format!(
-            "robots outside the twin need fidelity full (the camera, the lab PC and the network), not {}",
-            opts.fidelity.name()
-        ));
+    match ext.lockstep {
+        None if opts.fidelity != Fidelity::Full => {
+            return refuse(format!(
+                "robots outside the twin on the wall clock need fidelity full (the camera, the lab PC and the network), not {}; in lockstep dynamic runs too",
+                opts.fidelity.name()
+            ));
+        }
+        Some(_) if opts.fidelity == Fidelity::Kinematic => {
+            return refuse("robots outside the twin drive wheels: give fidelity dynamic or full, not kinematic".into());
+        }
+        Some(t) if !(t.is_finite() && t > 0.0 && t <= MAX_BODY_TIMEOUT_S) => {
+            return refuse(format!(
+                "--tick-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
+                omni_robot::robot_config::short(t)
+            ));
+        }
+        Some(_) if ext.lab_pc.is_some() => {
+            return refuse("a lab PC outside runs on the wall clock: no --lockstep with --camera outside".into());
+        }
+        _ => {}
     }
     if opts.video.is_some() || opts.window {
-        return refuse("robots outside the twin run on the wall clock: no --render".into());
+        return refuse("robots outside the twin run with the world's own pacing: no --render".into());
     }
     let n = scene.robots.len();
     if let Some(r) = ext.robots.iter().find(|&&r| r >= n) {
@@ -263,6 +317,12 @@ struct Bridge<'a> {
     lateness: Vec<f64>,
     lab: LabSide,
     ended_by: Ending,
+    /// In lockstep, its state.
+    lockstep: Option<Lockstep>,
+    /// The lab network model runs (`full`); at `dynamic` the ideal one.
+    networked: bool,
+    /// Why a lockstep run failed.
+    failure: Option<String>,
 }
 
 impl<'a> Bridge<'a> {
@@ -289,9 +349,12 @@ impl<'a> Bridge<'a> {
             packets: Vec::new(),
         });
         Self {
-            listen: socket
-                .local_addr()
-                .map_or_else(|_| ext.listen.to_string(), |a| a.to_string()),
+            listen: match ext.lockstep {
+                Some(_) => ext.listen.to_string(),
+                None => socket
+                    .local_addr()
+                    .map_or_else(|_| ext.listen.to_string(), |a| a.to_string()),
+            },
             socket,
             entities,
             outside,
@@ -308,6 +371,11 @@ impl<'a> Bridge<'a> {
                 ..Default::default()
             },
             ended_by: Ending::End,
+            lockstep: ext.lockstep.map(|t| Lockstep::new(n, t)),
+            networked: app
+                .world()
+                .contains_resource::<crate::runner::lab_network::LabNetwork>(),
+            failure: None,
         }
     }
 
@@ -377,7 +445,7 @@ impl<'a> Bridge<'a> {
             }
             self.note_inside_headings(app.world_mut());
             app.update();
-            self.send_mail(app.world_mut(), run_time());
+            self.send_mail(app.world_mut(), run_time(), 1);
         }
     }
 
@@ -398,9 +466,9 @@ impl<'a> Bridge<'a> {
         }
     }
 
-    /// Sends on what the network model delivered this step to robots outside, and
-    /// advances their wheel angles by the step.
-    fn send_mail(&mut self, world: &mut World, now: f64) {
+    /// Sends on what the network model delivered to robots outside in the last `steps`
+    /// steps, and advances their wheel angles by them (at the last step's shaft speeds).
+    fn send_mail(&mut self, world: &mut World, now: f64, steps: u64) {
         let mail = std::mem::take(&mut world.resource_mut::<ExternalMail>().packets);
         for p in mail {
             match p {
@@ -429,7 +497,7 @@ impl<'a> Bridge<'a> {
         for (robot, o) in self.outside.iter_mut().enumerate() {
             if let Some(o) = o {
                 for (angle, w) in o.angles.iter_mut().zip(dynamic.world.wheels(robot)) {
-                    *angle += w.actuator.shaft_speed * self.step_s;
+                    *angle += w.actuator.shaft_speed * self.step_s * steps as f64;
                 }
             }
         }
@@ -447,6 +515,7 @@ impl<'a> Bridge<'a> {
         ExternalReport(
             ExternalStats {
                 listen: self.listen.clone(),
+                lockstep: self.lockstep.is_some(),
                 episode: self.lab.episode,
                 ended_by: self.ended_by,
                 held_s: self.lab.held_s,

@@ -44,6 +44,12 @@ pub enum Arrival {
         /// Start, stop or reset.
         control: RunControl,
     },
+    /// Robot `robot`'s wheel command, authentic but with speeds no wheel can take (not
+    /// finite, out of range): refused, and counted by the inbox.
+    Refused {
+        /// Robot (from 0).
+        robot: usize,
+    },
 }
 
 /// The socket, the robots' addresses, and the thread that receives.
@@ -70,6 +76,8 @@ pub struct WorldSocket {
 struct RunClock {
     zero: Instant,
     episode: u32,
+    /// In lockstep, the simulated run time (s) that arrivals are timed at.
+    simulated: Option<f64>,
 }
 
 /// How often the receiving thread looks whether it should stop.
@@ -99,6 +107,7 @@ impl WorldSocket {
         let clock = Arc::new(Mutex::new(RunClock {
             zero: epoch,
             episode: 1,
+            simulated: None,
         }));
         let receiver = {
             let (counts, failure, stop, clock) = (counts.clone(), failure.clone(), stop.clone(), clock.clone());
@@ -137,6 +146,15 @@ impl WorldSocket {
         self.clock.lock().expect("the receiving thread does not panic").zero = epoch;
     }
 
+    /// Lockstep: arrivals are timed at simulated run time `t` (s) from now on, until the
+    /// next call; the wall clock no longer counts.
+    pub fn set_simulated_time(&self, t: f64) {
+        self.clock
+            .lock()
+            .expect("the receiving thread does not panic")
+            .simulated = Some(t);
+    }
+
     /// A new episode: what the socket sends from now on is of a new epoch, which the
     /// robots take as the lab's after the old one's; what the robots sent in the last one
     /// is refused as of an old epoch (they number anew from their reset); run time counts
@@ -160,12 +178,23 @@ impl WorldSocket {
     /// Hands each wheel command and broadcast accepted until `deadline` to `take`, with
     /// the run time it arrived at (s).
     pub fn receive_until(&mut self, deadline: Instant, mut take: impl FnMut(Arrival, f64)) -> io::Result<()> {
+        while let Some((a, at)) = self.receive_one(deadline)? {
+            take(a, at);
+        }
+        Ok(())
+    }
+
+    /// The next arrival of this episode, with the run time it arrived at (s), as soon as
+    /// it comes; `None` once `deadline` passed without one.
+    pub fn receive_one(&mut self, deadline: Instant) -> io::Result<Option<(Arrival, f64)>> {
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.arrivals.recv_timeout(left) {
-                Ok((a, at, episode)) if episode == self.clock.lock().expect("no panic").episode => take(a, at),
+                Ok((a, at, episode)) if episode == self.clock.lock().expect("no panic").episode => {
+                    return Ok(Some((a, at)));
+                }
                 Ok(_) => self.late_arrivals += 1,
-                Err(mpsc::RecvTimeoutError::Timeout) => return Ok(()),
+                Err(mpsc::RecvTimeoutError::Timeout) => return Ok(None),
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
                     let e = self.failure.lock().expect("no panic").take();
                     return Err(e.unwrap_or_else(|| io::Error::other("the receiving thread stopped")));
@@ -268,7 +297,9 @@ fn receive(
             episode = now_clock.episode;
             inbox.end_robot_epochs();
         }
-        let now = now_clock.zero.elapsed().as_secs_f64();
+        let now = now_clock
+            .simulated
+            .unwrap_or_else(|| now_clock.zero.elapsed().as_secs_f64());
         let arrival = match inbox.accept(&buf[..n], from, now) {
             Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
                 robot: h.sender as usize,
@@ -287,7 +318,12 @@ fn receive(
                 inbox.counts.unknown_robot += 1;
                 None
             }
-            None => None,
+            None => match inbox.take_refused() {
+                Some((sender, omni_protocol::Kind::WheelCommand)) if sender != LAB => {
+                    Some(Arrival::Refused { robot: sender as usize })
+                }
+                _ => None,
+            },
         };
         *counts.lock().expect("no panic") = inbox.counts;
         if let Some(a) = arrival

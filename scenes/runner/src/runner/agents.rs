@@ -19,6 +19,9 @@ pub struct Network {
     pub sparse_above: usize,
     /// The largest sensing range of the group (m), which sizes the neighbourhoods.
     pub reach: f64,
+    /// Broadcasts of robots outside the twin (lockstep) for this step: heard from the
+    /// next, as the twin's own robots' are.
+    pub outside: Vec<AgentMessage>,
 }
 
 impl Default for Network {
@@ -27,6 +30,7 @@ impl Default for Network {
             latest: Vec::new(),
             sparse_above: SPARSE_ABOVE,
             reach: 0.0,
+            outside: Vec::new(),
         }
     }
 }
@@ -184,6 +188,19 @@ fn tick_agents(
     }
 }
 
+/// The broadcasts of robots outside the twin, after this step's ticks.
+fn hear_outside(mut network: ResMut<Network>) {
+    if network.outside.is_empty() {
+        return;
+    }
+    let Network { latest, outside, .. } = &mut *network;
+    for m in outside.drain(..) {
+        if let Some(slot) = latest.get_mut(m.robot) {
+            *slot = m;
+        }
+    }
+}
+
 /// This step's grid over the broadcasts, shared by every robot that ticks in it.
 #[derive(Default)]
 struct NeighbourHandout {
@@ -224,7 +241,7 @@ impl Plugin for AgentsPlugin {
         app.init_resource::<Network>()
             .init_resource::<WorldKnowledge>()
             .init_resource::<AgentRecords>()
-            .add_systems(FixedUpdate, tick_agents.in_set(SimSet::Control));
+            .add_systems(FixedUpdate, (tick_agents, hear_outside).chain().in_set(SimSet::Control));
     }
 }
 

@@ -24,6 +24,12 @@ pub struct ExternalRobotStats {
     /// Its wheel commands' travel from its tick to the twin (ms): median, p99, p99.5, max.
     /// Its own report's `pose_transit_ms` is the other half of its round trip.
     pub command_transit_ms: [f64; 4],
+    /// Its wheel commands refused for speeds no wheel can take (not finite, beyond the
+    /// range): the body kept its last good command.
+    pub refused: u64,
+    /// Wheel commands in its name that answered no step of its (lockstep: another tick's
+    /// stamp): dropped.
+    pub unasked: u64,
 }
 
 /// What ended a run of the twin as the lab's world.
@@ -37,13 +43,20 @@ pub enum Ending {
     Stop,
     /// The lab's reset: the world starts the scene anew as the next episode.
     Reset,
+    /// A robot outside failed the run (lockstep: it exited, or gave no answer in time);
+    /// the logs hold the run up to then.
+    Failed,
 }
 
 /// The external robots, the packets that came from outside, and the twin's pacing.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ExternalStats {
-    /// The twin's socket (the bodies' and the relay's address).
+    /// The twin's socket (the bodies' and the relay's address; in lockstep the one asked
+    /// for, so that two runs' summaries are alike).
     pub listen: String,
+    /// Whether the world ran in lockstep with the robots outside (simulated time, each
+    /// tick waiting for their answers) rather than on the wall clock.
+    pub lockstep: bool,
     /// The episode (from 1): each reset starts the next.
     pub episode: u32,
     /// What ended it.

@@ -1,0 +1,165 @@
+//! `omnitwin world --lockstep`: the robots' programs started by the world, the run on
+//! simulated time, byte-identical twice (with network loss too), in Rust and in Python;
+//! a program that exits or never answers fails the run by name, its logs kept.
+
+use super::lab_processes::{SCENE, omnitwin, repo, robot_program};
+use std::path::Path;
+use std::process::Output;
+
+fn world(out: &Path, fidelity: &str, cmd: &str, extra: &[&str]) -> Output {
+    omnitwin()
+        .args([
+            "world",
+            SCENE,
+            "--lockstep",
+            "--external",
+            "all",
+            "--no-plot",
+            "--fidelity",
+            fidelity,
+        ])
+        .args(["--controller-cmd", cmd, "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Every file under `dir` (relative path, bytes), `summary.json` less its `performance`.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+                continue;
+            }
+            let mut bytes = std::fs::read(&p).unwrap();
+            if p.file_name().unwrap() == "summary.json" {
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                v.as_object_mut().unwrap().remove("performance");
+                bytes = serde_json::to_vec(&v).unwrap();
+            }
+            out.push((p.strip_prefix(dir).unwrap().display().to_string(), bytes));
+        }
+    }
+    out.sort();
+    out
+}
+
+fn twice_alike(fidelity: &str, cmd: &str, extra: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let runs: Vec<_> = ["run-1", "run-2"]
+        .iter()
+        .map(|r| {
+            let out = dir.path().join(r);
+            let o = world(&out, fidelity, cmd, extra);
+            assert!(o.status.success(), "{}", text(&o));
+            files(&out)
+        })
+        .collect();
+    let names: Vec<&String> = runs[0].iter().map(|f| &f.0).collect();
+    for k in 1..=4 {
+        let own = format!("robot-{k}/agents.csv");
+        assert!(cmd.contains("robot.py") || names.contains(&&own), "{own} in {names:?}");
+    }
+    assert_eq!(names, runs[1].iter().map(|f| &f.0).collect::<Vec<_>>());
+    for (a, b) in runs[0].iter().zip(&runs[1]) {
+        assert!(a.1 == b.1, "{} differs between two lockstep runs", a.0);
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&runs[0].iter().find(|f| f.0 == "summary.json").unwrap().1).unwrap();
+    let x = &summary["external"];
+    assert_eq!(x["lockstep"], true);
+    for r in x["robots"].as_array().unwrap() {
+        assert!(r["commands"].as_u64().unwrap() >= 50, "{r}");
+    }
+}
+
+#[test]
+fn two_lockstep_runs_of_four_robot_programs_are_alike_byte_for_byte() {
+    let cmd = format!("{} --config {{config}} --out {{out}}", robot_program().display());
+    twice_alike("dynamic", &cmd, &["--duration", "10"]);
+}
+
+#[test]
+fn two_lockstep_runs_at_full_fidelity_with_five_percent_loss_are_alike() {
+    let cmd = format!("{} --config {{config}} --out {{out}}", robot_program().display());
+    twice_alike("full", &cmd, &["--duration", "6", "--set", "network.loss=0.05"]);
+}
+
+#[test]
+fn two_lockstep_runs_of_python_robots_are_alike() {
+    let cmd = format!(
+        "python3 {} --config {{config}} --goal 0,0",
+        repo().join("examples/python/robot.py").display()
+    );
+    twice_alike("dynamic", &cmd, &["--duration", "6"]);
+}
+
+#[test]
+fn a_controller_that_exits_fails_the_run_with_its_status_and_last_words_and_the_logs_stay() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = world(
+        &out,
+        "dynamic",
+        "echo {config} >/dev/null; echo 'no such law' >&2; exit 3",
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let t = text(&o);
+    assert!(
+        t.contains("exited (exit status: 3)") && t.contains("no such law"),
+        "{t}"
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["external"]["ended_by"], "failed");
+    assert!(out.join("poses.csv").is_file());
+}
+
+#[test]
+fn a_controller_that_never_answers_times_out_naming_the_robot_and_the_tick() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    // Listens where its configuration says, and never answers.
+    let mute = "python3 -c \"import json, socket, sys, time; c = json.load(open(sys.argv[1])); h, p = c['listen'].rsplit(':', 1); s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind((h, int(p))); time.sleep(30)\" {config}";
+    let began = std::time::Instant::now();
+    let o = world(&out, "dynamic", mute, &["--tick-timeout", "0.5"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("gave no wheel command for its tick at t = 0.000 s within 0.5 s"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        began.elapsed().as_secs_f64() < 20.0,
+        "the mute programs were killed, not waited for"
+    );
+    assert!(out.join("summary.json").is_file());
+}
+
+#[test]
+fn a_command_without_its_config_and_a_lockstep_at_kinematic_fidelity_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = world(&dir.path().join("a"), "dynamic", "omnitwin-robot", &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("has no {config}"), "{}", text(&o));
+    let o = world(&dir.path().join("b"), "kinematic", "x {config}", &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("give --fidelity dynamic or full"), "{}", text(&o));
+    assert!(
+        !dir.path().join("b").exists(),
+        "refused before anything started or was written"
+    );
+}
