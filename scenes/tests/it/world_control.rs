@@ -97,22 +97,42 @@ fn relay(inbound: UdpSocket, outbound: UdpSocket, to: SocketAddr, stop: Arc<Atom
     }
 }
 
+/// A socket on a port from the OS whose neighbour `port + side` was free too (checked by
+/// binding it, then let go for the process that takes it), and its port.
+fn held_beside(side: i32) -> (UdpSocket, u16) {
+    loop {
+        let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let port = s.local_addr().unwrap().port();
+        let Ok(next) = u16::try_from(port as i32 + side) else {
+            continue;
+        };
+        if next > 0 && UdpSocket::bind(("127.0.0.1", next)).is_ok() {
+            return (s, port);
+        }
+    }
+}
+
 #[test]
 fn duplicated_and_reordered_packets_both_ways_are_counted_and_change_nothing() {
-    // The robot's lab is on 47850 (it listens on 47851, its body and peers are 47850);
-    // the world's on 47800. The relay stands between: 47850 to the world, 47801 back.
-    let mut lab = Lab::of(SINGLE, 47850);
-    lab.world_base = 47800;
-    let robot_side = UdpSocket::bind("127.0.0.1:47850").unwrap();
-    let world_side = UdpSocket::bind("127.0.0.1:47801").unwrap();
+    // The relay stands between: the robot's body and peers are its robot side (the robot
+    // listens on the port after it), the world's robot address is its world side (the
+    // world listens on the port before it); every port from the OS.
+    let (robot_side, base) = held_beside(1);
+    let (world_side, world_port) = held_beside(-1);
+    let mut lab = Lab::of(SINGLE, base);
+    lab.world_base = world_port - 1;
+    let (to_world, to_robot) = (
+        format!("127.0.0.1:{}", world_port - 1),
+        format!("127.0.0.1:{}", base + 1),
+    );
     let stop = Arc::new(AtomicBool::new(false));
     let relays = [
         (
             robot_side.try_clone().unwrap(),
             world_side.try_clone().unwrap(),
-            "127.0.0.1:47800",
+            to_world,
         ),
-        (world_side, robot_side, "127.0.0.1:47851"),
+        (world_side, robot_side, to_robot),
     ]
     .map(|(from, via, to)| {
         let stop = stop.clone();
