@@ -50,6 +50,29 @@ pub enum DecodeError {
     Undefined(&'static str),
 }
 
+/// The kind, header and claimed body length of a datagram at least a header long.
+fn read_header(bytes: &[u8]) -> Result<(Kind, Header, usize), DecodeError> {
+    let kind = Kind::from_code(bytes[3]).ok_or(DecodeError::UnknownKind(bytes[3]))?;
+    let mut r = Reader { bytes, at: 4 };
+    let (run, sender, claimed, epoch, seq) = (r.u32(), r.u16(), r.u16() as usize, r.u32(), r.u32());
+    let header = Header {
+        run,
+        sender,
+        epoch,
+        seq,
+    };
+    Ok((kind, header, claimed))
+}
+
+/// The kind and header of a datagram that [`decode`] refused after checking its tag (its
+/// numbers not finite): the sender's own, to be told why.
+pub fn header_of(datagram: &[u8]) -> Option<(Kind, Header)> {
+    (datagram.len() >= HEADER_LEN + TAG_LEN)
+        .then(|| read_header(datagram).ok())
+        .flatten()
+        .map(|(kind, header, _)| (kind, header))
+}
+
 /// The bytes of `packet`: 20 bytes of header, its body and the tag under `key`.
 pub fn encode(packet: &Packet, key: &LabKey) -> Vec<u8> {
     seal(key, encode_unsealed(packet))
@@ -144,21 +167,14 @@ pub fn decode(datagram: &[u8], key: &LabKey) -> Result<Packet, DecodeError> {
     if !key.verify(bytes, tag) {
         return Err(DecodeError::Unauthenticated);
     }
-    let kind = Kind::from_code(bytes[3]).ok_or(DecodeError::UnknownKind(bytes[3]))?;
-    let mut r = Reader { bytes, at: 4 };
-    let (run, sender, claimed, epoch, seq) = (r.u32(), r.u16(), r.u16() as usize, r.u32(), r.u32());
+    let (kind, header, claimed) = read_header(bytes)?;
+    let mut r = Reader { bytes, at: HEADER_LEN };
     let want = kind.body_len();
     let got = bytes.len() - HEADER_LEN;
     if claimed != want || got != want {
         let got = if claimed != want { claimed } else { got };
         return Err(DecodeError::Length { kind, got, want });
     }
-    let header = Header {
-        run,
-        sender,
-        epoch,
-        seq,
-    };
     Ok(match kind {
         Kind::CameraPose => {
             let robot = r.u16();

@@ -175,12 +175,10 @@ impl Inbox {
             Err(DecodeError::NotFinite(_)) => {
                 c.malformed += 1;
                 // The tag was checked before the numbers: the header is the sender's.
-                let run = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
-                let sender = u16::from_le_bytes([bytes[8], bytes[9]]);
-                if run == self.limits.run
-                    && let Some(kind) = Kind::from_code(bytes[3])
+                if let Some((kind, h)) = crate::codec::header_of(bytes)
+                    && h.run == self.limits.run
                 {
-                    self.refused = Some((sender, kind));
+                    self.refused = Some((h.sender, kind));
                 }
                 return None;
             }

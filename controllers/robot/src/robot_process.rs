@@ -303,26 +303,8 @@ impl RobotProcess {
                 );
                 return Ok(Err(EpisodeEnd::Over(Ending::WorldSilent)));
             }
-            self.socket
-                .set_nonblocking(false)
-                .and_then(|()| {
-                    self.socket
-                        .set_read_timeout(Some(Duration::from_secs_f64(SIGNAL_POLL_S)))
-                })
-                .map_err(|e| self.socket_error(e))?;
-            let (n, from) = match self.socket.recv_from(&mut buf) {
-                Ok(r) => r,
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock
-                            | std::io::ErrorKind::TimedOut
-                            | std::io::ErrorKind::ConnectionRefused
-                    ) =>
-                {
-                    continue;
-                }
-                Err(e) => return Err(self.socket_error(e)),
+            let Some((n, from)) = self.recv_within(&mut buf, SIGNAL_POLL_S)? else {
+                continue;
             };
             match self.inbox.accept(&buf[..n], from, inbox_time) {
                 // A step repeated, or one older than the tick done, asks nothing new.
@@ -364,11 +346,8 @@ impl RobotProcess {
                 return Ok(false);
             }
             let left = (wait - begun.elapsed().as_secs_f64()).clamp(1e-3, SIGNAL_POLL_S);
-            self.socket
-                .set_nonblocking(false)
-                .and_then(|()| self.socket.set_read_timeout(Some(Duration::from_secs_f64(left))))
-                .map_err(|e| self.socket_error(e))?;
-            let Ok((n, from)) = self.socket.recv_from(&mut buf) else {
+            // Before the start nothing is lost by a failed read: it is tried again.
+            let Ok(Some((n, from))) = self.recv_within(&mut buf, left) else {
                 continue;
             };
             match self.inbox.accept(&buf[..n], from, 0.0) {
@@ -396,6 +375,29 @@ impl RobotProcess {
         }
         self.report.before_start += early.len() as u64;
         Ok(false)
+    }
+
+    /// One datagram within `timeout` (s) into `buf`, with its sender; `None` when none came
+    /// (or a send of ours was refused, which Linux reports on the next read).
+    fn recv_within(&mut self, buf: &mut [u8], timeout: f64) -> Result<Option<(usize, SocketAddr)>, RobotError> {
+        self.socket
+            .set_nonblocking(false)
+            .and_then(|()| self.socket.set_read_timeout(Some(Duration::from_secs_f64(timeout))))
+            .map_err(|e| self.socket_error(e))?;
+        match self.socket.recv_from(buf) {
+            Ok(r) => Ok(Some(r)),
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::ConnectionRefused
+                ) =>
+            {
+                Ok(None)
+            }
+            Err(e) => Err(self.socket_error(e)),
+        }
     }
 
     fn socket_error(&self, source: std::io::Error) -> RobotError {

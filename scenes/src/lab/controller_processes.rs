@@ -24,7 +24,7 @@ pub struct ControllerProcesses {
     children: Vec<(usize, Child, PathBuf)>,
     command: String,
     /// Holds the configurations, the key and the programs' output while they run.
-    _scratch: tempfile::TempDir,
+    scratch: tempfile::TempDir,
 }
 
 /// A free port on `host` for each of `robots` robots, from the OS: held together while
@@ -73,7 +73,7 @@ impl ControllerProcesses {
         let mut procs = Self {
             children: Vec::new(),
             command: command.to_string(),
-            _scratch: scratch,
+            scratch,
         };
         for &r in robots {
             let c = &mut configs[r];
@@ -82,7 +82,7 @@ impl ControllerProcesses {
             c.lab = Some(world);
             c.body = BodyConfig::Twin { address: world };
             let k = r + 1;
-            let config = procs._scratch.path().join(format!("robot-{k}.json"));
+            let config = procs.scratch.path().join(format!("robot-{k}.json"));
             let json = serde_json::to_string_pretty(c).expect("a configuration serialises");
             std::fs::write(&config, json).map_err(|e| format!("{}: {e}", config.display()))?;
             let robot_out = out.join(format!("robot-{k}"));
@@ -90,7 +90,7 @@ impl ControllerProcesses {
                 .replace("{config}", &config.display().to_string())
                 .replace("{robot}", &k.to_string())
                 .replace("{out}", &robot_out.display().to_string());
-            let stderr_path = procs._scratch.path().join(format!("robot-{k}.stderr"));
+            let stderr_path = procs.scratch.path().join(format!("robot-{k}.stderr"));
             let stderr = std::fs::File::create(&stderr_path).map_err(|e| format!("{}: {e}", stderr_path.display()))?;
             let child = Command::new("sh")
                 .arg("-c")

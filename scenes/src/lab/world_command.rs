@@ -124,17 +124,9 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return fail(e),
     };
-    match (args.lockstep, args.fidelity) {
-        (true, omni_scene::Fidelity::Kinematic) => {
-            return fail("robots outside the twin drive wheels: give --fidelity dynamic or full, not kinematic".into());
-        }
-        (false, f) if f != omni_scene::Fidelity::Full => {
-            return fail(format!(
-                "--fidelity {}: on the wall clock the world runs full fidelity (the camera, the lab PC and the network); add --lockstep for dynamic",
-                f.name()
-            ));
-        }
-        _ => {}
+    // Before any program starts or anything is written.
+    if let Err(why) = omni_runner::external::check_clock(args.fidelity, args.lockstep.then_some(args.tick_timeout)) {
+        return fail(why);
     }
     if args.controller_cmd.is_some() && robots.is_empty() {
         return fail("--controller-cmd starts the robots outside: name them with --external (`all`, or 1,3)".into());

@@ -11,7 +11,7 @@ use crate::runner::agents::Network;
 use crate::runner::clock::SimClock;
 use crate::runner::external_stats::Ending;
 use crate::runner::lab_network::AgentOutbox;
-use crate::runner::robot::{Controller, Removed, RobotIndex, TrueState};
+use crate::runner::robot::{Controller, Removed, RobotIndex, TrueState, ticks_at};
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use omni_controllers::AgentMessage;
@@ -125,7 +125,7 @@ impl Bridge<'_> {
                 }
             }
             self.note_inside_headings(app.world_mut());
-            let heard = self
+            let mut heard = self
                 .lockstep
                 .as_mut()
                 .map(|l| std::mem::take(&mut l.heard))
@@ -135,7 +135,6 @@ impl Bridge<'_> {
             // next step, as the twin's own robots' are.
             let next = self.next_due_outside(app.world_mut(), clock.tick).min(clock.end + 1);
             let steps = next.saturating_sub(clock.tick).max(1);
-            let mut heard = heard;
             // Into the network in robot order, whichever answered first.
             heard.sort_by_key(|m| m.robot);
             match self.networked {
@@ -146,24 +145,6 @@ impl Bridge<'_> {
             let now = app.world().resource::<SimClock>().time();
             self.send_mail(app.world_mut(), now, steps);
         }
-    }
-
-    /// The first tick after `tick` at which a robot outside on the floor is due (the
-    /// run's end if none).
-    fn next_due_outside(&self, world: &mut World, tick: u64) -> u64 {
-        world
-            .query_filtered::<(&RobotIndex, &Controller), Without<Removed>>()
-            .iter(world)
-            .filter(|(i, _)| matches!(self.outside.get(i.0), Some(Some(_))))
-            .map(|(_, c)| {
-                let after = tick + 1;
-                match after <= c.phase {
-                    true => c.phase,
-                    false => c.phase + (after - c.phase).div_ceil(c.every.max(1)) * c.every.max(1),
-                }
-            })
-            .min()
-            .unwrap_or(u64::MAX)
     }
 
     /// Waits until every robot outside has its socket open, so that its first tick's mail
@@ -203,16 +184,39 @@ impl Bridge<'_> {
         Ok(())
     }
 
-    /// The robots outside, on the floor, whose controllers tick at `tick`.
-    fn due_outside(&self, world: &mut World, tick: u64) -> Vec<usize> {
-        let mut due: Vec<usize> = world
+    /// The robots outside and on the floor (from 0, in order), with their tick schedules.
+    fn outside_schedules(&self, world: &mut World) -> Vec<(usize, u64, u64)> {
+        let mut robots: Vec<(usize, u64, u64)> = world
             .query_filtered::<(&RobotIndex, &Controller), Without<Removed>>()
             .iter(world)
-            .filter(|(i, c)| matches!(self.outside.get(i.0), Some(Some(_))) && c.due(tick))
-            .map(|(i, _)| i.0)
+            .filter(|(i, _)| matches!(self.outside.get(i.0), Some(Some(_))))
+            .map(|(i, c)| (i.0, c.every.max(1), c.phase))
             .collect();
-        due.sort_unstable();
-        due
+        robots.sort_unstable();
+        robots
+    }
+
+    /// The robots outside, on the floor, whose controllers tick at `tick`.
+    fn due_outside(&self, world: &mut World, tick: u64) -> Vec<usize> {
+        self.outside_schedules(world)
+            .into_iter()
+            .filter(|&(_, every, phase)| ticks_at(every, phase, tick))
+            .map(|(r, _, _)| r)
+            .collect()
+    }
+
+    /// The first tick after `tick` at which a robot outside on the floor is due (the
+    /// run's end if none).
+    fn next_due_outside(&self, world: &mut World, tick: u64) -> u64 {
+        let after = tick + 1;
+        self.outside_schedules(world)
+            .into_iter()
+            .map(|(_, every, phase)| match after <= phase {
+                true => phase,
+                false => phase + (after - phase).div_ceil(every) * every,
+            })
+            .min()
+            .unwrap_or(u64::MAX)
     }
 
     /// The `dynamic` camera and network for robots outside: its true pose as it ticks and
@@ -272,13 +276,15 @@ impl Bridge<'_> {
                     timeout.as_secs_f64()
                 ));
             }
-            if let Some(why) = watch() {
-                return Err(why);
-            }
             let deadline = (Instant::now() + WATCH_EVERY).min(began + timeout);
             match self.socket.receive_one(deadline) {
                 Ok(Some((a, now))) => self.take(world, a, now),
-                Ok(None) => {}
+                // Quiet for a while: is a program gone? (Not asked per packet.)
+                Ok(None) => {
+                    if let Some(why) = watch() {
+                        return Err(why);
+                    }
+                }
                 Err(e) => return Err(format!("the world's socket: {e}")),
             }
         }

@@ -234,26 +234,11 @@ pub fn run_external_watched(
 
 fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), RunError> {
     let refuse = |why: String| Err(RunError::External(why));
-    match ext.lockstep {
-        None if opts.fidelity != Fidelity::Full => {
-            return refuse(format!(
-                "robots outside the twin on the wall clock need fidelity full (the camera, the lab PC and the network), not {}; in lockstep dynamic runs too",
-                opts.fidelity.name()
-            ));
-        }
-        Some(_) if opts.fidelity == Fidelity::Kinematic => {
-            return refuse("robots outside the twin drive wheels: give fidelity dynamic or full, not kinematic".into());
-        }
-        Some(t) if !(t.is_finite() && t > 0.0 && t <= MAX_BODY_TIMEOUT_S) => {
-            return refuse(format!(
-                "--tick-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
-                omni_robot::robot_config::short(t)
-            ));
-        }
-        Some(_) if ext.lab_pc.is_some() => {
-            return refuse("a lab PC outside runs on the wall clock: no --lockstep with --camera outside".into());
-        }
-        _ => {}
+    if let Err(why) = check_clock(opts.fidelity, ext.lockstep) {
+        return refuse(why);
+    }
+    if ext.lockstep.is_some() && ext.lab_pc.is_some() {
+        return refuse("a lab PC outside runs on the wall clock: no --lockstep with --camera outside".into());
     }
     if opts.video.is_some() || opts.window {
         return refuse("robots outside the twin run with the world's own pacing: no --render".into());
@@ -272,6 +257,25 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
         ));
     }
     Ok(())
+}
+
+/// Whether robots outside can run at `fidelity` on this clock (`lockstep`: its tick
+/// timeout, s; `None` the wall clock), or why not.
+pub fn check_clock(fidelity: Fidelity, lockstep: Option<f64>) -> Result<(), String> {
+    match lockstep {
+        None if fidelity != Fidelity::Full => Err(format!(
+            "--fidelity {}: on the wall clock the world runs full fidelity (the camera, the lab PC and the network); add --lockstep for dynamic",
+            fidelity.name()
+        )),
+        Some(_) if fidelity == Fidelity::Kinematic => {
+            Err("robots outside the twin drive wheels: give --fidelity dynamic or full, not kinematic".into())
+        }
+        Some(t) if !(t.is_finite() && t > 0.0 && t <= MAX_BODY_TIMEOUT_S) => Err(format!(
+            "--tick-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
+            omni_robot::robot_config::short(t)
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// One robot outside, as the twin sees it.

@@ -70,7 +70,8 @@ impl Controller {
     }
 }
 
-fn ticks_at(every: u64, phase: u64, tick: u64) -> bool {
+/// Whether a controller ticking every `every` steps from step `phase` ticks at `tick`.
+pub(crate) fn ticks_at(every: u64, phase: u64, tick: u64) -> bool {
     tick >= phase && (tick - phase).is_multiple_of(every)
 }
 
