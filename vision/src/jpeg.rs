@@ -1,26 +1,25 @@
-//! A frame as JPEG through OpenCV's `imencode` (libjpeg-turbo on Debian): the lab PC's
-//! frames kept for the viewers, three times as fast as a pure-Rust encoder here.
+//! A frame as JPEG (the `jpeg-encoder` crate: pure Rust, as fast as libjpeg-turbo here):
+//! the lab PC's frames kept for the viewers. Not OpenCV's `imencode`, whose image-file
+//! library loads GDAL and a hundred more at every start of a program that links it.
 
-use opencv::core::{Mat, Vector};
-use opencv::prelude::*;
-use opencv::{imgcodecs, imgproc};
+use jpeg_encoder::{ColorType, Encoder};
 
 /// `rgb` (RGB8, row-major, `width x height`) as a baseline JPEG of `quality` (1 to 100).
 pub fn encode_jpeg(rgb: &[u8], width: u32, height: u32, quality: u8) -> Result<Vec<u8>, String> {
     let (w, h) = (width as usize, height as usize);
+    let too_big = |_| format!("a {width}x{height} frame is larger than a JPEG holds (65535 px a side)");
+    let (w16, h16) = (
+        u16::try_from(width).map_err(too_big)?,
+        u16::try_from(height).map_err(too_big)?,
+    );
     if w == 0 || h == 0 || rgb.len() != w * h * 3 {
         return Err(format!("{} bytes are not a {width}x{height} RGB8 frame", rgb.len()));
     }
-    let encoded = (|| -> opencv::Result<Vec<u8>> {
-        let img = Mat::new_rows_cols_with_bytes::<opencv::core::Vec3b>(height as i32, width as i32, rgb)?;
-        let mut bgr = Mat::default();
-        imgproc::cvt_color(&img, &mut bgr, imgproc::COLOR_RGB2BGR, 0)?;
-        let params = Vector::<i32>::from_slice(&[imgcodecs::IMWRITE_JPEG_QUALITY, quality.clamp(1, 100) as i32]);
-        let mut out = Vector::<u8>::new();
-        imgcodecs::imencode(".jpg", &bgr, &mut out, &params)?;
-        Ok(out.to_vec())
-    })();
-    encoded.map_err(|e| format!("JPEG: {e}"))
+    let mut out = Vec::with_capacity(rgb.len() / 8);
+    Encoder::new(&mut out, quality.clamp(1, 100))
+        .encode(rgb, w16, h16, ColorType::Rgb)
+        .map_err(|e| format!("JPEG: {e}"))?;
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -36,15 +35,17 @@ mod tests {
         }
         let jpeg = encode_jpeg(&rgb, w, h, 90).unwrap();
         assert_eq!(&jpeg[..2], &[0xFF, 0xD8]);
-        let back =
-            opencv::imgcodecs::imdecode(&Vector::<u8>::from_slice(&jpeg), opencv::imgcodecs::IMREAD_COLOR).unwrap();
-        assert_eq!((back.cols(), back.rows()), (w as i32, h as i32));
-        let bgr = back.at_2d::<opencv::core::Vec3b>(20, 30).unwrap();
-        // OpenCV decodes BGR: the red frame stays red (not swapped to blue).
+        let back = image::load_from_memory_with_format(&jpeg, image::ImageFormat::Jpeg)
+            .unwrap()
+            .to_rgb8();
+        assert_eq!(back.dimensions(), (w, h));
+        let px = back.get_pixel(30, 20).0;
+        // The red frame stays red (not swapped to blue).
         assert!(
-            (bgr[2] as i32 - 200).abs() < 8 && (bgr[0] as i32 - 40).abs() < 8,
-            "{bgr:?}"
+            (px[0] as i32 - 200).abs() < 8 && (px[2] as i32 - 40).abs() < 8,
+            "{px:?}"
         );
         assert!(encode_jpeg(&rgb[1..], w, h, 90).unwrap_err().contains("not a 64x48"));
+        assert!(encode_jpeg(&rgb, 70_000, 1, 90).unwrap_err().contains("65535"));
     }
 }

@@ -39,6 +39,10 @@ pub struct RenderArgs {
 
 /// Renders the run's frames (and the video); exit 2 for a bad scene or flag.
 pub fn render_main(args: &RenderArgs) -> ExitCode {
+    let io = crate::lab::video_io::registered();
+    if args.video.is_some() && io.is_none() {
+        return crate::lab::video_io::hand_over("omnitwin render --video");
+    }
     let (out, frames, fidelity, video) = (&args.out, args.frames, args.fidelity, args.video.as_deref());
     let mut scene = match crate::scene_args::load_scene(&args.scene, &[], &[], args.duration) {
         Ok(s) => s,
@@ -85,7 +89,10 @@ pub fn render_main(args: &RenderArgs) -> ExitCode {
                 frames + 1 - files.len(),
                 out.display()
             );
-            match video.map(|v| encode_frames(v, &files[..files.len() - 1], frames, scene.duration)) {
+            match video
+                .zip(io)
+                .map(|(v, io)| encode_frames(io, v, &files[..files.len() - 1], frames, scene.duration))
+            {
                 Some(Err(e)) => {
                     eprintln!("error: {e}");
                     ExitCode::FAILURE
@@ -106,7 +113,13 @@ pub fn render_main(args: &RenderArgs) -> ExitCode {
 
 /// Encodes the PNG `frames` of a render of `count` frames evenly spaced over `duration`
 /// (s) into the video `path`; returns its rate (frames/s).
-fn encode_frames(path: &std::path::Path, frames: &[PathBuf], count: usize, duration: f64) -> Result<f64, String> {
+fn encode_frames(
+    io: &dyn crate::lab::video_io::VideoIo,
+    path: &std::path::Path,
+    frames: &[PathBuf],
+    count: usize,
+    duration: f64,
+) -> Result<f64, String> {
     let mut rgb = Vec::with_capacity(frames.len());
     let mut size = (0, 0);
     for f in frames {
@@ -119,6 +132,6 @@ fn encode_frames(path: &std::path::Path, frames: &[PathBuf], count: usize, durat
     } else {
         1.0
     };
-    crate::lab::video::write_video(path, &rgb, size.0, size.1, rate)?;
+    io.write_video(path, &rgb, size.0, size.1, rate)?;
     Ok(rate)
 }

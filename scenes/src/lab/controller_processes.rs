@@ -37,6 +37,16 @@ pub fn free_addresses(host: std::net::IpAddr, robots: usize) -> std::io::Result<
 }
 
 impl ControllerProcesses {
+    /// Whether `command` can start a robot's program, or why not.
+    pub fn check_command(command: &str) -> Result<(), String> {
+        if command.contains("{config}") {
+            return Ok(());
+        }
+        Err(format!(
+            "--controller-cmd `{command}` has no {{config}}: the program must be given its robot's configuration, as in `omnitwin-robot --config {{config}} --out {{out}}`"
+        ))
+    }
+
     /// Starts `command` (a shell command; `{config}` its robot's configuration file,
     /// `{robot}` its number from 1, `{out}` its output folder `out/robot-K`) for each of
     /// `robots` (from 0) of `scene`, talking to the world at `world` under `key`, robot
@@ -50,11 +60,7 @@ impl ControllerProcesses {
         run: u32,
         out: &Path,
     ) -> Result<Self, String> {
-        if !command.contains("{config}") {
-            return Err(format!(
-                "--controller-cmd `{command}` has no {{config}}: the program must be given its robot's configuration, as in `omnitwin-robot --config {{config}} --out {{out}}`"
-            ));
-        }
+        Self::check_command(command)?;
         let scratch = tempfile::Builder::new()
             .prefix("omnitwin-controllers-")
             .tempdir()

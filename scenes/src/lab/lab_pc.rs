@@ -1,7 +1,7 @@
 //! The lab PC at work: frames in, the tracker, poses out at the camera's rate, on its own
 //! clock or (serving the twin as the world) on the world's, from its start to its stop.
 
-use super::video::{SourceSpec, VideoSource};
+use super::video_io::{FrameSource, SourceSpec, VideoIo};
 use omni_logs::csv_writer::CsvWriter;
 use omni_protocol::{CameraPose, RunCommand};
 use omni_runner::external::{Arrival, WorldSocket};
@@ -90,7 +90,12 @@ impl LabPc {
 
     /// Passes over the source until it ends or (`--world`) the world stops; each reset
     /// of the world rewinds the source for its next start.
-    pub fn run(&mut self, source: &mut VideoSource, spec: &SourceSpec, args: &LabPcPlan) -> Result<LabReport, String> {
+    pub fn run(
+        &mut self,
+        (io, source): (&dyn VideoIo, &mut Box<dyn FrameSource>),
+        spec: &SourceSpec,
+        args: &LabPcPlan,
+    ) -> Result<LabReport, String> {
         let path = &args.log;
         let named = |e: std::io::Error| format!("{}: {e}", path.display());
         let mut log = CsvWriter::create(path, LAB_TRACKER_HEADER).map_err(named)?;
@@ -104,7 +109,9 @@ impl LabPc {
             if args.start {
                 (0..robots).for_each(|r| self.socket.send_run(r, RunCommand::Start, 0.0));
             }
-            let end = self.pass(source, &mut log, args, started).map_err(|e| e.to_string())?;
+            let end = self
+                .pass(source.as_mut(), &mut log, args, started)
+                .map_err(|e| e.to_string())?;
             if args.start {
                 let at = started.elapsed().as_secs_f64();
                 (0..robots).for_each(|r| self.socket.send_run(r, RunCommand::Stop, at));
@@ -112,7 +119,7 @@ impl LabPc {
             if end != PassEnd::Reset {
                 break;
             }
-            *source = VideoSource::open(spec).map_err(|e| format!("--video {e}"))?;
+            *source = io.open(spec).map_err(|e| format!("--video {e}"))?;
         }
         log.finish().map_err(named)?;
         self.report.track_ms_mean = 1000.0 * self.tracking_s / self.report.frames.max(1) as f64;
@@ -152,7 +159,7 @@ impl LabPc {
     /// camera's when it was read.
     fn pass(
         &mut self,
-        source: &mut VideoSource,
+        source: &mut dyn FrameSource,
         log: &mut CsvWriter,
         args: &LabPcPlan,
         started: Instant,
@@ -170,7 +177,7 @@ impl LabPc {
             if let Some(end) = self.listen_until(deadline)? {
                 return Ok(end);
             }
-            let live = source.live;
+            let live = source.live();
             let Some((bgr, w, h)) = source.next_frame().map_err(std::io::Error::other)? else {
                 return Ok(PassEnd::Source);
             };

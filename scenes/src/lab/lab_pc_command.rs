@@ -6,9 +6,9 @@
 use super::lab_key_arg::LabKeyArg;
 use super::lab_pc::{LabPc, LabPcPlan};
 use super::lab_ports::LabPorts;
-use super::video::{SourceSpec, VideoSource};
+use super::video_io::{SourceSpec, hand_over, registered};
 use omni_protocol::{InboxLimits, Kind, LAB, Origin, SourceRule};
-use omni_runner::external::{WorldSocket, scene_value_ranges};
+use omni_runner::external::{ReceiveOn, WorldSocket, scene_value_ranges};
 use omni_runner::runner::lab_tracker::LabTracker;
 use omni_scene::Scene;
 use std::path::PathBuf;
@@ -80,6 +80,9 @@ pub struct LabArgs {
 
 /// Runs the lab PC; exit 2 for a bad scene, flag or source, 1 when it failed on the way.
 pub fn lab_main(args: LabArgs) -> ExitCode {
+    let Some(io) = registered() else {
+        return hand_over("omnitwin lab");
+    };
     let fail = |e: String| {
         eprintln!("error: {e}");
         ExitCode::from(2)
@@ -132,13 +135,13 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         Err(e) => return fail(e),
     };
     let spec = SourceSpec::parse(&args.video);
-    let mut source = match VideoSource::open(&spec) {
+    let mut source = match io.open(&spec) {
         Ok(s) => s,
         Err(e) => return fail(format!("--video {e}")),
     };
     let rate = match args
         .rate
-        .or((source.declared_rate > 0.0).then_some(source.declared_rate))
+        .or((source.declared_rate() > 0.0).then_some(source.declared_rate()))
     {
         Some(r) if in_range(r) => r,
         Some(r) => {
@@ -168,14 +171,22 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         kinds: vec![Kind::RunControl],
         from: vec![Origin::Socket(args.ports.twin())],
     }];
-    let socket = match WorldSocket::bind(listen, robots, (limits, key, sources), Instant::now(), false) {
+    let socket = match WorldSocket::bind(
+        listen,
+        robots,
+        (limits, key, sources),
+        Instant::now(),
+        ReceiveOn::Thread {
+            spare_first_core: false,
+        },
+    ) {
         Ok(s) => s,
         Err(e) => return fail(format!("{listen}: {e}")),
     };
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         return fail(format!("{}: {e}", args.out.display()));
     }
-    let pace = !(args.no_pace || source.live);
+    let pace = !(args.no_pace || source.live());
     let plan = LabPcPlan {
         world: args.world,
         start: args.start,
@@ -183,7 +194,7 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
         wait_s: args.wait,
         log: args.out.join("tracker.csv"),
     };
-    match LabPc::new(tracker, socket, rate, pace, n).run(&mut source, &spec, &plan) {
+    match LabPc::new(tracker, socket, rate, pace, n).run((io, &mut source), &spec, &plan) {
         Ok(report) => {
             let json = serde_json::to_string_pretty(&report).expect("the report serialises");
             let path = args.out.join("lab.json");

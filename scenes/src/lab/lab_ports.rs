@@ -24,7 +24,7 @@ impl LabPorts {
     /// The run id for `scene`: the one given, else its seed folded to 32 bits, so that
     /// every lab command agrees without being told.
     pub fn run_of(&self, scene: &Scene) -> u32 {
-        self.run.unwrap_or((scene.seed ^ (scene.seed >> 32)) as u32)
+        self.run.unwrap_or_else(|| run_id_of(scene))
     }
 
     /// The twin's socket.
@@ -55,4 +55,10 @@ impl LabPorts {
             )
         })
     }
+}
+
+/// The run id every lab command derives from `scene` when none is given: its seed folded
+/// to 32 bits.
+pub fn run_id_of(scene: &Scene) -> u32 {
+    (scene.seed ^ (scene.seed >> 32)) as u32
 }

@@ -7,6 +7,8 @@ pub mod lab_key_arg;
 pub mod lab_pc;
 pub mod lab_pc_command;
 pub mod lab_ports;
+pub mod outside_controllers;
 pub mod robot_config_command;
 pub mod video;
+pub mod video_io;
 pub mod world_command;

@@ -1,43 +1,54 @@
 //! Frames through OpenCV's video input and output: a V4L2 camera, a video file or an
 //! image sequence in; rendered frames out as a Motion-JPEG AVI (OpenCV's own encoder, so
-//! no codec library is needed to write or read it).
+//! no codec library is needed to write or read it). Reached only through
+//! [`super::video_io`], from the `omnitwin-lab` program that registers it.
 
+use super::video_io::{BgrFrame, FrameSource, SourceSpec, VideoIo};
 use opencv::core::{Mat, Size, Vec3b};
 use opencv::prelude::*;
 use opencv::{imgproc, videoio};
 use std::path::Path;
-
-/// Where frames come from, as the user names it.
-#[derive(Clone, Debug, PartialEq)]
-pub enum SourceSpec {
-    /// A camera by its index (`0`) or device (`/dev/video0`), through V4L2.
-    Camera(String),
-    /// A video file, or an image sequence by a `printf` pattern (`frame_%05d.png`).
-    File(String),
-}
-
-impl SourceSpec {
-    /// `0`, `/dev/video2`: a camera; anything else a file or pattern.
-    pub fn parse(spec: &str) -> Self {
-        if spec.parse::<u32>().is_ok() || spec.starts_with("/dev/video") {
-            Self::Camera(spec.to_string())
-        } else {
-            Self::File(spec.to_string())
-        }
-    }
-}
-
-/// A frame of a [`VideoSource`]: tightly packed BGR bytes, width and height (px).
-pub type BgrFrame<'a> = (&'a [u8], u32, u32);
 
 /// An open source of frames.
 pub struct VideoSource {
     capture: videoio::VideoCapture,
     frame: Mat,
     /// Frames per second the source declares (0 when it declares none).
-    pub declared_rate: f64,
+    declared_rate: f64,
     /// Whether frames arrive on their own clock (a camera) rather than on demand (a file).
-    pub live: bool,
+    live: bool,
+}
+
+/// OpenCV's videoio as the lab's video input and output.
+pub struct OpenCvVideo;
+
+/// Makes OpenCV's videoio this program's video input and output (`omnitwin-lab`'s main).
+pub fn register() {
+    super::video_io::register(Box::new(OpenCvVideo));
+}
+
+impl VideoIo for OpenCvVideo {
+    fn open(&self, spec: &SourceSpec) -> Result<Box<dyn FrameSource>, String> {
+        Ok(Box::new(VideoSource::open(spec)?))
+    }
+
+    fn write_video(&self, path: &Path, frames: &[Vec<u8>], width: u32, height: u32, rate: f64) -> Result<(), String> {
+        write_video(path, frames, width, height, rate)
+    }
+}
+
+impl FrameSource for VideoSource {
+    fn next_frame(&mut self) -> Result<Option<BgrFrame<'_>>, String> {
+        VideoSource::next_frame(self)
+    }
+
+    fn declared_rate(&self) -> f64 {
+        self.declared_rate
+    }
+
+    fn live(&self) -> bool {
+        self.live
+    }
 }
 
 impl VideoSource {

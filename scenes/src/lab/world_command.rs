@@ -6,6 +6,7 @@
 
 use super::lab_key_arg::LabKeyArg;
 use super::lab_ports::LabPorts;
+use super::outside_controllers::{OwnLab, parse_robots};
 use omni_runner::external::{ExternalOptions, WorldEvent, bind_world, run_external_watched};
 use omni_runner::runner::external_stats::{Ending, ExternalStats};
 use omni_runner::runner::{RunOptions, RunReport};
@@ -26,19 +27,9 @@ pub struct WorldArgs {
     /// fast as the controllers answer, and reproducible byte for byte.
     #[arg(long)]
     pub lockstep: bool,
-    /// In lockstep, how long one tick waits for the robots' answers (s of wall time)
-    /// before the run fails naming the robot and the tick.
-    #[arg(long, default_value_t = omni_runner::external::DEFAULT_TICK_TIMEOUT_S)]
-    pub tick_timeout: f64,
-    /// Start each robot outside with this shell command (`{config}` its configuration,
-    /// `{robot}` its number, `{out}` its folder OUT/robot-K), on ports the OS chooses and
-    /// a key of the run's own: `'omnitwin-robot --config {config} --out {out}'`.
-    #[arg(long, value_name = "COMMAND")]
-    pub controller_cmd: Option<String>,
-    /// Robots whose controllers run outside (from 1, comma-separated, `all` or `none`):
-    /// their processes take the poses and broadcasts and send wheel commands.
-    #[arg(long, default_value = "none")]
-    pub external: String,
+    /// The robots outside and the program that plays them.
+    #[command(flatten)]
+    pub outside: super::outside_controllers::OutsideArgs,
     /// The camera and lab PC: the twin's own, or an `omnitwin lab --world` outside that
     /// listens on the port after the last robot's and sends its poses to the twin.
     #[arg(long, value_enum, default_value_t = CameraSide::Twin)]
@@ -84,31 +75,6 @@ pub enum CameraSide {
     Outside,
 }
 
-/// The robots of `spec` (from 1, comma-separated, `all` or `none`) as indices from 0.
-pub fn parse_robots(spec: &str, robots: usize) -> Result<Vec<usize>, String> {
-    match spec.trim() {
-        "all" => return Ok((0..robots).collect()),
-        "none" => return Ok(Vec::new()),
-        _ => {}
-    }
-    let mut out = Vec::new();
-    for part in spec.split(',') {
-        let k: usize = part
-            .trim()
-            .parse()
-            .map_err(|_| format!("--external: `{part}` is not a robot number (robots count from 1)"))?;
-        if k == 0 || k > robots {
-            return Err(format!(
-                "--external: robot {k} is not in the scene, which has robots 1 to {robots}"
-            ));
-        }
-        if !out.contains(&(k - 1)) {
-            out.push(k - 1);
-        }
-    }
-    Ok(out)
-}
-
 /// Runs the world; exit 2 for a bad scene or flag, 1 when the run failed.
 pub fn world_main(args: WorldArgs) -> ExitCode {
     let fail = |e: String| {
@@ -120,28 +86,19 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         Err(e) => return fail(e),
     };
     let n = scene.robots.len();
-    let robots = match parse_robots(&args.external, n) {
+    let robots = match parse_robots(&args.outside.external, n) {
         Ok(r) => r,
         Err(e) => return fail(e),
     };
+    let tick_timeout = args.outside.tick_timeout;
     // Before any program starts or anything is written.
-    if let Err(why) = omni_runner::external::check_clock(args.fidelity, args.lockstep.then_some(args.tick_timeout)) {
+    if let Err(why) = omni_runner::external::check_clock(args.fidelity, args.lockstep.then_some(tick_timeout)) {
         return fail(why);
     }
-    if args.controller_cmd.is_some() && robots.is_empty() {
+    let command = args.outside.controller_cmd.as_deref();
+    if command.is_some() && robots.is_empty() {
         return fail("--controller-cmd starts the robots outside: name them with --external (`all`, or 1,3)".into());
     }
-    let own_ports = args.controller_cmd.is_some();
-    let robot_addresses = match own_ports {
-        true => match super::controller_processes::free_addresses(args.ports.host, n) {
-            Ok(a) => a,
-            Err(e) => return fail(format!("ports for the robots on {}: {e}", args.ports.host)),
-        },
-        false => match args.ports.robots(n) {
-            Ok(a) => a,
-            Err(e) => return fail(e),
-        },
-    };
     if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, args.fidelity) {
         return fail(why);
     }
@@ -152,14 +109,20 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
             Err(e) => return fail(e),
         },
     };
-    // The world's own programs get a key of this run's alone.
-    let key = match own_ports {
-        true => omni_protocol::LabKey::generate().map_err(|e| e.to_string()),
-        false => args.key.load(),
+    // The world's own programs get ports from the OS and a key of this run's alone.
+    let own = match command {
+        Some(_) => match OwnLab::open(&scene, args.ports.host) {
+            Ok(o) => Some(o),
+            Err(e) => return fail(e),
+        },
+        None => None,
     };
-    let key = match key {
-        Ok(k) => k,
-        Err(e) => return fail(e),
+    let (robot_addresses, key) = match &own {
+        Some(o) => (o.robot_addresses.clone(), o.key.clone()),
+        None => match args.ports.robots(n).and_then(|a| args.key.load().map(|k| (a, k))) {
+            Ok(ak) => ak,
+            Err(e) => return fail(e),
+        },
     };
     let timeout = args.body_timeout;
     if !(timeout.is_finite() && timeout > 0.0 && timeout <= omni_runner::external::MAX_BODY_TIMEOUT_S) {
@@ -171,9 +134,9 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
     }
     let mut ext = ExternalOptions {
         robots,
-        listen: match own_ports {
-            true => std::net::SocketAddr::new(args.ports.host, 0),
-            false => args.ports.twin(),
+        listen: match own {
+            Some(_) => std::net::SocketAddr::new(args.ports.host, 0),
+            None => args.ports.twin(),
         },
         robot_addresses,
         run: args.ports.run_of(&scene),
@@ -182,7 +145,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         hold: args.hold,
         lab_pc,
         episode: 1,
-        lockstep: args.lockstep.then_some(args.tick_timeout),
+        lockstep: args.lockstep.then_some(tick_timeout),
     };
     let out_dir = args
         .out
@@ -210,27 +173,12 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
-    let mut programs = match &args.controller_cmd {
-        Some(cmd) => {
-            let world = match socket.local_addr() {
-                Ok(a) => a,
-                Err(e) => return fail(format!("the world's socket: {e}")),
-            };
-            let started = super::controller_processes::ControllerProcesses::start(
-                cmd,
-                &scene,
-                &ext.robots,
-                (world, &ext.robot_addresses),
-                &key,
-                ext.run,
-                &out_dir,
-            );
-            match started {
-                Ok(p) => Some(p),
-                Err(e) => return fail(e),
-            }
-        }
-        None => None,
+    let mut programs = match (own, command) {
+        (Some(own), Some(cmd)) => match own.start(cmd, &scene, &ext, &socket, &out_dir) {
+            Ok(p) => Some(p),
+            Err(e) => return fail(e),
+        },
+        _ => None,
     };
     let code = run_episodes(&scene, &mut opts, &mut ext, &mut socket, &mut programs, &out_dir);
     let Some(p) = programs else { return code };
@@ -335,24 +283,4 @@ fn ending(x: &ExternalStats) -> String {
         Ending::Failed => "failed: a robot outside exited or did not answer",
     };
     format!("episode {} {how}{held}{pc}", x.episode)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn robots_are_counted_from_one_and_a_bad_one_is_named() {
-        assert_eq!(parse_robots("1,3", 4), Ok(vec![0, 2]));
-        assert_eq!(parse_robots("all", 3), Ok(vec![0, 1, 2]));
-        assert_eq!(parse_robots("2, 2", 4), Ok(vec![1]));
-        assert_eq!(parse_robots("none", 4), Ok(vec![]));
-        assert!(
-            parse_robots("0", 4)
-                .unwrap_err()
-                .contains("robot 0 is not in the scene")
-        );
-        assert!(parse_robots("5", 4).unwrap_err().contains("robots 1 to 4"));
-        assert!(parse_robots("x", 4).unwrap_err().contains("`x` is not a robot number"));
-    }
 }

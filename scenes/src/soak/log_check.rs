@@ -72,6 +72,19 @@ pub fn check_logs(dir: &Path, robots: usize, log_period: f64, tick_period: f64) 
         *slot = (slot.0 + 1, slot.1.max(t));
     }
     let ticks = (duration / tick_period).floor() as usize;
+    // A robot outside ticks in its own program: the twin counts its wheel commands, one
+    // per tick in lockstep.
+    for r in summary["external"]["robots"].as_array().into_iter().flatten() {
+        let (Some(k), Some(commands)) = (r["robot"].as_u64(), r["commands"].as_u64()) else {
+            return Err(format!(
+                "{}: a robot outside without its number or commands",
+                summary_path.display()
+            ));
+        };
+        if let Some(slot) = per_robot.get_mut((k as usize).wrapping_sub(1)) {
+            *slot = (commands as usize, duration);
+        }
+    }
     for (i, &(n, last)) in per_robot.iter().enumerate() {
         if n < ticks || last < duration - 2.0 * tick_period {
             return Err(format!(

@@ -4,6 +4,7 @@
 //! is noted in `soak.csv`; the verdict (memory flat, every run complete) in `soak.json`.
 
 use super::check_logs;
+use crate::lab::outside_controllers::OutsidePlan;
 use crate::sweep::sweep_plan::derived_seed;
 use omni_logs::files::write_atomically;
 use omni_runner::run::run_scene;
@@ -37,6 +38,10 @@ pub struct SoakArgs {
     /// Output folder: `soak.csv`, `soak.json`, and `job-<j>/` with each job's latest run.
     #[arg(long, default_value = "runs/soak")]
     pub out: PathBuf,
+    /// Robots whose controllers are programs outside: each run in lockstep, with
+    /// programs of its own.
+    #[command(flatten)]
+    pub outside: crate::lab::outside_controllers::OutsideArgs,
 }
 
 /// The most runs one soak makes.
@@ -127,7 +132,7 @@ pub fn soak_main(args: SoakArgs) -> ExitCode {
                         break;
                     }
                     let seconds = plan.run_seconds(run);
-                    let one = soak_run(&plan.base, plan.fidelity, run, seconds, &out.join(format!("job-{job}")));
+                    let one = soak_run(plan, run, seconds, &out.join(format!("job-{job}")));
                     let rss = crate::process_memory::memory_mib("VmRSS:").unwrap_or(0.0);
                     let mut p = progress.lock().expect("no job panics holding it");
                     p.note(plan, run, job, seconds, rss, one, started);
@@ -159,6 +164,8 @@ struct SoakPlan {
     total_s: f64,
     /// Seconds per run (`--restart-every`).
     restart_every: f64,
+    /// Robots outside and their program, if any.
+    outside: Option<OutsidePlan>,
 }
 
 impl SoakPlan {
@@ -194,12 +201,17 @@ impl SoakPlan {
         if fidelity == Fidelity::Full && base.robots.is_empty() {
             fidelity = Fidelity::Dynamic;
         }
+        let outside = args.outside.plan()?;
+        if let Some(o) = &outside {
+            o.check(&base, fidelity)?;
+        }
         Ok(Self {
             base,
             fidelity,
             runs: runs as usize,
             total_s,
             restart_every: args.restart_every,
+            outside,
         })
     }
 
@@ -295,7 +307,8 @@ struct RunRows {
 }
 
 /// One run of the soak into `dir`, its logs checked.
-fn soak_run(base: &Scene, fidelity: Fidelity, run: usize, seconds: f64, dir: &Path) -> Result<RunRows, String> {
+fn soak_run(plan: &SoakPlan, run: usize, seconds: f64, dir: &Path) -> Result<RunRows, String> {
+    let (base, fidelity) = (&plan.base, plan.fidelity);
     let mut scene = base.clone();
     scene.duration = seconds;
     scene.seed = derived_seed(base.seed, run);
@@ -308,7 +321,10 @@ fn soak_run(base: &Scene, fidelity: Fidelity, run: usize, seconds: f64, dir: &Pa
         window: false,
         camera_images: false,
     };
-    let report = run_scene(&scene, &opts).map_err(|e| e.to_string())?;
+    let report = match &plan.outside {
+        Some(o) => o.run(&scene, &opts)?,
+        None => run_scene(&scene, &opts).map_err(|e| e.to_string())?,
+    };
     let check = check_logs(
         dir,
         scene.robots.len(),

@@ -5,6 +5,7 @@
 use super::sweep_plan::derived_seed;
 use super::sweep_row::results_csv;
 use super::{PlannedRun, Shard, SweepAxis, SweepPlan, SweepRow};
+use crate::lab::outside_controllers::OutsidePlan;
 use omni_logs::files::write_atomically;
 use omni_runner::run::run_scene;
 use omni_runner::runner::{Fidelity, RunOptions};
@@ -44,6 +45,10 @@ pub struct SweepArgs {
     /// Output folder: `sweep.json`, `results.csv`, `sweep.png`, `runs/<id>/`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Robots whose controllers are programs outside: each run in lockstep, its own
+    /// programs on ports of its own.
+    #[command(flatten)]
+    pub outside: crate::lab::outside_controllers::OutsideArgs,
 }
 
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
@@ -99,6 +104,7 @@ fn plan_from(args: &SweepArgs) -> Result<(SweepPlan, Option<Shard>, usize), Stri
         runs: args.runs,
         fidelity: args.fidelity.map(|f| f.name().to_string()),
         duration: args.duration,
+        outside: args.outside.plan()?,
     };
     Ok((plan, shard, jobs))
 }
@@ -119,6 +125,11 @@ fn checked_points(
         let fidelity = fidelity.unwrap_or(scene.fidelity);
         if let Some(why) = omni_scene::camera_view::cannot_run_at(&scene, fidelity) {
             return Err(format!("{}: {why}", r.id));
+        }
+        if let Some(outside) = &plan.outside {
+            outside
+                .check(&scene, fidelity)
+                .map_err(|why| format!("{}: {why}", r.id))?;
         }
         scenes.insert(r.point, (scene, fidelity));
     }
@@ -177,7 +188,7 @@ pub fn sweep_main(args: SweepArgs) -> ExitCode {
     let started = Instant::now();
     let worker = || {
         while let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) {
-            match claim_and_run(&args.out, run, &scenes, &failed_before) {
+            match claim_and_run(&args.out, run, (&scenes, plan.outside.as_ref()), &failed_before) {
                 Ok(Some(row)) => {
                     ran.fetch_add(1, Ordering::Relaxed);
                     let mut done = mine_done.lock().unwrap_or_else(|p| p.into_inner());
@@ -270,7 +281,7 @@ const CSV_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
 fn claim_and_run(
     out: &Path,
     run: &PlannedRun,
-    scenes: &BTreeMap<usize, (Scene, Fidelity)>,
+    (scenes, outside): (&BTreeMap<usize, (Scene, Fidelity)>, Option<&OutsidePlan>),
     failed_before: &std::collections::BTreeSet<&str>,
 ) -> Result<Option<SweepRow>, String> {
     let Some(_claim) = RunClaim::take(out, run)? else {
@@ -291,9 +302,13 @@ fn claim_and_run(
         window: false,
         camera_images: false,
     };
-    let row = match run_scene(&scene, &opts) {
+    let report = match outside {
+        Some(o) => o.run(&scene, &opts),
+        None => run_scene(&scene, &opts).map_err(|e| e.to_string()),
+    };
+    let row = match report {
         Ok(report) => SweepRow::from_summary(run, &report.summary),
-        Err(e) => SweepRow::failed(run, scene.seed, e.to_string()),
+        Err(e) => SweepRow::failed(run, scene.seed, e),
     };
     let json = serde_json::to_string_pretty(&row).expect("row serialises");
     let path = row_path(out, run);

@@ -21,6 +21,9 @@ pub struct SweepPlan {
     pub fidelity: Option<String>,
     /// Simulated seconds, if not the scene's.
     pub duration: Option<f64>,
+    /// Robots outside and their program, if any (each run then in lockstep).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outside: Option<crate::lab::outside_controllers::OutsidePlan>,
 }
 
 fn axes_as_text<S: serde::Serializer>(axes: &[SweepAxis], s: S) -> Result<S::Ok, S::Error> {
@@ -142,6 +145,7 @@ mod tests {
             runs,
             fidelity: None,
             duration: None,
+            outside: None,
         }
     }
 

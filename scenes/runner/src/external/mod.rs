@@ -26,7 +26,7 @@ use omni_robot::wire::broadcast_of;
 use omni_scene::Scene;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
-pub use world_socket::{Arrival, WorldSocket};
+pub use world_socket::{Arrival, ReceiveOn, WorldSocket};
 
 /// How the twin serves robots outside it.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,7 +136,12 @@ pub fn bind_world(scene: &Scene, ext: &ExternalOptions, key: LabKey) -> Result<W
         ext.robot_addresses.clone(),
         (limits, key, sources),
         Instant::now(),
-        ext.share_cpu,
+        match ext.lockstep {
+            Some(_) => ReceiveOn::Caller,
+            None => ReceiveOn::Thread {
+                spare_first_core: ext.share_cpu,
+            },
+        },
     )
     .map_err(|source| RunError::Io {
         path: ext.listen.to_string().into(),

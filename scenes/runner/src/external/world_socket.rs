@@ -1,6 +1,6 @@
 //! The twin's one UDP socket toward the robots outside it: what arrives (wheel commands,
-//! broadcasts, a lab PC's poses, an operator's run control) passes an [`Inbox`] on a
-//! thread of its own; what leaves (camera poses, relayed broadcasts, run control, wheel
+//! broadcasts, a lab PC's poses, an operator's run control) passes an [`Inbox`], on a
+//! thread of its own on the wall clock or in the caller in lockstep; what leaves (camera poses, relayed broadcasts, run control, wheel
 //! states) is framed here in the lab's name, tagged under its key. The socket lives
 //! across episodes: each episode is a new epoch of what it sends.
 
@@ -52,25 +52,54 @@ pub enum Arrival {
     },
 }
 
-/// The socket, the robots' addresses, and the thread that receives.
+/// The socket, the robots' addresses, and who receives.
 #[derive(Debug)]
 pub struct WorldSocket {
     socket: UdpSocket,
     /// Where each robot of the scene listens (from 0).
     robots: Vec<SocketAddr>,
     out: Outgoing,
-    /// What the thread accepted, with its arrival's run time and the episode it came in.
-    arrivals: mpsc::Receiver<(Arrival, f64, u32)>,
-    /// Arrivals of an episode before this one, taken from the queue after it ended.
-    late_arrivals: u64,
+    receiving: Receiving,
     clock: Arc<Mutex<RunClock>>,
-    counts: Arc<Mutex<DropCounts>>,
-    failure: Arc<Mutex<Option<io::Error>>>,
-    stop: Arc<AtomicBool>,
-    receiver: Option<JoinHandle<()>>,
 }
 
-/// The run's clock as the receiving thread reads it: its zero, and the episode (a new one
+/// Who takes what arrives.
+#[derive(Debug)]
+enum Receiving {
+    /// A thread of its own, timing each arrival as it comes (the wall clock).
+    Thread {
+        /// What the thread accepted, with its arrival's run time and the episode it came in.
+        arrivals: mpsc::Receiver<(Arrival, f64, u32)>,
+        /// Arrivals of an episode before this one, taken from the queue after it ended.
+        late_arrivals: u64,
+        counts: Arc<Mutex<DropCounts>>,
+        failure: Arc<Mutex<Option<io::Error>>>,
+        stop: Arc<AtomicBool>,
+        receiver: Option<JoinHandle<()>>,
+    },
+    /// The caller, as it waits (lockstep: no arrival is timed on the wall clock, and a
+    /// thread between the socket and the world would cost a wake-up per packet).
+    Caller {
+        inbox: Box<Inbox>,
+        /// The episode the inbox's robot epochs are of.
+        episode: u32,
+    },
+}
+
+/// Where a [`WorldSocket`] takes what arrives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReceiveOn {
+    /// A thread of its own (with `spare_first_core`, off the first core, which the
+    /// world's stepping takes: `super::cpu_share`).
+    Thread {
+        /// Keep the thread off the first core.
+        spare_first_core: bool,
+    },
+    /// The caller's thread, in [`WorldSocket::receive_one`].
+    Caller,
+}
+
+/// The run's clock as the receiving side reads it: its zero, and the episode (a new one
 /// ends the robots' epochs in the inbox).
 #[derive(Clone, Copy, Debug)]
 struct RunClock {
@@ -80,57 +109,74 @@ struct RunClock {
     simulated: Option<f64>,
 }
 
+impl RunClock {
+    /// The run time (s) of an arrival now.
+    fn now(&self) -> f64 {
+        self.simulated.unwrap_or_else(|| self.zero.elapsed().as_secs_f64())
+    }
+}
+
 /// How often the receiving thread looks whether it should stop.
 const POLL: Duration = Duration::from_millis(50);
 
 impl WorldSocket {
     /// Binds `listen` for a run of `limits.run` whose robots listen at `robots`, of the
     /// lab whose key is `key`, taking each sender's packets only from where `sources`
-    /// say; run time counts from `epoch`. A thread of its own takes what arrives, so that
-    /// a packet's arrival is timed when it comes even while the world is busy stepping.
-    /// With `spare_first_core` the receiving thread keeps off the first core, which the
-    /// world's stepping takes (`super::cpu_share`).
+    /// say; run time counts from `epoch`. On [`ReceiveOn::Thread`] a thread of its own
+    /// takes what arrives, so that a packet's arrival is timed when it comes even while
+    /// the world is busy stepping.
     pub fn bind(
         listen: SocketAddr,
         robots: Vec<SocketAddr>,
         (limits, key, sources): (InboxLimits, LabKey, Vec<SourceRule>),
         epoch: Instant,
-        spare_first_core: bool,
+        on: ReceiveOn,
     ) -> io::Result<Self> {
         let socket = UdpSocket::bind(listen)?;
-        let incoming = socket.try_clone()?;
-        incoming.set_read_timeout(Some(POLL))?;
-        let (send, arrivals) = mpsc::channel();
-        let counts = Arc::new(Mutex::new(DropCounts::default()));
-        let failure = Arc::new(Mutex::new(None));
-        let stop = Arc::new(AtomicBool::new(false));
         let clock = Arc::new(Mutex::new(RunClock {
             zero: epoch,
             episode: 1,
             simulated: None,
         }));
-        let receiver = {
-            let (counts, failure, stop, clock) = (counts.clone(), failure.clone(), stop.clone(), clock.clone());
-            let inbox_key = key.clone();
-            std::thread::Builder::new().name("lab-socket".into()).spawn(move || {
-                if spare_first_core {
-                    super::cpu_share::keep_off_the_first_core();
+        let inbox = Inbox::new(limits, key.clone()).with_sources(sources);
+        let receiving = match on {
+            ReceiveOn::Caller => {
+                socket.set_nonblocking(true)?;
+                Receiving::Caller {
+                    inbox: Box::new(inbox),
+                    episode: 1,
                 }
-                let inbox = Inbox::new(limits, inbox_key).with_sources(sources);
-                receive(incoming, inbox, clock, send, counts, failure, stop)
-            })?
+            }
+            ReceiveOn::Thread { spare_first_core } => {
+                let incoming = socket.try_clone()?;
+                incoming.set_read_timeout(Some(POLL))?;
+                let (send, arrivals) = mpsc::channel();
+                let counts = Arc::new(Mutex::new(DropCounts::default()));
+                let failure = Arc::new(Mutex::new(None));
+                let stop = Arc::new(AtomicBool::new(false));
+                let shared = (counts.clone(), failure.clone(), stop.clone(), clock.clone());
+                let receiver = std::thread::Builder::new().name("lab-socket".into()).spawn(move || {
+                    if spare_first_core {
+                        super::cpu_share::keep_off_the_first_core();
+                    }
+                    receive(incoming, inbox, send, shared)
+                })?;
+                Receiving::Thread {
+                    arrivals,
+                    late_arrivals: 0,
+                    counts,
+                    failure,
+                    stop,
+                    receiver: Some(receiver),
+                }
+            }
         };
         Ok(Self {
             socket,
             robots,
             out: Outgoing::new(limits.run, LAB, key),
-            arrivals,
-            late_arrivals: 0,
+            receiving,
             clock,
-            counts,
-            failure,
-            stop,
-            receiver: Some(receiver),
         })
     }
 
@@ -168,11 +214,18 @@ impl WorldSocket {
 
     /// Packets by what the inbox made of them.
     pub fn counts(&self) -> DropCounts {
-        let mut c = *self.counts.lock().expect("the receiving thread does not panic");
-        // Accepted by the inbox, then found to be of an ended episode.
-        c.accepted -= self.late_arrivals;
-        c.old_epoch += self.late_arrivals;
-        c
+        match &self.receiving {
+            Receiving::Caller { inbox, .. } => inbox.counts,
+            Receiving::Thread {
+                counts, late_arrivals, ..
+            } => {
+                let mut c = *counts.lock().expect("the receiving thread does not panic");
+                // Accepted by the inbox, then found to be of an ended episode.
+                c.accepted -= late_arrivals;
+                c.old_epoch += late_arrivals;
+                c
+            }
+        }
     }
 
     /// Hands each wheel command and broadcast accepted until `deadline` to `take`, with
@@ -187,17 +240,49 @@ impl WorldSocket {
     /// The next arrival of this episode, with the run time it arrived at (s), as soon as
     /// it comes; `None` once `deadline` passed without one.
     pub fn receive_one(&mut self, deadline: Instant) -> io::Result<Option<(Arrival, f64)>> {
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.arrivals.recv_timeout(left) {
-                Ok((a, at, episode)) if episode == self.clock.lock().expect("no panic").episode => {
-                    return Ok(Some((a, at)));
+        let episode_now = self.clock.lock().expect("no panic").episode;
+        match &mut self.receiving {
+            Receiving::Thread {
+                arrivals,
+                late_arrivals,
+                failure,
+                ..
+            } => loop {
+                let left = deadline.saturating_duration_since(Instant::now());
+                match arrivals.recv_timeout(left) {
+                    Ok((a, at, episode)) if episode == episode_now => return Ok(Some((a, at))),
+                    Ok(_) => *late_arrivals += 1,
+                    Err(mpsc::RecvTimeoutError::Timeout) => return Ok(None),
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        let e = failure.lock().expect("no panic").take();
+                        return Err(e.unwrap_or_else(|| io::Error::other("the receiving thread stopped")));
+                    }
                 }
-                Ok(_) => self.late_arrivals += 1,
-                Err(mpsc::RecvTimeoutError::Timeout) => return Ok(None),
-                Err(mpsc::RecvTimeoutError::Disconnected) => {
-                    let e = self.failure.lock().expect("no panic").take();
-                    return Err(e.unwrap_or_else(|| io::Error::other("the receiving thread stopped")));
+            },
+            Receiving::Caller { inbox, episode } => {
+                if *episode != episode_now {
+                    *episode = episode_now;
+                    inbox.end_robot_epochs();
+                }
+                let mut buf = [0u8; 2048];
+                loop {
+                    // What is queued first; then a wait on the socket up to the deadline.
+                    let (n, from) = match self.socket.recv_from(&mut buf) {
+                        Ok(r) => r,
+                        Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                            let left = deadline.saturating_duration_since(Instant::now());
+                            if left.is_zero() || !readable_within(&self.socket, left)? {
+                                return Ok(None);
+                            }
+                            continue;
+                        }
+                        Err(e) if e.kind() == io::ErrorKind::ConnectionRefused => continue,
+                        Err(e) => return Err(e),
+                    };
+                    let now = self.clock.lock().expect("no panic").now();
+                    if let Some(a) = arrival_of(inbox, &buf[..n], from, now) {
+                        return Ok(Some((a, now)));
+                    }
                 }
             }
         }
@@ -261,23 +346,65 @@ impl WorldSocket {
 
 impl Drop for WorldSocket {
     fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        if let Some(r) = self.receiver.take() {
-            let _ = r.join();
+        if let Receiving::Thread { stop, receiver, .. } = &mut self.receiving {
+            stop.store(true, Ordering::Relaxed);
+            // Woken now rather than at its next poll: a datagram to itself.
+            if let Ok(mut me) = self.socket.local_addr() {
+                if me.ip().is_unspecified() {
+                    me.set_ip(match me {
+                        SocketAddr::V4(_) => std::net::Ipv4Addr::LOCALHOST.into(),
+                        SocketAddr::V6(_) => std::net::Ipv6Addr::LOCALHOST.into(),
+                    });
+                }
+                let _ = self.socket.send_to(&[], me);
+            }
+            if let Some(r) = receiver.take() {
+                let _ = r.join();
+            }
         }
     }
 }
+
+/// Whether `socket` has a datagram within `wait` (rounded up to a millisecond).
+fn readable_within(socket: &UdpSocket, wait: Duration) -> io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    let mut fd = libc::pollfd {
+        fd: socket.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ms = wait.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
+    // SAFETY: one valid pollfd for the call's duration; poll only writes its revents.
+    let n = unsafe { libc::poll(&mut fd, 1, ms) };
+    match n {
+        n if n > 0 => Ok(true),
+        0 => Ok(false),
+        _ => {
+            let e = io::Error::last_os_error();
+            match e.kind() {
+                io::ErrorKind::Interrupted => Ok(true),
+                _ => Err(e),
+            }
+        }
+    }
+}
+
+/// What the receiving thread shares with the socket: the inbox's counts, why it stopped,
+/// whether to stop, the run's clock.
+type Shared = (
+    Arc<Mutex<DropCounts>>,
+    Arc<Mutex<Option<io::Error>>>,
+    Arc<AtomicBool>,
+    Arc<Mutex<RunClock>>,
+);
 
 /// The receiving thread: every datagram through the inbox, timed on arrival; the
 /// accepted wheel commands, broadcasts, poses and run control to the world.
 fn receive(
     socket: UdpSocket,
     mut inbox: Inbox,
-    clock: Arc<Mutex<RunClock>>,
     to_world: mpsc::Sender<(Arrival, f64, u32)>,
-    counts: Arc<Mutex<DropCounts>>,
-    failure: Arc<Mutex<Option<io::Error>>>,
-    stop: Arc<AtomicBool>,
+    (counts, failure, stop, clock): Shared,
 ) {
     let mut buf = [0u8; 2048];
     let mut episode = 1;
@@ -292,44 +419,51 @@ fn receive(
                 return;
             }
         };
+        if stop.load(Ordering::Relaxed) {
+            return;
+        }
         let now_clock = *clock.lock().expect("no panic");
         if now_clock.episode != episode {
             episode = now_clock.episode;
             inbox.end_robot_epochs();
         }
-        let now = now_clock
-            .simulated
-            .unwrap_or_else(|| now_clock.zero.elapsed().as_secs_f64());
-        let arrival = match inbox.accept(&buf[..n], from, now) {
-            Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
-                robot: h.sender as usize,
-                command,
-                from,
-            }),
-            Some(Packet::Broadcast(h, broadcast)) if h.sender != LAB => Some(Arrival::Broadcast {
-                robot: h.sender as usize,
-                broadcast,
-            }),
-            Some(Packet::CameraPose(h, pose)) if h.sender == LAB => Some(Arrival::Pose { pose }),
-            Some(Packet::RunControl(h, control)) if h.sender == LAB => Some(Arrival::Run { control }),
-            // Nothing else is for the world: wheel states come from it, and only the lab
-            // sends poses and run control.
-            Some(_) => {
-                inbox.counts.unknown_robot += 1;
-                None
-            }
-            None => match inbox.take_refused() {
-                Some((sender, omni_protocol::Kind::WheelCommand)) if sender != LAB => {
-                    Some(Arrival::Refused { robot: sender as usize })
-                }
-                _ => None,
-            },
-        };
+        let now = now_clock.now();
+        let arrival = arrival_of(&mut inbox, &buf[..n], from, now);
         *counts.lock().expect("no panic") = inbox.counts;
         if let Some(a) = arrival
             && to_world.send((a, now, episode)).is_err()
         {
             return;
         }
+    }
+}
+
+/// What the world makes of `datagram` from `from` at run time `now` (s), through `inbox`
+/// (which counts whatever it drops).
+fn arrival_of(inbox: &mut Inbox, datagram: &[u8], from: SocketAddr, now: f64) -> Option<Arrival> {
+    match inbox.accept(datagram, from, now) {
+        Some(Packet::WheelCommand(h, command)) if h.sender != LAB => Some(Arrival::Command {
+            robot: h.sender as usize,
+            command,
+            from,
+        }),
+        Some(Packet::Broadcast(h, broadcast)) if h.sender != LAB => Some(Arrival::Broadcast {
+            robot: h.sender as usize,
+            broadcast,
+        }),
+        Some(Packet::CameraPose(h, pose)) if h.sender == LAB => Some(Arrival::Pose { pose }),
+        Some(Packet::RunControl(h, control)) if h.sender == LAB => Some(Arrival::Run { control }),
+        // Nothing else is for the world: wheel states come from it, and only the lab
+        // sends poses and run control.
+        Some(_) => {
+            inbox.counts.unknown_robot += 1;
+            None
+        }
+        None => match inbox.take_refused() {
+            Some((sender, omni_protocol::Kind::WheelCommand)) if sender != LAB => {
+                Some(Arrival::Refused { robot: sender as usize })
+            }
+            _ => None,
+        },
     }
 }
