@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup demo test lint lint-rest fuzz soak lab-demo lockstep-demo stress ci bench calibration-check coverage-scan slurm-check break-check
+.PHONY: setup python-env demo test lint lint-rest fuzz soak lab-demo lockstep-demo stress ci bench calibration-check coverage-scan slurm-check break-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -33,8 +33,17 @@ demo: setup
 	cargo test --workspace $(FEATURES) --no-run
 	$(CARGO_TARGET_DIR)/debug/omnitwin run $(SCENE) --render offscreen
 
-test: setup
+test: setup python-env
 	cargo test --workspace $(FEATURES)
+	OMNITWIN_BIN=$(CARGO_TARGET_DIR)/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests
+
+# The Python package as a user installs it (`pip install ./python/omnitwin`), with pytest,
+# in a virtual environment of its own; reinstalled each time, so its tests run this code.
+PYTHON_VENV = $(CARGO_TARGET_DIR)/python-venv
+python-env:
+	@test -x $(PYTHON_VENV)/bin/pytest || { python3 -m venv $(PYTHON_VENV) && $(PYTHON_VENV)/bin/pip install -q pytest setuptools wheel; } \
+	  || { echo "python3 -m venv failed: install Python 3 with its venv module (Debian: python3-venv)"; exit 1; }
+	$(PYTHON_VENV)/bin/pip install -q --no-deps --no-build-isolation --force-reinstall ./python/omnitwin
 
 lint: setup
 	cargo fmt --all -- --check
@@ -73,9 +82,9 @@ lab-demo: setup
 
 # 4.7 at dynamic fidelity in lockstep with four `omnitwin-robot` and four Python robots,
 # each twice: how fast, and whether the two runs are alike; runs/lockstep-demo.
-lockstep-demo: setup
+lockstep-demo: setup python-env
 	cargo test --workspace $(FEATURES) --no-run
-	scripts/lockstep-demo
+	PYTHON=$(PYTHON_VENV)/bin/python scripts/lockstep-demo
 
 # The scaling table of the README (runs/stress/stress.md), on the release build.
 stress: setup

@@ -35,7 +35,7 @@ pub struct WorldArgs {
     #[arg(long, value_enum, default_value_t = CameraSide::Twin)]
     pub camera: CameraSide,
     /// Wait for the lab's start (run control to the twin's port, as
-    /// `examples/python/operator.py start` sends it) before running; stop and reset are
+    /// `examples/python/lab_operator.py start` sends it) before running; stop and reset are
     /// heard either way.
     #[arg(long)]
     pub hold: bool,

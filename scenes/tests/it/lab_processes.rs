@@ -247,10 +247,10 @@ pub fn poses(path: &Path) -> Vec<(f64, usize, f64, f64)> {
         .collect()
 }
 
-/// `examples/python/operator.py COMMAND` for the lab's run, as its robot 1 knows it.
+/// `examples/python/lab_operator.py COMMAND` for the lab's run, as its robot 1 knows it.
 pub fn operator(lab: &Lab, command: &str) {
     let out = Command::new("python3")
-        .arg(repo().join("examples/python/operator.py"))
+        .arg(repo().join("examples/python/lab_operator.py"))
         .arg(command)
         .arg("--config")
         .arg(lab.path("robots/robot-1.json"))

@@ -163,3 +163,95 @@ fn a_command_without_its_config_and_a_lockstep_at_kinematic_fidelity_are_refused
         "refused before anything started or was written"
     );
 }
+
+/// `omnitwin sweep` of `SCENE` at dynamic fidelity with every robot outside, into `out`.
+fn outside_sweep(out: &Path, extra: &[&str]) -> Output {
+    let cmd = format!("{} --config {{config}} --out {{out}}", robot_program().display());
+    omnitwin()
+        .args([
+            "sweep",
+            SCENE,
+            "--set",
+            "network.loss=0,0.05",
+            "--runs",
+            "2",
+            "--duration",
+            "3",
+        ])
+        .args([
+            "--fidelity",
+            "dynamic",
+            "--external",
+            "all",
+            "--controller-cmd",
+            &cmd,
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn two_shards_of_a_sweep_of_robot_programs_side_by_side_run_each_run_once_on_ports_of_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let shards: Vec<_> = ["1/2", "2/2"]
+        .iter()
+        .map(|s| {
+            let out = out.clone();
+            let s = s.to_string();
+            std::thread::spawn(move || outside_sweep(&out, &["--shard", &s, "--jobs", "2"]))
+        })
+        .collect();
+    for s in shards {
+        let o = s.join().unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let ids: Vec<&str> = results.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(ids, ["p0-r0", "p0-r1", "p1-r0", "p1-r1"], "{results}");
+    assert!(!results.contains("failed"), "{results}");
+    for id in &ids {
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("runs").join(id).join("summary.json")).unwrap()).unwrap();
+        let robots = summary["external"]["robots"].as_array().unwrap();
+        assert!(robots.iter().all(|r| r["commands"] == 31), "{id}: {robots:?}");
+        assert!(out.join("runs").join(id).join("robot-4/agents.csv").is_file());
+    }
+    let again = outside_sweep(&out, &[]);
+    assert!(text(&again).contains("4 done already, 0 to run"), "{}", text(&again));
+}
+
+/// `omnitwin <args> --out <out>`, refused with exit 2 and a message holding `says`.
+fn refused(args: &[&str], out: &Path, says: &str) {
+    let o = omnitwin().args(args).arg("--out").arg(out).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains(says), "{}", text(&o));
+    assert!(!out.exists(), "refused before anything was written");
+}
+
+#[test]
+fn a_sweep_with_robots_outside_but_no_program_or_a_program_but_none_outside_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let says = "give the program that plays them with --controller-cmd";
+    refused(&["sweep", SCENE, "--external", "all"], &dir.path().join("a"), says);
+    let says = "name them with --external";
+    refused(
+        &["soak", SCENE, "--controller-cmd", "x {config}"],
+        &dir.path().join("b"),
+        says,
+    );
+    let args = [
+        "sweep",
+        SCENE,
+        "--fidelity",
+        "kinematic",
+        "--external",
+        "all",
+        "--controller-cmd",
+        "x {config}",
+    ];
+    refused(&args, &dir.path().join("c"), "give --fidelity dynamic or full");
+}

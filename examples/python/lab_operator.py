@@ -10,7 +10,7 @@ logs in `episode-K/`).
     omnitwin robot-config scenes/thesis/3.7-single-robot-obstacle-lab.toml --out runs/robots
     omnitwin world scenes/thesis/3.7-single-robot-obstacle-lab.toml --external 1 --hold \\
         --key-file runs/robots/lab.key &
-    python3 examples/python/operator.py start --config runs/robots/robot-1.json
+    python3 examples/python/lab_operator.py start --config runs/robots/robot-1.json
 
 Any robot's configuration gives the run id, the lab's key and the twin's address; `--twin`,
 `--run` and `--key-file` give them without one.
@@ -18,11 +18,23 @@ Any robot's configuration gives the run id, the lab's key and the twin's address
 
 import argparse
 import json
+import os
 import socket
 import sys
 import time
 
-from robot import LAB, RESET, RUN_CONTROL, START, STOP, address, frame, lab_key
+try:
+    import omnitwin  # noqa: F401
+except ImportError:
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python", "omnitwin", "src"))
+
+from omnitwin.protocol import LAB, RESET, RUN_CONTROL, START, STOP, frame, lab_key
+
+
+def address(text):
+    host, port = text.rsplit(":", 1)
+    return host.strip("[]"), int(port)
+
 
 COMMANDS = {"start": START, "stop": STOP, "reset": RESET}
 
