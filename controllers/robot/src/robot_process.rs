@@ -69,6 +69,9 @@ pub struct RobotProcess {
     round_trip: Vec<f64>,
     /// The exposure time of the freshest pose taken so far.
     newest_exposure: Option<f64>,
+    /// The socket's mode as last set (non-blocking, read timeout): set again only when it
+    /// changes, not at every read (two system calls a packet in lockstep otherwise).
+    socket_mode: Option<(bool, Option<Duration>)>,
     /// Run time at which the last pose arrived (s).
     last_pose_at: f64,
     obstacles: Vec<Vec2>,
@@ -150,6 +153,7 @@ impl RobotProcess {
             awaiting_body: None,
             round_trip: Vec::new(),
             newest_exposure: None,
+            socket_mode: None,
             last_pose_at: 0.0,
             started: None,
             lateness: Vec::new(),
@@ -380,10 +384,7 @@ impl RobotProcess {
     /// One datagram within `timeout` (s) into `buf`, with its sender; `None` when none came
     /// (or a send of ours was refused, which Linux reports on the next read).
     fn recv_within(&mut self, buf: &mut [u8], timeout: f64) -> Result<Option<(usize, SocketAddr)>, RobotError> {
-        self.socket
-            .set_nonblocking(false)
-            .and_then(|()| self.socket.set_read_timeout(Some(Duration::from_secs_f64(timeout))))
-            .map_err(|e| self.socket_error(e))?;
+        self.set_socket_mode(false, Some(Duration::from_secs_f64(timeout)))?;
         match self.socket.recv_from(buf) {
             Ok(r) => Ok(Some(r)),
             Err(e)
@@ -398,6 +399,19 @@ impl RobotProcess {
             }
             Err(e) => Err(self.socket_error(e)),
         }
+    }
+
+    /// The socket non-blocking or not, with read timeout `timeout`.
+    fn set_socket_mode(&mut self, nonblocking: bool, timeout: Option<Duration>) -> Result<(), RobotError> {
+        if self.socket_mode == Some((nonblocking, timeout)) {
+            return Ok(());
+        }
+        self.socket
+            .set_nonblocking(nonblocking)
+            .and_then(|()| self.socket.set_read_timeout(timeout))
+            .map_err(|e| self.socket_error(e))?;
+        self.socket_mode = Some((nonblocking, timeout));
+        Ok(())
     }
 
     fn socket_error(&self, source: std::io::Error) -> RobotError {
@@ -425,10 +439,7 @@ impl RobotProcess {
             let left = due - now;
             let coarse = left > FINE_WAIT_S;
             let timeout = coarse.then(|| Duration::from_secs_f64((left - FINE_WAIT_S).min(SIGNAL_POLL_S)));
-            self.socket
-                .set_nonblocking(!coarse)
-                .and_then(|()| self.socket.set_read_timeout(timeout))
-                .map_err(|e| self.socket_error(e))?;
+            self.set_socket_mode(!coarse, timeout)?;
             let received = self.socket.recv_from(&mut buf);
             if !coarse
                 && received

@@ -124,13 +124,15 @@ class Link:
     def receive(self, timeout):
         """The next packet for this robot as (kind, sender, fields), or None by `timeout`
         s (or when what came was dropped)."""
-        timeout = max(timeout, 1e-4)
-        if timeout != self._timeout:
-            self.sock.settimeout(timeout)
-            self._timeout = timeout
+        # The kernel's receive timeout, not Python's (which polls before every read): one
+        # system call a packet.
+        us = max(int(timeout * 1e6), 100)
+        if us != self._timeout:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", us // 1000000, us % 1000000))
+            self._timeout = us
         try:
             data, source = self.sock.recvfrom(2048)
-        except (socket.timeout, ConnectionRefusedError):
+        except (BlockingIOError, socket.timeout, ConnectionRefusedError):
             return None
         return self.check(data, source)
 
