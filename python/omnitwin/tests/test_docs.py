@@ -17,22 +17,51 @@ def section(text, heading):
     return text[start:end if end >= 0 else None]
 
 
-def test_the_python_chapter_runs_as_written(tmp_path):
-    text = section((REPO / "docs/controllers.md").read_text(), "## In Python")
-    blocks = re.findall(r"```(sh|python)\n(.*?)```", text, re.S)
-    assert [kind for kind, _ in blocks] == ["sh", "python", "sh"], "the chapter's shape changed: update this test"
+def blocks_of(heading):
+    text = section((REPO / "docs/controllers.md").read_text(), heading)
+    return re.findall(r"```(sh|python|rust|toml)\n(.*?)```", text, re.S)
+
+
+def follow(blocks, folder):
+    """Writes each Python block into the file its first line names and runs each shell
+    command in `folder` (but `cargo build`: the programs are the test build's)."""
     for name in ("python", "scenes", "examples"):
-        (tmp_path / name).symlink_to(REPO / name)
-    (tmp_path / "target").mkdir()
-    (tmp_path / "target" / "debug").symlink_to(program("omnitwin").parent)
+        (folder / name).symlink_to(REPO / name)
+    (folder / "target").mkdir()
+    (folder / "target" / "debug").symlink_to(program("omnitwin").parent)
     for kind, body in blocks:
         if kind == "python":
             path = re.match(r"# (\S+):", body).group(1)
-            (tmp_path / path).write_text(body)
+            (folder / path).write_text(body)
+            continue
+        if kind != "sh":
             continue
         for command in body.replace("\\\n", " ").strip().splitlines():
-            p = subprocess.run(["bash", "-c", command], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+            if command.startswith(("#", "cargo build")):
+                continue
+            p = subprocess.run(["bash", "-c", command], cwd=folder, capture_output=True, text=True, timeout=600)
             assert p.returncode == 0, f"{command}\n{p.stdout}{p.stderr}"
+
+
+def test_the_rust_chapter_runs_as_written(tmp_path):
+    blocks = blocks_of("## In Rust")
+    assert [kind for kind, _ in blocks] == ["rust", "toml", "sh"], "the chapter's shape changed: update this test"
+    follow(blocks, tmp_path)
+    runs = tmp_path / "runs"
+    assert json.loads((runs / "rendezvous" / "summary.json").read_text())["duration_s"] == 30.0
+    results = (runs / "rendezvous-sweep" / "results.csv").read_text().splitlines()
+    assert len(results) == 7 and all(",ok," in r for r in results[1:]), results
+    world = json.loads((runs / "rendezvous-world" / "summary.json").read_text())
+    assert all(r["commands"] == 301 for r in world["external"]["robots"])
+    assert (runs / "rendezvous-world" / "robot-4" / "agents.csv").is_file()
+    robot = json.loads((runs / "rendezvous-robots" / "robot-1.json").read_text())
+    assert robot["controller"]["kind"] == "rendezvous"
+
+
+def test_the_python_chapter_runs_as_written(tmp_path):
+    blocks = blocks_of("## In Python")
+    assert [kind for kind, _ in blocks] == ["sh", "python", "sh"], "the chapter's shape changed: update this test"
+    follow(blocks, tmp_path)
     runs = tmp_path / "runs" / "my-law"
     lockstep = json.loads((runs / "lockstep" / "summary.json").read_text())
     assert all(r["commands"] == 301 for r in lockstep["external"]["robots"])
