@@ -471,6 +471,34 @@ mod tests {
         }
     }
 
+    /// Regression (mutants of `TractionRows::solve`'s contact speed: the yaw terms and the
+    /// body-frame velocity's sign survived the crate's tests): rims turning at what a rigid
+    /// body's contact points do, `v + w x r` in the body frame of a robot turned `psi`,
+    /// slip on no wheel and are driven by no force.
+    #[test]
+    fn rims_at_a_turning_and_spinning_body_s_contact_speeds_have_no_slip() {
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let (rows, wheels, _) = heavy_rows(&p.floor);
+        let (psi, v_world, wz) = (0.7f64, [0.05, -0.03], 0.4);
+        let (s, c) = psi.sin_cos();
+        let v = [c * v_world[0] + s * v_world[1], -s * v_world[0] + c * v_world[1]];
+        let rim: [f64; 3] = std::array::from_fn(|k| {
+            let [x, y] = wheels[k].position;
+            dot(wheels[k].drive, [v[0] - wz * y, v[1] + wz * x])
+        });
+        assert!(rim.iter().all(|r| r.abs() > 1e-3), "every wheel turns: {rim:?}");
+        let t = rows.solve(&moving(v_world, wz, psi), rim, &mut [0.0; ROWS]);
+        for (k, w) in t.iter().enumerate() {
+            assert!(w.slip.abs() < 1e-12, "wheel {k} slips {} m/s", w.slip);
+            assert!(w.drive_force.abs() < 1e-6, "wheel {k} drives {} N", w.drive_force);
+        }
+        // The same rims on the body turned the other way, or spinning the other way, slip.
+        for (psi, wz) in [(-psi, wz), (psi, -wz)] {
+            let t = rows.solve(&moving(v_world, wz, psi), rim, &mut [0.0; ROWS]);
+            assert!(t.iter().any(|w| w.slip.abs() > 1e-3), "psi {psi}, w {wz}: {t:?}");
+        }
+    }
+
     #[test]
     fn every_wheel_saturates_at_mu_times_its_own_load() {
         let p = RobotProfile::built_in("ntnu-omni").unwrap();

@@ -1,7 +1,7 @@
 //! `kinematic-vs-dynamic.png`: one scene's trajectories at two fidelities in one figure.
 
+use omni_runner::output::track_point::TrackPoint;
 use omni_runner::output::trajectory_plot::{PlotError, draw_legend, draw_obstacles, ensure_font, floor_chart, rgb};
-use omni_runner::runner::recorder::TrackPoint;
 use omni_scene::Scene;
 use plotters::prelude::*;
 use std::path::Path;

@@ -1210,3 +1210,42 @@ fn robot_config_makes_the_lab_s_key_once_and_keeps_it() {
     std::fs::write(&other, "ab".repeat(32)).unwrap();
     assert_eq!(write(&["--key-file".as_ref(), other.as_os_str()]), "ab".repeat(32));
 }
+
+/// Every `--flag value` example in `omnitwin run --help` that is a flag of `run`, run as
+/// given (one the help shows but `run` refuses would tell a user a wrong thing).
+#[test]
+fn every_flag_example_in_run_s_help_runs_as_given() {
+    let help = String::from_utf8(omnitwin().args(["run", "--help"]).output().unwrap().stdout).unwrap();
+    let flags: Vec<&str> = help
+        .lines()
+        .filter_map(|l| l.trim_start().split([' ', ',', '=']).find(|w| w.starts_with("--")))
+        .collect();
+    let examples: Vec<&str> = help
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|e| e.starts_with("--") && e.contains(' ') && flags.contains(&e.split(' ').next().unwrap()))
+        .collect();
+    assert!(examples.len() >= 3, "the help's examples: {examples:?}");
+    let dir = tempfile::tempdir().unwrap();
+    for (k, example) in examples.iter().enumerate() {
+        let (flag, value) = example.split_once(' ').unwrap();
+        let value = value.trim_matches('\'');
+        let out = omnitwin()
+            .args([
+                "run",
+                "scenes/thesis/4.7-four-robot-square-lab.toml",
+                "--fidelity",
+                "full",
+            ])
+            .args(["--duration", "7", "--no-plot", "--no-mcap", flag, value, "--out"])
+            .arg(dir.path().join(k.to_string()))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "`{example}` from run --help: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}

@@ -1,5 +1,6 @@
 //! The house rules, checked on the source: crates only depend on crates of a lower layer,
-//! and inside a crate no two files import each other, directly or round a circle.
+//! the robot's crates reach none of the twin's engines, and inside a crate no two files
+//! (nor two folders) import each other, directly or round a circle.
 //! The layers are written down in `docs/architecture.md`; this test is what keeps them.
 
 use omni_tests::repo_root;
@@ -60,6 +61,73 @@ fn crates_depend_only_on_lower_layers() {
         }
     }
     assert!(bad.is_empty(), "crates that depend sideways or up:\n{}", bad.join("\n"));
+}
+
+/// The crates a robot's computer builds, which carry none of the twin's engines.
+const ROBOT_SIDE: &[&str] = &["omni-controllers", "omni-protocol", "omni-logs", "omni-robot"];
+
+/// The engines only the twin and the lab PC link.
+const ENGINES: &[&str] = &["bevy", "rapier2d", "parry2d", "opencv"];
+
+/// Every package `crate` reaches through its normal (not dev or build) dependencies, from
+/// `cargo metadata`'s resolved graph.
+fn reachable(metadata: &serde_json::Value, krate: &str) -> BTreeSet<String> {
+    let nodes = metadata["resolve"]["nodes"].as_array().unwrap();
+    let name_of = |id: &str| id_name(metadata, id);
+    let start = nodes
+        .iter()
+        .find(|n| name_of(n["id"].as_str().unwrap()) == krate)
+        .unwrap_or_else(|| panic!("{krate} is not in the workspace's graph"));
+    let mut seen = BTreeSet::new();
+    let mut stack = vec![start["id"].as_str().unwrap().to_string()];
+    while let Some(id) = stack.pop() {
+        let node = nodes.iter().find(|n| n["id"] == id.as_str()).unwrap();
+        for dep in node["deps"].as_array().unwrap() {
+            let normal = dep["dep_kinds"].as_array().unwrap().iter().any(|k| k["kind"].is_null());
+            let pkg = dep["pkg"].as_str().unwrap();
+            if normal && seen.insert(name_of(pkg)) {
+                stack.push(pkg.to_string());
+            }
+        }
+    }
+    seen
+}
+
+fn id_name(metadata: &serde_json::Value, id: &str) -> String {
+    metadata["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["id"] == id)
+        .map(|p| p["name"].as_str().unwrap().to_string())
+        .unwrap()
+}
+
+#[test]
+fn the_robot_s_crates_reach_no_engine_of_the_twin() {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args(["metadata", "--format-version", "1", "--offline", "--manifest-path"])
+        .arg(repo_root().join("Cargo.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let metadata: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut bad = Vec::new();
+    for krate in ROBOT_SIDE {
+        let reach = reachable(&metadata, krate);
+        for engine in ENGINES {
+            if reach
+                .iter()
+                .any(|r| r == engine || r.starts_with(&format!("{engine}_")))
+            {
+                bad.push(format!("{krate} reaches {engine}"));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+    // The check sees an engine where there is one.
+    assert!(reachable(&metadata, "omni-twin").contains("rapier2d"));
+    assert!(reachable(&metadata, "omni-vision").contains("opencv"));
 }
 
 /// Every `.rs` file of a crate's `src/`, by module path (`runner::agents`).
@@ -277,5 +345,51 @@ fn the_import_check_sees_a_circle_it_is_shown() {
     assert_eq!(
         circles(&import_graph(&src)),
         vec![vec!["a::inner".to_string(), "a::other".to_string()]]
+    );
+}
+
+/// The import graph of `src` between its folders: each module counted as the folder (or
+/// top-level file) it is in; a folder's own files importing each other are no edge.
+fn folder_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let top = |m: &str| m.split("::").next().unwrap_or(m).to_string();
+    let mut out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (a, bs) in import_graph(src) {
+        let entry = out.entry(top(&a)).or_default();
+        entry.extend(bs.iter().map(|b| top(b)).filter(|b| *b != top(&a)));
+    }
+    out
+}
+
+#[test]
+fn no_two_folders_of_a_crate_import_each_other() {
+    let mut found = Vec::new();
+    for (name, dir, _) in LAYERS {
+        let src = repo_root().join(dir).join("src");
+        for c in circles(&folder_graph(&src)) {
+            found.push(format!("{name}: {}", c.join(" <-> ")));
+        }
+    }
+    assert!(found.is_empty(), "folder circles:\n{}", found.join("\n"));
+}
+
+#[test]
+fn the_folder_check_sees_a_circle_between_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("src");
+    std::fs::create_dir_all(src.join("a")).unwrap();
+    std::fs::create_dir_all(src.join("b")).unwrap();
+    std::fs::write(src.join("lib.rs"), "pub mod a;\npub mod b;\n").unwrap();
+    std::fs::write(src.join("a/mod.rs"), "pub mod x;\npub mod y;\n").unwrap();
+    std::fs::write(src.join("b/mod.rs"), "pub mod z;\n").unwrap();
+    std::fs::write(src.join("a/x.rs"), "use crate::b::z::Z;\npub struct X;\n").unwrap();
+    std::fs::write(src.join("a/y.rs"), "pub struct Y;\n").unwrap();
+    std::fs::write(src.join("b/z.rs"), "pub struct Z;\n").unwrap();
+    assert!(circles(&folder_graph(&src)).is_empty());
+    // No file circle, but the folders import each other.
+    std::fs::write(src.join("b/z.rs"), "use crate::a::y::Y;\npub struct Z;\n").unwrap();
+    assert!(circles(&import_graph(&src)).is_empty());
+    assert_eq!(
+        circles(&folder_graph(&src)),
+        vec![vec!["a".to_string(), "b".to_string()]]
     );
 }

@@ -9,8 +9,31 @@ use omni_tests::{Fidelity, RunArtifacts, min_obstacle_distance, min_robot_distan
 
 const TOLERANCE: f64 = 0.01;
 
-fn check(stem: &str) -> RunArtifacts {
+/// What a thesis scene is to end with; each test names its scene's, so that a scene that
+/// loses one (a formation, a target) fails rather than being checked less.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    /// Its final formation reached.
+    Formation,
+    /// No pair closer than `d_c`.
+    Collision,
+    /// No robot closer to an obstacle than `d_o`.
+    Obstacle,
+    /// Its target reached.
+    Target,
+}
+use Outcome::*;
+
+fn check(stem: &str, expected: &[Outcome]) -> RunArtifacts {
     let scene = thesis_scene(stem);
+    let has = [
+        (Formation, scene.final_shape().is_some()),
+        (Collision, scene.collision_distance().is_some()),
+        (Obstacle, scene.obstacle_distance().is_some()),
+        (Target, scene.target.is_some()),
+    ];
+    let present: Vec<Outcome> = has.iter().filter(|h| h.1).map(|h| h.0).collect();
+    assert_eq!(present, expected, "{stem}: the outcomes the scene has to check");
     let run = run_with(&scene, Fidelity::Kinematic, true);
     let s = &run.summary;
     assert!(
@@ -72,35 +95,35 @@ fn check(stem: &str) -> RunArtifacts {
 
 #[test]
 fn single_agent_obstacle_3_6() {
-    let run = check("3.6-single-agent-obstacle");
+    let run = check("3.6-single-agent-obstacle", &[Obstacle, Target]);
     assert_eq!(run.mission_states(), ["run"]);
 }
 
 #[test]
 fn single_robot_obstacle_lab_3_7() {
-    check("3.7-single-robot-obstacle-lab");
+    check("3.7-single-robot-obstacle-lab", &[Obstacle, Target]);
 }
 
 #[test]
 fn ring_square_4_6_1() {
-    check("4.6.1-ring-square");
+    check("4.6.1-ring-square", &[Formation]);
 }
 
 #[test]
 fn full_square_4_6_2() {
-    check("4.6.2-full-square");
+    check("4.6.2-full-square", &[Formation]);
 }
 
 #[test]
 fn four_robot_square_lab_4_7() {
-    let run = check("4.7-four-robot-square-lab");
+    let run = check("4.7-four-robot-square-lab", &[Formation]);
     // No collision avoidance in chapter 4, yet the 0.3 m chassis never touch.
     assert!(min_robot_distance(&run.poses) > 0.3);
 }
 
 #[test]
 fn two_agent_collision_5_3() {
-    let run = check("5.3-two-agent-collision");
+    let run = check("5.3-two-agent-collision", &[Formation, Collision]);
     // The agents swapped sides: agent 1 ends 1 m to the right of agent 2.
     let end = run.positions_at(run.last_time());
     assert!((end[0][0] - end[1][0] - 1.0).abs() < TOLERANCE);
@@ -108,24 +131,30 @@ fn two_agent_collision_5_3() {
 
 #[test]
 fn two_robot_collision_lab_5_4() {
-    check("5.4-two-robot-collision-lab");
+    check("5.4-two-robot-collision-lab", &[Formation, Collision]);
 }
 
 #[test]
 fn four_agents_obstacles_mission_5_7() {
-    let run = check("5.7-four-agents-obstacles-mission");
+    let run = check(
+        "5.7-four-agents-obstacles-mission",
+        &[Formation, Collision, Obstacle, Target],
+    );
     assert_eq!(run.mission_states(), ["init", "move"]);
 }
 
 #[test]
 fn two_robots_obstacle_target_lab_5_8() {
-    let run = check("5.8-two-robots-obstacle-target-lab");
+    let run = check(
+        "5.8-two-robots-obstacle-target-lab",
+        &[Formation, Collision, Obstacle, Target],
+    );
     assert_eq!(run.mission_states(), ["init", "move"]);
 }
 
 #[test]
 fn search_and_rescue_6() {
-    let run = check("6-search-and-rescue");
+    let run = check("6-search-and-rescue", &[Formation, Collision, Obstacle, Target]);
     assert_eq!(
         run.mission_states(),
         ["init", "move", "init-search", "search", "enclose"]

@@ -1,8 +1,11 @@
 //! What a run leaves behind besides its logs: the summary and the figure.
 
+pub mod external_stats;
+pub mod lab_stats;
 #[cfg(feature = "render")]
 pub mod mp4;
 pub mod summary;
+pub mod track_point;
 pub mod trajectory_plot;
 #[cfg(feature = "render")]
 pub mod video;

@@ -95,13 +95,13 @@ pub struct Summary {
     pub contacts: Option<ContactSummary>,
     /// The lab PC's tracker against the truth (`full` fidelity only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub tracker: Option<crate::runner::lab_tracker::TrackerStats>,
+    pub tracker: Option<super::lab_stats::TrackerStats>,
     /// The lab network's packets (`full` fidelity only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub network: Option<crate::runner::lab_network::NetworkStats>,
+    pub network: Option<super::lab_stats::NetworkStats>,
     /// The robots whose controllers ran outside the twin (`omnitwin world` only).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub external: Option<crate::runner::external_stats::ExternalStats>,
+    pub external: Option<super::external_stats::ExternalStats>,
     /// Seed.
     pub seed: u64,
     /// Simulated time (s).

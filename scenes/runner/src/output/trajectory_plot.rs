@@ -5,7 +5,7 @@
 //! footprints, joined by the final formation's links; starts are crosses.
 
 use super::summary::Summary;
-use crate::runner::recorder::TrackPoint;
+use super::track_point::TrackPoint;
 use omni_scene::{Colour, Scene};
 use plotters::prelude::*;
 use plotters::style::FontStyle;

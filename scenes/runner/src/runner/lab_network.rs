@@ -4,11 +4,11 @@
 
 use super::clock::{SimClock, SimSet};
 use super::robot::{CameraInbox, ReceivedPose, RobotIndex};
+pub use crate::output::lab_stats::NetworkStats;
 use bevy::prelude::*;
 use omni_controllers::{AgentMessage, Pose2};
 use omni_scene::SceneNetwork;
 use omni_twin::seed::SplitMix64;
-use serde::Serialize;
 
 /// What travels.
 #[derive(Clone, Copy, Debug)]
@@ -38,21 +38,6 @@ impl Packet {
             Packet::Pose { to, .. } | Packet::Message { to, .. } => to,
         }
     }
-}
-
-/// Packet counts and delays, for `summary.json`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct NetworkStats {
-    /// Packets sent (one per receiver).
-    pub sent: u64,
-    /// Packets lost.
-    pub lost: u64,
-    /// Packets delivered.
-    pub delivered: u64,
-    /// Packets delivered after a later-sent packet to the same receiver.
-    pub reordered: u64,
-    /// Mean delay of delivered packets (s).
-    pub mean_delay_s: f64,
 }
 
 /// The packets in flight.

@@ -6,6 +6,7 @@ use super::clock::{SimClock, SimSet};
 use super::fault_injector::FaultInjector;
 use super::lab_camera::ArrivedFrames;
 use super::lab_network::{LabNetwork, LabPcSet, Packet};
+pub use crate::output::lab_stats::TrackerStats;
 use bevy::prelude::*;
 use omni_controllers::Pose2;
 use omni_controllers::geometry::wrap_angle;
@@ -13,7 +14,6 @@ use omni_logs::csv_writer::CsvWriter;
 use omni_scene::vision_check::percentiles;
 use omni_scene::{Colour, Scene};
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io;
 use std::path::Path;
@@ -26,25 +26,6 @@ pub const TRACKER_HEADER: &str = "frame,exposed,delivered,robot,x,y,psi,true_x,t
 enum Pipeline {
     Reference(Box<Tracker>),
     Fast(Box<FastTracker>),
-}
-
-/// Tracker error statistics, for `summary.json`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct TrackerStats {
-    /// Frames exposed by the camera.
-    pub frames_exposed: u64,
-    /// Frames dropped on the way.
-    pub frames_dropped: u64,
-    /// Frames tracked.
-    pub frames_tracked: u64,
-    /// Robots found / robots in tracked frames.
-    pub detection_rate: f64,
-    /// Position error median and max (m) against the truth at exposure.
-    pub position_error_m: [f64; 2],
-    /// Heading error median and max (rad).
-    pub heading_error_rad: [f64; 2],
-    /// Mean time from exposure to the lab PC (s).
-    pub mean_latency_s: f64,
 }
 
 /// The lab PC's tracker and what it has seen.

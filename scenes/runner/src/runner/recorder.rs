@@ -3,6 +3,7 @@
 use super::agents::{AgentRecords, RecordAgents};
 use super::clock::{SimClock, SimSet};
 use super::robot::{Controller, RobotIndex, TrueState};
+pub use crate::output::track_point::TrackPoint;
 use bevy::prelude::*;
 use omni_logs::agent_log::{agents_header, write_tick};
 use omni_logs::csv_writer::CsvWriter;
@@ -11,17 +12,6 @@ use std::path::Path;
 
 /// Header of `poses.csv`.
 pub const POSES_HEADER: &str = "t,robot,x,y,psi";
-
-/// One sample of a robot's path for the plot.
-#[derive(Clone, Copy, Debug)]
-pub struct TrackPoint {
-    /// x (m).
-    pub x: f64,
-    /// y (m).
-    pub y: f64,
-    /// An avoidance task shaped the robot's last command.
-    pub avoiding: bool,
-}
 
 /// Open log files and the paths kept for plotting.
 #[derive(Resource, Debug)]
