@@ -4,6 +4,8 @@
 //! latencies and errors its reports give.
 
 pub mod agent_log;
+pub mod camera_image;
 pub mod csv_writer;
 pub mod files;
+pub mod log_headers;
 pub mod quantiles;

@@ -387,6 +387,19 @@ pub enum Colour {
 }
 
 impl Colour {
+    /// Its colour on a screen or paper (8-bit RGB; yellow darkened to show on white), as
+    /// the trajectory plot and the viewers draw it.
+    pub fn screen_rgb(self) -> [u8; 3] {
+        match self {
+            Self::Blue => [31, 119, 180],
+            Self::Red => [214, 39, 40],
+            Self::Green => [44, 160, 44],
+            Self::Cyan => [23, 170, 190],
+            Self::Yellow => [190, 150, 0],
+            Self::Magenta => [190, 40, 190],
+        }
+    }
+
     /// Every colour, in the order a free one is picked.
     pub const ALL: [Self; 6] = [
         Self::Blue,

@@ -52,8 +52,8 @@ pub fn rgba(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
 
 /// The screen colour of a marker colour (the trajectory plot's), with opacity `a`.
 pub fn colour(c: Colour, a: f64) -> Option<Color> {
-    let c = omni_runner::output::trajectory_plot::rgb(c);
-    rgba(c.0 as f64 / 255.0, c.1 as f64 / 255.0, c.2 as f64 / 255.0, a)
+    let [r, g, b] = c.screen_rgb();
+    rgba(r as f64 / 255.0, g as f64 / 255.0, b as f64 / 255.0, a)
 }
 
 /// 48 points around the circle of radius `r` (m) about `c` at height `z`, for a line loop.

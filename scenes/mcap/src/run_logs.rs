@@ -4,10 +4,7 @@
 use crate::csv_table::{CsvRow, CsvTable};
 use crate::error::ExportError;
 use omni_logs::agent_log::{AGENTS_HEAD, AGENTS_HEADER, AGENTS_TAIL};
-use omni_runner::runner::dynamic_plant::{CONTACTS_HEADER, WHEELS_HEADER};
-use omni_runner::runner::fault_injector::FAULTS_HEADER;
-use omni_runner::runner::lab_tracker::TRACKER_HEADER;
-use omni_runner::runner::recorder::POSES_HEADER;
+use omni_logs::log_headers::{CONTACTS_HEADER, FAULTS_HEADER, POSES_HEADER, TRACKER_HEADER, WHEELS_HEADER};
 use std::path::{Path, PathBuf};
 
 /// A robot's true pose (`poses.csv`).

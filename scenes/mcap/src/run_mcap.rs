@@ -10,7 +10,7 @@ use crate::recording::{McapReport, Recording, Topic};
 use crate::run_logs::{AgentRow, OwnCells, RunLogs, ThesisCells, TrackerRow, WheelRow};
 use crate::scene_layer::{Avoiding, avoidance_layer, belief_frame, links_layer, static_layer, truth_frame};
 use foxglove::messages::{FrameTransform, FrameTransforms, Log, SceneUpdate, log};
-use omni_runner::runner::camera_archive::CameraImage;
+use omni_logs::camera_image::CameraImage;
 use omni_scene::Scene;
 use std::collections::BTreeMap;
 use std::path::Path;

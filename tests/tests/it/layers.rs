@@ -104,7 +104,7 @@ fn id_name(metadata: &serde_json::Value, id: &str) -> String {
 }
 
 #[test]
-fn the_robot_s_crates_reach_no_engine_of_the_twin() {
+fn the_robot_s_crates_reach_no_engine_of_the_twin_and_the_mcap_writer_no_bevy() {
     let out = std::process::Command::new(env!("CARGO"))
         .args(["metadata", "--format-version", "1", "--offline", "--manifest-path"])
         .arg(repo_root().join("Cargo.toml"))
@@ -123,6 +123,13 @@ fn the_robot_s_crates_reach_no_engine_of_the_twin() {
                 bad.push(format!("{krate} reaches {engine}"));
             }
         }
+    }
+    // The MCAP writer reads logs and writes a file: no game engine.
+    if reachable(&metadata, "omni-mcap")
+        .iter()
+        .any(|r| r == "bevy" || r.starts_with("bevy_"))
+    {
+        bad.push("omni-mcap reaches bevy".into());
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
     // The check sees an engine where there is one.

@@ -35,14 +35,8 @@ pub fn ensure_font() -> Result<(), PlotError> {
 
 /// Screen colour of a marker colour (yellow darkened to show on white).
 pub fn rgb(c: Colour) -> RGBColor {
-    match c {
-        Colour::Blue => RGBColor(31, 119, 180),
-        Colour::Red => RGBColor(214, 39, 40),
-        Colour::Green => RGBColor(44, 160, 44),
-        Colour::Cyan => RGBColor(23, 170, 190),
-        Colour::Yellow => RGBColor(190, 150, 0),
-        Colour::Magenta => RGBColor(190, 40, 190),
-    }
+    let [r, g, b] = c.screen_rgb();
+    RGBColor(r, g, b)
 }
 
 /// Colours for robots whose markers do not tell them apart on paper (patterns, or

@@ -8,18 +8,7 @@ use bevy::prelude::*;
 /// JPEG quality of the kept frames: the markers' edges stay sharp at about 40 KB a frame.
 pub const JPEG_QUALITY: u8 = 85;
 
-/// One frame as the lab PC received it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CameraImage {
-    /// Frame number from 0 (dropped frames counted).
-    pub index: u64,
-    /// Centre of the exposure (s, simulated time).
-    pub exposed_at: f64,
-    /// Arrival at the lab PC (s).
-    pub delivered_at: f64,
-    /// The degraded frame as JPEG.
-    pub jpeg: Vec<u8>,
-}
+pub use omni_logs::camera_image::CameraImage;
 
 /// A frame on its way to the encoder.
 struct Pending {

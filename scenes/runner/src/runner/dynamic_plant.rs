@@ -11,11 +11,9 @@ use omni_twin::world::{ContactEvent, ContactPhase, Party};
 use std::io;
 use std::path::Path;
 
-/// Header of `contacts.csv`: one row when a contact starts and one when it ends.
-pub const CONTACTS_HEADER: &str = "t,event,a,b,peak_force_n,impact_speed";
+pub use omni_logs::log_headers::CONTACTS_HEADER;
 
-/// Header of `wheels.csv`: every wheel at the log period.
-pub const WHEELS_HEADER: &str = "t,robot,wheel,command,shaft_speed,slip,drive_force,normal_load,current,voltage";
+pub use omni_logs::log_headers::WHEELS_HEADER;
 
 /// Wall time spent in physics steps, for `omnitwin stress`: insert it to have the world's
 /// steps timed.

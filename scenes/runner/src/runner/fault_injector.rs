@@ -14,9 +14,7 @@ use omni_twin::seed::SplitMix64;
 use std::io;
 use std::path::Path;
 
-/// Header of `faults.csv`: time (s), `start` or `end`, the fault's kind, its number in the
-/// scene (from 1) and its parameters.
-pub const FAULTS_HEADER: &str = "t,event,fault,index,detail";
+pub use omni_logs::log_headers::FAULTS_HEADER;
 
 /// The scene's faults and their state.
 #[derive(Resource, Debug)]

@@ -18,9 +18,7 @@ use std::collections::BTreeMap;
 use std::io;
 use std::path::Path;
 
-/// Header of `tracker.csv`: one row per robot per frame that arrived; x, y, psi empty when
-/// the robot was not found. Times in s, robots from 1.
-pub const TRACKER_HEADER: &str = "frame,exposed,delivered,robot,x,y,psi,true_x,true_y,true_psi,error";
+pub use omni_logs::log_headers::TRACKER_HEADER;
 
 /// Which pipeline runs on the lab PC.
 enum Pipeline {

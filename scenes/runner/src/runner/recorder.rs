@@ -10,8 +10,7 @@ use omni_logs::csv_writer::CsvWriter;
 use std::io;
 use std::path::Path;
 
-/// Header of `poses.csv`.
-pub const POSES_HEADER: &str = "t,robot,x,y,psi";
+pub use omni_logs::log_headers::POSES_HEADER;
 
 /// Open log files and the paths kept for plotting.
 #[derive(Resource, Debug)]
