@@ -4,7 +4,7 @@
 //! of it is obeyed; each packet is counted under its reason in the world's `summary.json`
 //! and the robot's report.
 
-use super::lab_processes::{Lab, omnitwin, operator, poses, report, sleep_until, wait_line};
+use super::lab_processes::{Lab, free_base, omnitwin, operator, poses, report, sleep_until, wait_line};
 use omni_protocol::{CameraPose, Header, LAB, LabKey, Outgoing, Packet, RunCommand, RunControl, WheelCommand, encode};
 use std::net::UdpSocket;
 use std::time::Duration;
@@ -64,10 +64,12 @@ fn count(v: &serde_json::Value, reason: &str) -> u64 {
 
 #[test]
 fn a_stranger_can_neither_drive_nor_blind_nor_stop_a_robot_or_the_world() {
-    let mut lab = Lab::of(SINGLE, 47950);
+    let base = free_base();
+    let mut lab = Lab::of(SINGLE, base);
     let run = lab.json("robots/robot-1.json")["run"].as_u64().unwrap() as u32;
     let lab_key = LabKey::load(&lab.path("robots/lab.key")).unwrap();
-    let (twin, robot_at) = ("127.0.0.1:47950", "127.0.0.1:47951");
+    let (twin, robot_at) = (format!("127.0.0.1:{base}"), format!("127.0.0.1:{}", base + 1));
+    let (twin, robot_at) = (twin.as_str(), robot_at.as_str());
     let stranger = UdpSocket::bind("127.0.0.1:0").unwrap();
     let bad = stranger_key();
     let send = |bytes: Vec<u8>, to: &str| {
@@ -153,12 +155,14 @@ fn a_stranger_can_neither_drive_nor_blind_nor_stop_a_robot_or_the_world() {
 
 #[test]
 fn a_stranger_cannot_start_a_held_world_and_the_operator_still_can() {
-    let mut lab = Lab::of(SINGLE, 48000);
+    let base = free_base();
+    let mut lab = Lab::of(SINGLE, base);
     let run = lab.json("robots/robot-1.json")["run"].as_u64().unwrap() as u32;
     let lab_key = LabKey::load(&lab.path("robots/lab.key")).unwrap();
-    let twin = "127.0.0.1:48000";
+    let twin = format!("127.0.0.1:{base}");
+    let twin = twin.as_str();
     // The test plays the lab PC: the world takes poses from its port only.
-    let lab_pc = UdpSocket::bind("127.0.0.1:48002").unwrap();
+    let lab_pc = UdpSocket::bind(("127.0.0.1", base + 2)).unwrap();
     let stranger = UdpSocket::bind("127.0.0.1:0").unwrap();
     let bad = stranger_key();
     let world = lab.world_with("none", 30.0, &["--hold", "--camera", "outside"]);

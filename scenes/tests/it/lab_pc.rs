@@ -2,6 +2,7 @@
 //! render` and encoded into a Motion-JPEG AVI, read back through OpenCV's video input,
 //! tracked, and each robot's pose sent over UDP, against the run's truth.
 
+use super::lab_processes::free_base;
 use crate::binary::{key_file, omnitwin, test_key};
 use omni_protocol::{LAB, Packet, RunCommand, decode};
 use std::net::UdpSocket;
@@ -47,11 +48,20 @@ fn the_lab_pc_tracks_a_video_of_a_twin_run_and_sends_each_robot_its_pose() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("at 1.000 frames/s"));
     let truth = truth(&dir.path().join("frames"));
+    let base = free_base();
     let robots: Vec<UdpSocket> = (1..=4)
-        .map(|k| UdpSocket::bind(("127.0.0.1", 47600 + k)).unwrap())
+        .map(|k| UdpSocket::bind(("127.0.0.1", base + k)).unwrap())
         .collect();
     let out = omnitwin()
-        .args(["lab", SCENE, "--base-port", "47600", "--no-pace", "--start", "--video"])
+        .args([
+            "lab",
+            SCENE,
+            "--base-port",
+            &base.to_string(),
+            "--no-pace",
+            "--start",
+            "--video",
+        ])
         .arg(&video)
         .arg("--key-file")
         .arg(key_file(dir.path()))
@@ -125,7 +135,15 @@ fn the_lab_pc_paces_a_file_at_its_rate_and_names_a_missing_source() {
     // An image sequence through OpenCV, paced at 10 frames a second.
     let pattern = dir.path().join("frame_%05d.png");
     let out = omnitwin()
-        .args(["lab", SCENE, "--base-port", "47650", "--rate", "10", "--video"])
+        .args([
+            "lab",
+            SCENE,
+            "--base-port",
+            &free_base().to_string(),
+            "--rate",
+            "10",
+            "--video",
+        ])
         .arg(&pattern)
         .arg("--key-file")
         .arg(key_file(dir.path()))

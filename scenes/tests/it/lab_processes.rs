@@ -2,6 +2,7 @@
 //! and `omnitwin world` started and always killed at the end, and their logs read back.
 
 use serde_json::Value;
+use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -35,6 +36,23 @@ pub fn omnitwin() -> Command {
 /// The robot program, built beside `omnitwin` by the workspace's test build.
 pub fn robot_program() -> PathBuf {
     Path::new(env!("CARGO_BIN_EXE_omnitwin")).with_file_name("omnitwin-robot")
+}
+
+/// A base port whose next eight ports are free too, from the OS (all bound together while
+/// checked, then let go): a lab's twin, robots and lab PC sit on base + k, and two test
+/// runs on one host no longer meet on fixed numbers.
+pub fn free_base() -> u16 {
+    loop {
+        let first = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let base = first.local_addr().unwrap().port();
+        if base > u16::MAX - 8 {
+            continue;
+        }
+        let rest: Result<Vec<UdpSocket>, _> = (1..=8).map(|k| UdpSocket::bind(("127.0.0.1", base + k))).collect();
+        if rest.is_ok() {
+            return base;
+        }
+    }
 }
 
 /// A lab on loopback ports from `base`: the robots' configurations written, processes
@@ -147,6 +165,44 @@ impl Lab {
     }
 
     /// Process `i`'s stdout, line by line as it comes, with when each came.
+    /// Waits until robots `ks` (from 1) hold their sockets, as the system's table of UDP
+    /// sockets shows (no packet sent: a robot counts every stray one).
+    pub fn await_listening(&self, ks: &[usize]) {
+        let ports: Vec<u16> = ks
+            .iter()
+            .map(|k| {
+                let listen = self.json(&format!("robots/robot-{k}.json"))["listen"]
+                    .as_str()
+                    .unwrap()
+                    .to_string();
+                listen.rsplit(':').next().unwrap().parse().unwrap()
+            })
+            .collect();
+        let give_up = Instant::now() + Duration::from_secs(30);
+        loop {
+            let table: String = ["/proc/net/udp", "/proc/net/udp6"]
+                .iter()
+                .filter_map(|t| std::fs::read_to_string(t).ok())
+                .collect();
+            let bound = |port: u16| {
+                let hex = format!(":{port:04X} ");
+                table.lines().skip(1).any(|l| {
+                    l.split_whitespace()
+                        .nth(1)
+                        .is_some_and(|a| format!("{a} ").ends_with(&hex))
+                })
+            };
+            if ports.iter().all(|&p| bound(p)) {
+                return;
+            }
+            assert!(
+                Instant::now() < give_up,
+                "robots {ks:?} not listening on {ports:?} within 30 s"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
     pub fn lines(&mut self, i: usize) -> mpsc::Receiver<(String, Instant)> {
         use std::io::BufRead;
         let stdout = self.children[i].stdout.take().unwrap();

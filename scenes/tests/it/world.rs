@@ -3,14 +3,14 @@
 //! taken off the floor and kept clear of, a robot started late joins, a flood of 10^5
 //! strays in a second is counted and changes nothing (nor the world's memory), and robots whose twin is killed stop their wheels.
 
-use super::lab_processes::{Lab, poses, report, resident_kib};
+use super::lab_processes::{Lab, free_base, poses, report, resident_kib};
 use std::time::Duration;
 
 #[test]
 fn four_robot_processes_run_the_square_against_the_world() {
-    let mut lab = Lab::new(47200);
+    let mut lab = Lab::new(free_base());
     let robots: Vec<usize> = (1..=4).map(|k| lab.robot(k, &[])).collect();
-    std::thread::sleep(Duration::from_millis(300));
+    lab.await_listening(&[1, 2, 3, 4]);
     let world = lab.world(4.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     assert_eq!(code, Some(0), "{out}\n{err}");
@@ -65,9 +65,9 @@ fn four_robot_processes_run_the_square_against_the_world() {
 
 #[test]
 fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change_nothing() {
-    let mut lab = Lab::of("scenes/tests/it/data/4.7-square-lab-avoiding.toml", 47300);
+    let mut lab = Lab::of("scenes/tests/it/data/4.7-square-lab-avoiding.toml", free_base());
     let early: Vec<usize> = [1, 2, 4].iter().map(|&k| lab.robot(k, &[])).collect();
-    std::thread::sleep(Duration::from_millis(300));
+    lab.await_listening(&[1, 2, 4]);
     let world = lab.world(5.0, &[]);
     let begun = lab.started(world);
     let until = |t: f64| std::thread::sleep(Duration::from_secs_f64(t).saturating_sub(begun.elapsed()));
@@ -164,9 +164,9 @@ fn a_killed_robot_is_lifted_and_kept_clear_of_a_late_one_joins_and_strays_change
 
 #[test]
 fn robots_whose_twin_is_killed_stop_their_wheels_and_say_why() {
-    let mut lab = Lab::new(47400);
+    let mut lab = Lab::new(free_base());
     let robot = lab.robot(1, &["--duration", "4.5"]);
-    std::thread::sleep(Duration::from_millis(300));
+    lab.await_listening(&[1]);
     let world = lab.world(30.0, &[]);
     let begun = lab.started(world);
     std::thread::sleep(Duration::from_secs(2).saturating_sub(begun.elapsed()));
@@ -189,9 +189,9 @@ fn robots_whose_twin_is_killed_stop_their_wheels_and_say_why() {
 
 #[test]
 fn the_python_robot_drives_its_body_in_the_world() {
-    let mut lab = Lab::of("scenes/thesis/3.7-single-robot-obstacle-lab.toml", 47500);
+    let mut lab = Lab::of("scenes/thesis/3.7-single-robot-obstacle-lab.toml", free_base());
     lab.python_robot(&["--goal=-0.6,0.3", "--start-wait", "30"]);
-    std::thread::sleep(Duration::from_millis(300));
+    lab.await_listening(&[1]);
     let world = lab.world(8.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     assert_eq!(code, Some(0), "{out}\n{err}");

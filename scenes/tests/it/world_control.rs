@@ -3,7 +3,7 @@
 //! relay between a robot and the world change nothing; the twin's robots see through a
 //! lab PC tracking a video.
 
-use super::lab_processes::{Lab, SCENE, omnitwin, operator, poses, report, sleep_until, wait_line};
+use super::lab_processes::{Lab, SCENE, free_base, omnitwin, operator, poses, report, sleep_until, wait_line};
 use std::net::{SocketAddr, UdpSocket};
 use std::process::Stdio;
 use std::sync::Arc;
@@ -14,7 +14,7 @@ const SINGLE: &str = "scenes/thesis/3.7-single-robot-obstacle-lab.toml";
 
 #[test]
 fn the_lab_holds_resets_and_stops_the_world_and_its_python_robot() {
-    let mut lab = Lab::of(SINGLE, 47700);
+    let mut lab = Lab::of(SINGLE, free_base());
     lab.python_robot(&["--goal=-0.6,0.3", "--start-wait", "60"]);
     let world = lab.world_with("1", 30.0, &["--hold"]);
     let lines = lab.lines(world);
@@ -139,7 +139,7 @@ fn duplicated_and_reordered_packets_both_ways_are_counted_and_change_nothing() {
         std::thread::spawn(move || relay(from, via, to.parse().unwrap(), stop))
     });
     let robot = lab.robot(1, &[]);
-    std::thread::sleep(Duration::from_millis(300));
+    lab.await_listening(&[1]);
     let world = lab.world(4.0, &[]);
     let (code, out, err) = lab.wait(world, Duration::from_secs(60));
     stop.store(true, Ordering::Relaxed);
@@ -171,7 +171,8 @@ fn duplicated_and_reordered_packets_both_ways_are_counted_and_change_nothing() {
 
 #[test]
 fn the_twin_s_robots_see_through_a_lab_pc_tracking_a_video() {
-    let mut lab = Lab::new(47900);
+    let base = free_base();
+    let mut lab = Lab::new(base);
     let video = lab.path("run.avi");
     let out = omnitwin()
         .args([
@@ -193,7 +194,7 @@ fn the_twin_s_robots_see_through_a_lab_pc_tracking_a_video() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("at 4.000 frames/s"));
     let pc = omnitwin()
-        .args(["lab", SCENE, "--world", "--base-port", "47900", "--video"])
+        .args(["lab", SCENE, "--world", "--base-port", &base.to_string(), "--video"])
         .arg(&video)
         .arg("--key-file")
         .arg(lab.path("robots/lab.key"))
