@@ -176,9 +176,29 @@ fn execs() -> usize {
         .unwrap_or(3000)
 }
 
-/// Fails the test with `message`, the quiet panic hook taken off first so it is shown.
+thread_local! {
+    /// Whether this thread is feeding a loader, whose own panics are what the fuzzer looks
+    /// for and are kept out of the log.
+    static FUZZING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Installs, once per process, a panic hook that is quiet on a fuzzing thread only: the
+/// other tests of this binary, running beside it, still print their failures.
+fn quiet_while_fuzzing() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let default = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !FUZZING.with(|f| f.get()) {
+                default(info);
+            }
+        }));
+    });
+}
+
+/// Fails the test with `message`, shown: the thread is no longer quiet.
 fn fail(message: String) -> ! {
-    let _ = std::panic::take_hook();
+    FUZZING.with(|f| f.set(false));
     panic!("{message}")
 }
 
@@ -197,7 +217,8 @@ where
     F: Fn(&Path) -> Result<(), String> + std::panic::RefUnwindSafe,
 {
     // A loader's own panics are what this looks for; keep their messages out of the log.
-    std::panic::set_hook(Box::new(|_| {}));
+    quiet_while_fuzzing();
+    FUZZING.with(|f| f.set(true));
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join(format!("{name}.input"));
     let mut rng = Rng::new(0x0f22_0000 ^ name.len() as u64);
@@ -233,7 +254,7 @@ where
             }
         }
     }
-    let _ = std::panic::take_hook();
+    FUZZING.with(|f| f.set(false));
     println!(
         "{name}: {} executions, {ok} accepted, {refused} refused with a message ({not_text} not UTF-8, as files)",
         execs()
