@@ -35,7 +35,7 @@ demo: setup
 
 test: setup python-env
 	cargo test --workspace $(FEATURES)
-	OMNITWIN_BIN=$(CARGO_TARGET_DIR)/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests
+	OMNITWIN_BIN=$(abspath $(CARGO_TARGET_DIR))/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests
 
 # The Python package as a user installs it (`pip install ./python/omnitwin`), with pytest,
 # in a virtual environment of its own; reinstalled each time, so its tests run this code.

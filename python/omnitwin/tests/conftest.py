@@ -17,7 +17,8 @@ RENDEZVOUS_PY = REPO / "examples/rendezvous/rendezvous.py"
 def program(name):
     """The path of the built program `name`; a clear failure when it is not built."""
     bin_dir = Path(os.environ.get("OMNITWIN_BIN", REPO / "target" / "debug"))
-    path = bin_dir / name
+    # Relative to the checkout, as `make test` gives it.
+    path = (bin_dir if bin_dir.is_absolute() else REPO / bin_dir).resolve() / name
     if not path.is_file():
         pytest.fail(f"{path} is not built: run `cargo build --workspace` (or set OMNITWIN_BIN to its folder)")
     return path
