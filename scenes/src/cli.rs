@@ -145,8 +145,9 @@ pub enum Command {
     /// Write each robot's configuration for `omnitwin-robot` (robot-1.json, ...): its
     /// controller as the twin builds it, its start, its ports.
     RobotConfig(crate::lab::robot_config_command::RobotConfigArgs),
-    /// Be the lab's world on the wall clock for robot processes outside the twin: their
-    /// bodies, the camera, the lab PC and the network (full fidelity).
+    /// Be the lab's world for robot processes outside the twin: their bodies, the camera,
+    /// the lab PC and the network, on the wall clock (full fidelity) or in lockstep on
+    /// simulated time (`--lockstep`, dynamic or full).
     World(crate::lab::world_command::WorldArgs),
     /// Be the lab PC: track a camera, a video file or an image sequence (OpenCV's video
     /// input) and send each robot its pose at the camera's rate.
