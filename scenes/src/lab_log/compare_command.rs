@@ -29,16 +29,7 @@ pub struct FailedRun {
 /// Median of finite values; `None` when there are none.
 pub fn median(mut v: Vec<f64>) -> Option<f64> {
     v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
+    omni_logs::quantiles::median(&mut v)
 }
 
 impl FailedRun {

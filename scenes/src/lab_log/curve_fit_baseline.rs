@@ -103,17 +103,9 @@ pub fn distinct_speeds(speeds: impl IntoIterator<Item = f64>) -> Vec<f64> {
 
 /// `(median, 90th percentile)` of `v`, the median halfway between the middle two.
 pub fn median_p90(mut v: Vec<f64>) -> (f64, f64) {
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    let median = if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    };
-    (median, v[((n - 1) as f64 * 0.9).round() as usize])
+    let median = omni_logs::quantiles::median(&mut v).unwrap_or(f64::NAN);
+    let [p90] = omni_logs::quantiles::quantiles(&mut v, [0.9], f64::NAN);
+    (median, p90)
 }
 
 /// The twin's and the curve fit's final errors over distance for the `held` runs (their
