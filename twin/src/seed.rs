@@ -36,6 +36,14 @@ impl SplitMix64 {
     }
 }
 
+/// FNV-1a (64 bits) of `bytes`: a stable name for a stream of draws (a file's name) or a
+/// log's bytes, the same on every machine and run.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,5 +56,12 @@ mod tests {
             assert_eq!(x, b.uniform(-1.0, 1.0));
             assert!((-1.0..1.0).contains(&x));
         }
+    }
+
+    #[test]
+    fn fnv1a_gives_the_published_vectors() {
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_ne!(fnv1a(b"t,robot,x\n0,1,0.5\n"), fnv1a(b"t,robot,x\n0,1,0.6\n"));
     }
 }

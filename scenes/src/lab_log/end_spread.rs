@@ -51,9 +51,7 @@ pub const MIN_SAMPLES: usize = 4;
 /// neither on which other runs are in the batch nor on the folder it is read from.
 fn run_seed(file: &std::path::Path) -> u64 {
     let name = file.file_name().map_or(file.as_os_str(), |n| n);
-    name.as_encoded_bytes().iter().fold(0xCBF2_9CE4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01B3)
-    })
+    omni_twin::seed::fnv1a(name.as_encoded_bytes())
 }
 
 /// Where the twin of `profile` ends `run`: its pose at the lab's last camera sample, in

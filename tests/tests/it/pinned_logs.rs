@@ -8,17 +8,12 @@ use omni_runner::run::run_scene;
 use omni_runner::runner::{Fidelity, RUN_FILES, RunOptions};
 use omni_scene::Scene;
 use omni_tests::repo_root;
+use omni_twin::seed::fnv1a;
 use std::path::Path;
 
 /// Simulated seconds of each pinned run: long enough for every plugin to act (camera
 /// frames, the network, contacts), short enough for the suite.
 const PINNED_SECONDS: f64 = 2.0;
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
 
 /// One line per scene, fidelity and log: `<scene file> <fidelity> <log> <hash>`.
 fn hashes() -> String {
