@@ -1,6 +1,8 @@
 """The package frames the golden packets of docs/protocol.md byte for byte and drops what
 a receiver must drop, counted by reason."""
 
+import socket
+
 from omnitwin.config import RobotConfig
 from omnitwin.protocol import LAB, POSE, RUN_CONTROL, START, STEP, Link, SeqWindow, frame, tag
 
@@ -36,6 +38,24 @@ def test_repeats_are_told_from_reordering_and_an_old_epoch_is_refused():
     assert w.admit(2, 0xFFFFFFFF) == "new", "the numbers wrap"
 
 
+def held_address():
+    """A loopback address the OS gave, held by this process while the tests run, so that
+    no other program's packets come from it."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    _HELD.append(s)
+    return s.getsockname()
+
+
+_HELD = []
+# The lab (the twin's socket), a peer, and a stranger's address.
+LAB_ADDR, PEER_ADDR, ELSEWHERE = held_address(), held_address(), held_address()
+
+
+def text(address):
+    return f"{address[0]}:{address[1]}"
+
+
 def config(tmp_path):
     raw = {
         "run": RUN,
@@ -52,17 +72,17 @@ def config(tmp_path):
         },
         "start": [0.0, 0.0, 0.0],
         "listen": "127.0.0.1:0",
-        "peers": ["127.0.0.1:47001"],
-        "lab": "127.0.0.1:47000",
+        "peers": [text(PEER_ADDR)],
+        "lab": text(LAB_ADDR),
         "arena": [-1.0, -1.0, 1.0, 1.0],
-        "body": {"kind": "twin", "address": "127.0.0.1:47000"},
+        "body": {"kind": "twin", "address": text(LAB_ADDR)},
     }
     return RobotConfig(raw, tmp_path / "robot-3.json")
 
 
 def test_strangers_other_runs_and_other_addresses_are_counted_and_dropped(tmp_path):
     link = Link(config(tmp_path))
-    lab = ("127.0.0.1", 47000)
+    lab = LAB_ADDR
     good = frame(KEY, POSE, RUN, LAB, 5, 1, 2, 0, 1, 1.0, 0.1, 0.2, 0.3, 1.0)
     assert link.check(good, lab)[2][4:7] == (0.1, 0.2, 0.3)
     assert link.check(good, lab) is None  # the same again
@@ -71,7 +91,7 @@ def test_strangers_other_runs_and_other_addresses_are_counted_and_dropped(tmp_pa
     other_run = frame(KEY, POSE, RUN + 1, LAB, 5, 3, 2, 0, 1, 1.0, 0.1, 0.2, 0.3, 1.0)
     assert link.check(other_run, lab) is None
     elsewhere = frame(KEY, POSE, RUN, LAB, 5, 4, 2, 0, 1, 1.0, 0.1, 0.2, 0.3, 1.0)
-    assert link.check(elsewhere, ("127.0.0.1", 47999)) is None
+    assert link.check(elsewhere, ELSEWHERE) is None
     off_floor = frame(KEY, POSE, RUN, LAB, 5, 5, 2, 0, 1, 1.0, 9.0, 0.2, 0.3, 1.0)
     assert link.check(off_floor, lab) is None
     assert link.check(good[:-1], lab) is None

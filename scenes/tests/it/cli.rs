@@ -942,6 +942,9 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
     use omni_robot::robot_config::{BodyConfig, RobotConfig};
     let dir = tempfile::tempdir().unwrap();
     let scene_file = "scenes/thesis/4.7-four-robot-square-lab.toml";
+    // Ports from the OS: the configurations name them, a later run would bind them.
+    let base = super::lab_processes::free_base();
+    let base_arg = base.to_string();
     let out = omnitwin()
         .args([
             "robot-config",
@@ -949,7 +952,7 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
             "--run",
             "77",
             "--base-port",
-            "46000",
+            &base_arg,
             "--out",
         ])
         .arg(dir.path())
@@ -964,9 +967,9 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
         // The very configuration the twin's agent runs with, through JSON and back.
         assert_eq!(cfg.agent, scene.agents[i], "robot {}", i + 1);
         assert_eq!(cfg.start, [robot.pose.x, robot.pose.y, robot.pose.psi]);
-        assert_eq!(cfg.listen.port(), 46001 + i as u16);
+        assert_eq!(cfg.listen.port(), base + 1 + i as u16);
         // Body and broadcasts go to the twin's one socket, which relays them.
-        let twin: std::net::SocketAddr = "127.0.0.1:46000".parse().unwrap();
+        let twin = std::net::SocketAddr::from(([127, 0, 0, 1], base));
         assert_eq!(cfg.peers, [twin]);
         assert!(cfg.listen.ip().is_loopback());
         assert_eq!(cfg.body, BodyConfig::Twin { address: twin });
@@ -979,7 +982,7 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
             "--peers",
             "direct",
             "--base-port",
-            "46000",
+            &base_arg,
             "--out",
         ])
         .arg(dir.path().join("direct"))
@@ -988,15 +991,17 @@ fn robot_config_writes_each_robot_s_controller_as_the_twin_builds_it() {
     assert!(direct.status.success(), "{}", String::from_utf8_lossy(&direct.stderr));
     let cfg = RobotConfig::load(&dir.path().join("direct/robot-2.json")).unwrap();
     let ports: Vec<u16> = cfg.peers.iter().map(|p| p.port()).collect();
-    assert_eq!(ports, [46001, 46003, 46004]);
-    // A base port whose bodies would pass 65535 is refused before anything is written.
+    assert_eq!(ports, [base + 1, base + 3, base + 4]);
+    // A base port whose bodies would pass the last port is refused before anything is
+    // written (a bad value, bound by nobody).
+    let high_port = (u16::MAX - 2).to_string();
     let high = omnitwin()
-        .args(["robot-config", scene_file, "--base-port", "65533", "--out"])
+        .args(["robot-config", scene_file, "--base-port", &high_port, "--out"])
         .arg(dir.path().join("high"))
         .output()
         .unwrap();
     assert_eq!(high.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&high.stderr).contains("--base-port 65533"));
+    assert!(String::from_utf8_lossy(&high.stderr).contains(&format!("--base-port {high_port}")));
     assert!(!dir.path().join("high").exists());
 }
 
