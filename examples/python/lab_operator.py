@@ -28,12 +28,8 @@ try:
 except ImportError:
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python", "omnitwin", "src"))
 
+from omnitwin.config import parse_address
 from omnitwin.protocol import LAB, RESET, RUN_CONTROL, START, STOP, frame, lab_key
-
-
-def address(text):
-    host, port = text.rsplit(":", 1)
-    return host.strip("[]"), int(port)
 
 
 COMMANDS = {"start": START, "stop": STOP, "reset": RESET}
@@ -64,7 +60,7 @@ def main():
                 key = lab_key(f.read(1024))
         if twin is None or run is None or key is None:
             raise ValueError("give --config, or --twin, --run and --key-file")
-        to = address(twin)
+        to = parse_address(twin, "--twin")
         if not 0 <= run <= 0xFFFFFFFF:
             raise ValueError(f"--run {run}: a run id is 0 to 4294967295")
     except (OSError, KeyError, TypeError, ValueError) as e:

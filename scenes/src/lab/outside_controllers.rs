@@ -66,18 +66,17 @@ impl OutsideArgs {
 }
 
 impl OutsidePlan {
-    /// Whether `scene` can run so at `fidelity`, or why not (prefixed by nothing: the
-    /// caller names the run).
-    pub fn check(&self, scene: &Scene, fidelity: Fidelity) -> Result<(), String> {
+    /// The robots (from 0) of `scene` that run outside at `fidelity`, or why it cannot run
+    /// so (prefixed by nothing: the caller names the run).
+    pub fn check(&self, scene: &Scene, fidelity: Fidelity) -> Result<Vec<usize>, String> {
         omni_runner::external::check_clock(fidelity, Some(self.tick_timeout))?;
-        parse_robots(&self.external, scene.robots.len()).map(|_| ())
+        parse_robots(&self.external, scene.robots.len())
     }
 
     /// One lockstep run of `scene` into `opts.out_dir`, the programs started on loopback
     /// ports the OS gives, under a key of this run's alone, and stopped at its end.
     pub fn run(&self, scene: &Scene, opts: &RunOptions) -> Result<RunReport, String> {
-        self.check(scene, opts.fidelity)?;
-        let robots = parse_robots(&self.external, scene.robots.len())?;
+        let robots = self.check(scene, opts.fidelity)?;
         let host = IpAddr::V4(Ipv4Addr::LOCALHOST);
         let own = OwnLab::open(scene, host)?;
         let ext = ExternalOptions {

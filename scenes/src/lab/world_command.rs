@@ -111,14 +111,14 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
     };
     // The world's own programs get ports from the OS and a key of this run's alone.
     let own = match command {
-        Some(_) => match OwnLab::open(&scene, args.ports.host) {
-            Ok(o) => Some(o),
+        Some(cmd) => match OwnLab::open(&scene, args.ports.host) {
+            Ok(o) => Some((o, cmd)),
             Err(e) => return fail(e),
         },
         None => None,
     };
     let (robot_addresses, key) = match &own {
-        Some(o) => (o.robot_addresses.clone(), o.key.clone()),
+        Some((o, _)) => (o.robot_addresses.clone(), o.key.clone()),
         None => match args.ports.robots(n).and_then(|a| args.key.load().map(|k| (a, k))) {
             Ok(ak) => ak,
             Err(e) => return fail(e),
@@ -173,12 +173,12 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(e.to_string()),
     };
-    let mut programs = match (own, command) {
-        (Some(own), Some(cmd)) => match own.start(cmd, &scene, &ext, &socket, &out_dir) {
+    let mut programs = match own {
+        Some((own, cmd)) => match own.start(cmd, &scene, &ext, &socket, &out_dir) {
             Ok(p) => Some(p),
             Err(e) => return fail(e),
         },
-        _ => None,
+        None => None,
     };
     let code = run_episodes(&scene, &mut opts, &mut ext, &mut socket, &mut programs, &out_dir);
     let Some(p) = programs else { return code };

@@ -12,7 +12,9 @@ class ConfigError(ValueError):
     """A configuration that cannot be used: the message names the file and the field."""
 
 
-def _address(text, field):
+def parse_address(text, field):
+    """`host:port` (an IPv6 host in brackets) as a socket address; a bad one is a
+    `ValueError` naming `field`."""
     try:
         host, port = text.rsplit(":", 1)
         host = host.strip("[]")
@@ -77,10 +79,10 @@ class RobotConfig:
         target = agent.get("target")
         self.target = tuple(float(v) for v in target["position"]) if target else None
         self.start = tuple(float(v) for v in raw["start"])
-        self.listen = _address(raw["listen"], "listen")
-        self.body = _address(raw["body"]["address"], "body.address")
-        self.peers = [_address(p, "peers") for p in raw["peers"]]
-        self.lab = _address(raw["lab"], "lab") if raw.get("lab") else None
+        self.listen = parse_address(raw["listen"], "listen")
+        self.body = parse_address(raw["body"]["address"], "body.address")
+        self.peers = [parse_address(p, "peers") for p in raw["peers"]]
+        self.lab = parse_address(raw["lab"], "lab") if raw.get("lab") else None
         self.has_arena = bool(raw.get("arena"))
         self.arena = tuple(float(v) for v in (raw.get("arena") or [-100.0, -100.0, 100.0, 100.0]))
         self.max_run_time = float(raw.get("max_run_time_s", 86400.0))

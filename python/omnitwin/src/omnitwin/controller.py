@@ -3,7 +3,7 @@ takes an `Observation` (its clock, its camera pose, the others' broadcasts) and 
 `Command` (a world velocity and yaw rate that the library allocates to the wheels, or
 shaft speeds of its own); the library sends the wheel command and the broadcast."""
 
-import math
+from .drive import wrap_angle
 
 # A neighbour's position is carried forward by its velocity at most this long (s).
 EXTRAPOLATION_LIMIT = 1.0
@@ -81,4 +81,4 @@ class Controller:
 def held_heading(config, psi):
     """The yaw rate (rad/s) that turns heading `psi` (rad) back to 0 at the configuration's
     heading gain, as the thesis' robots hold theirs."""
-    return -config.heading_gain * math.atan2(math.sin(psi), math.cos(psi))
+    return -config.heading_gain * wrap_angle(psi)

@@ -37,8 +37,7 @@ class BaseDrive:
         self.max_shaft = cfg.max_shaft_speed
         self.speed_limit = cfg.speed_limit
         # The servo curve is searched past its dead band only, where speed grows strictly.
-        self.live_from = max(i for i, p in enumerate(self.points) if p[1] == 0.0) if any(
-            p[1] == 0.0 for p in self.points) else 0
+        self.live_from = max((i for i, p in enumerate(self.points) if p[1] == 0.0), default=0)
 
     def drive(self, psi, velocity, yaw_rate):
         """(shaft speeds, servo commands, achieved world velocity, achieved yaw rate) for

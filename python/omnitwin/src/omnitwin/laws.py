@@ -4,6 +4,7 @@ heading held at 0 (what `examples/python/robot.py` runs)."""
 import math
 
 from .controller import Command, Controller
+from .drive import wrap_angle
 
 
 class GoToGoal(Controller):
@@ -39,5 +40,5 @@ class GoToGoal(Controller):
         return Command(
             vx=k * (self.goal[0] - x),
             vy=k * (self.goal[1] - y),
-            yaw_rate=-2.0 * math.atan2(math.sin(psi), math.cos(psi)),
+            yaw_rate=-2.0 * wrap_angle(psi),
         )
