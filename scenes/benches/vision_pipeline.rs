@@ -3,13 +3,13 @@
 //! 640x480 (the lab camera) and 1920x1080 (a full-HD camera at the same place).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use omni_scene::vision_check::placement;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation_preset::lab;
 use omni_twin::frame_degrader::FrameDegrader;
 use omni_twin::frame_renderer::{FrameScene, RenderedFrame, render_exposure};
 use omni_twin::seed::SplitMix64;
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackerConfig};
+use omni_vision_check::placement;
 use std::hint::black_box;
 
 /// Six robots (the four robot colours, two of them twice) and two obstacles.

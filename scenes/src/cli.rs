@@ -30,7 +30,7 @@ pub enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// Check as this fidelity runs them [default: each scene's own].
-        #[arg(long, value_enum)]
+        #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser())]
         fidelity: Option<omni_scene::Fidelity>,
     },
     /// Render what the overhead camera sees during a run: PNG frames and truth.jsonl.
@@ -171,7 +171,7 @@ pub struct RunArgs {
     /// The scene file (TOML).
     pub scene: PathBuf,
     /// Fidelity level [default: the scene's `fidelity`, else kinematic].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser())]
     pub fidelity: Option<Fidelity>,
     /// Output folder [default: runs/<scene name>].
     #[arg(long)]

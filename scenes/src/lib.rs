@@ -4,6 +4,7 @@
 
 pub mod camera;
 pub mod cli;
+pub mod fidelity_arg;
 pub mod lab;
 pub mod lab_log;
 pub mod output;

@@ -6,8 +6,9 @@
 //! once per degrader (the noise field once per seed), so a frame costs a few passes over
 //! its bytes.
 
-use crate::degradation::{Degradations, mix};
+use crate::degradation::Degradations;
 use crate::frame_renderer::RenderedFrame;
+use crate::seed::mix;
 
 /// Extra noise samples beyond one frame: each frame reads the field at an offset in
 /// `0..NOISE_OFFSETS` drawn from its seed.

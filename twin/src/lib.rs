@@ -6,20 +6,16 @@ pub mod actuator;
 pub mod camera_calibration;
 pub mod camera_stream;
 pub mod dc_motor;
-pub mod degradation;
-pub mod degradation_preset;
 pub mod frame_degrader;
 pub mod frame_renderer;
 pub mod free_drive;
 pub mod kinematic_base;
-pub mod planar_state;
-pub mod profile;
-pub mod seed;
 pub mod servo_actuator;
-pub mod servo_table;
 pub mod speed_setpoint;
 pub mod traction;
 pub mod world;
+
+pub use omni_twin_model::{degradation, degradation_preset, planar_state, profile, seed, servo_table};
 
 pub use kinematic_base::KinematicBase;
 pub use planar_state::PlanarState;

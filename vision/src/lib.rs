@@ -9,13 +9,12 @@ pub mod colour_range;
 pub mod detections;
 pub mod fast_tracker;
 pub mod jpeg;
-pub mod marker_pattern;
 pub mod tracker;
 pub mod tracker_config;
 
 pub use calibration::{Calibration, PlaneMapping};
 pub use detections::{Detections, ObjectDetection, RobotDetection};
 pub use fast_tracker::FastTracker;
-pub use marker_pattern::PatternLayout;
+pub use omni_camera::{PatternLayout, marker_pattern};
 pub use tracker::{PixelFormat, TrackError, Tracker, set_opencv_threads};
 pub use tracker_config::TrackerConfig;

@@ -8,4 +8,5 @@ pub mod camera_image;
 pub mod csv_writer;
 pub mod files;
 pub mod log_headers;
+pub mod number_text;
 pub mod quantiles;

@@ -11,6 +11,12 @@ pub fn quantiles<const N: usize>(samples: &mut [f64], q: [f64; N], empty: f64) -
     })
 }
 
+/// Median, 95th percentile and maximum of `v` (NaN when empty): the spread a tracker or
+/// latency report gives.
+pub fn percentiles(mut v: Vec<f64>) -> [f64; 3] {
+    quantiles(&mut v, [0.5, 0.95, 1.0], f64::NAN)
+}
+
 /// The median of `samples` (sorted here, NaN last): the middle sample, or the mean of the
 /// middle two for an even count; `None` when there are none.
 pub fn median(samples: &mut [f64]) -> Option<f64> {

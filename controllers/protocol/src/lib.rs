@@ -8,6 +8,7 @@
 //! drops (and counts) what a process must not act on: strangers' packets, another run's,
 //! unknown robots or addresses, values no robot takes, stale or future times, replays.
 
+pub mod agent_wire;
 pub mod codec;
 pub mod inbox;
 pub mod lab_key;

@@ -10,4 +10,3 @@ pub mod robot_process;
 pub mod robot_report;
 pub mod servo_pulse;
 pub mod twin_drive;
-pub mod wire;

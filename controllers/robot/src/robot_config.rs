@@ -5,7 +5,9 @@
 use super::pwm_servo_drive::PwmChannel;
 use super::servo_pulse::ServoPulse;
 use omni_controllers::AgentConfig;
-use omni_protocol::{Kind, LAB, LabKey, Origin, Reach, SourceRule, ValueRanges};
+use omni_logs::number_text::short;
+use omni_protocol::agent_wire::reach;
+use omni_protocol::{Kind, LAB, LabKey, Origin, SourceRule, ValueRanges};
 use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 use std::path::Path;
@@ -78,27 +80,6 @@ fn default_max_ahead() -> f64 {
 
 fn default_max_run_time() -> f64 {
     86_400.0
-}
-
-/// What a robot controlled by `a` can reach.
-pub fn reach(a: &AgentConfig) -> Reach {
-    Reach {
-        wheel_radius: a.geometry.wheel_radius,
-        centre_to_wheel: a.geometry.centre_to_wheel,
-        max_shaft_speed: a.max_shaft_speed,
-        speed_limit: a.speed_limit,
-        max_servo_command: a.servo.max_command(),
-    }
-}
-
-/// `v` short enough for a message: at most 6 significant digits, in exponent form when
-/// very large or small (never 309 digits of 1e308).
-pub fn short(v: f64) -> String {
-    if v != 0.0 && !(1e-4..1e6).contains(&v.abs()) {
-        format!("{v:.5e}")
-    } else {
-        format!("{}", (v * 1e6).round() / 1e6)
-    }
 }
 
 /// The robot's body.

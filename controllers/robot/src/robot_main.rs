@@ -53,7 +53,10 @@ pub fn main() -> ExitCode {
         if !(v.is_finite() && v > 0.0 && v <= 86_400.0) {
             return fail(
                 2,
-                format!("{flag} {}: give seconds in (0, 86400]", crate::robot_config::short(v)),
+                format!(
+                    "{flag} {}: give seconds in (0, 86400]",
+                    omni_logs::number_text::short(v)
+                ),
             );
         }
     }

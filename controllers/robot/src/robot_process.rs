@@ -5,11 +5,11 @@
 use super::drive::{Drive, DriveError};
 use super::robot_config::RobotConfig;
 use super::robot_report::{Ending, RobotReport, signal_name};
-use super::wire::{broadcast_of, message_of};
 use omni_controllers::{AgentInput, AgentMessage, ControlledRobot, Pose2, Vec2};
 use omni_logs::agent_log::{agents_header, write_tick};
 use omni_logs::csv_writer::CsvWriter;
 use omni_logs::quantiles::quantiles;
+use omni_protocol::agent_wire::{broadcast_of, message_of};
 use omni_protocol::{Header, Inbox, LAB, Outgoing, Packet, RunCommand, WheelCommand};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};

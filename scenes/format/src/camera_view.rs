@@ -1,8 +1,8 @@
 //! What the overhead camera sees of a scene at one moment: robots' markers and discs.
 
 use crate::Scene;
-use omni_twin::PlanarState;
-use omni_twin::frame_renderer::{DiscMarker, FrameScene, RobotMarkers};
+use omni_twin_model::PlanarState;
+use omni_twin_model::frame_scene::{DiscMarker, FrameScene, RobotMarkers};
 
 /// Height of obstacle tops (m): the scene gives obstacles no height yet.
 pub const OBSTACLE_HEIGHT: f64 = 0.1;
@@ -30,7 +30,7 @@ pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
             velocity: [s.vx, s.vy, s.r],
             dots: match &codes {
                 Some(c) => crate::marker_layout::pattern_dots(c[i]),
-                None => [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS],
+                None => [None; omni_twin_model::frame_scene::MAX_PATTERN_DOTS],
             },
         })
         .collect();
@@ -58,7 +58,7 @@ pub fn frame_scene(scene: &Scene, states: &[PlanarState]) -> FrameScene {
 /// The floor a camera sees at height `h` (m), as the stretches of x and y through the
 /// point below it that project into the image (m), found by bisection to a millimetre;
 /// `None` for a camera that does not see the point below it.
-pub fn footprint(c: &omni_twin::camera_calibration::CameraCalibration, h: f64) -> Option<[[f64; 2]; 2]> {
+pub fn footprint(c: &omni_camera::CameraCalibration, h: f64) -> Option<[[f64; 2]; 2]> {
     let [w, hgt] = c.image_size;
     let inside = |x: f64, y: f64| {
         c.project([x, y, h])

@@ -16,7 +16,6 @@ pub mod scene_warnings;
 pub mod schema;
 pub mod span_index;
 mod validate;
-pub mod vision_check;
 
 pub use field_check::{MAX_COORDINATE, MAX_DURATION, number};
 pub use validate::{MAX_NAME_LENGTH, MIN_PHYSICS_RATE, NAME_CHARACTERS, check_name};
@@ -159,9 +158,9 @@ pub struct SceneCamera {
     /// Time of the first frame (s).
     pub phase: f64,
     /// The camera.
-    pub calibration: omni_twin::camera_calibration::CameraCalibration,
+    pub calibration: omni_camera::CameraCalibration,
     /// What the camera does to frames (latency included).
-    pub degradations: omni_twin::degradation::Degradations,
+    pub degradations: omni_twin_model::degradation::Degradations,
     /// Use the fast tracker instead of the reference pipeline.
     pub fast_tracker: bool,
 }

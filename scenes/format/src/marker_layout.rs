@@ -28,8 +28,8 @@ pub const PATTERN_DOT_DISTANCE: f64 = 0.075;
 pub const PATTERN_DOT_DIAMETER: f64 = 0.03;
 
 /// The tracker's view of the pattern layout.
-pub fn pattern_layout() -> omni_vision::PatternLayout {
-    omni_vision::PatternLayout {
+pub fn pattern_layout() -> omni_camera::PatternLayout {
+    omni_camera::PatternLayout {
         dot_colours: PATTERN_DOT_COLOURS.iter().map(|c| c.name().to_string()).collect(),
         dot_offsets: PATTERN_BEARINGS_DEG
             .iter()
@@ -54,11 +54,11 @@ pub fn robot_codes(colours: &[Colour]) -> Vec<u32> {
 /// The dots a robot wearing `code` carries, for the renderer.
 pub fn pattern_dots(
     code: u32,
-) -> [Option<omni_twin::frame_renderer::PatternDot>; omni_twin::frame_renderer::MAX_PATTERN_DOTS] {
+) -> [Option<omni_twin_model::frame_scene::PatternDot>; omni_twin_model::frame_scene::MAX_PATTERN_DOTS] {
     let layout = pattern_layout();
-    let mut dots = [None; omni_twin::frame_renderer::MAX_PATTERN_DOTS];
+    let mut dots = [None; omni_twin_model::frame_scene::MAX_PATTERN_DOTS];
     for (k, digit) in layout.digits(code).into_iter().enumerate() {
-        dots[k] = Some(omni_twin::frame_renderer::PatternDot {
+        dots[k] = Some(omni_twin_model::frame_scene::PatternDot {
             offset: layout.dot_offsets[k],
             diameter: PATTERN_DOT_DIAMETER,
             colour: PATTERN_DOT_COLOURS[digit].camera_rgb(),

@@ -4,8 +4,8 @@
 use super::error::SceneError;
 use omni_controllers::allocation::OmniGeometry;
 use omni_controllers::servo_curve::ServoCurve;
-use omni_twin::RobotProfile;
-use omni_twin::profile::ActuatorParams;
+use omni_twin_model::RobotProfile;
+use omni_twin_model::profile::ActuatorParams;
 use std::path::{Path, PathBuf};
 
 /// A scene's robots: the physical profile and the controller's view of it.
@@ -32,7 +32,7 @@ pub enum ProfileLoadError {
     /// Neither built in nor readable.
     Missing(PathBuf, std::io::Error),
     /// Read but invalid.
-    Invalid(PathBuf, omni_twin::profile::ProfileError),
+    Invalid(PathBuf, omni_twin_model::profile::ProfileError),
     /// The scene's `robot.max_shaft_speed` leaves no usable servo table.
     ShaftSpeed(String),
 }

@@ -97,7 +97,7 @@ pub fn camera_grid(n: usize, seconds: f64) -> Result<Scene, String> {
     if wide {
         // The 1920x1080 camera: 2.5 m up, about 6 x 3.4 m of floor.
         scene.camera.calibration =
-            omni_twin::camera_calibration::CameraCalibration::built_in("wide-1080p").expect("the wide camera ships");
+            omni_camera::CameraCalibration::built_in("wide-1080p").expect("the wide camera ships");
     }
     Ok(scene)
 }

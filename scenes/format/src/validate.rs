@@ -490,7 +490,7 @@ fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, S
             format!("must be in [0, 1/rate) = [0, {:.4}) s, found {}", 1.0 / c.rate, c.phase),
         ));
     }
-    use omni_twin::camera_calibration::CameraCalibration;
+    use omni_camera::CameraCalibration;
     // A shipped camera by its name, else a file relative to the scene's folder.
     let calibration = match &c.calibration {
         None => CameraCalibration::default_lab(),
@@ -501,19 +501,19 @@ fn camera(ctx: &Ctx, c: &CameraSpec, dir: &Path) -> Result<super::SceneCamera, S
                     "camera.calibration",
                     format!(
                         "{e} (a file relative to the scene's folder, or a camera that ships: {})",
-                        omni_twin::camera_calibration::BUILT_IN_CAMERAS.join(", ")
+                        omni_camera::BUILT_IN_CAMERAS.join(", ")
                     ),
                 )
             })?,
         },
     };
     let local = dir.join(&c.degrade);
-    let named = if omni_twin::degradation_preset::preset(&c.degrade).is_some() || !local.exists() {
+    let named = if omni_twin_model::degradation_preset::preset(&c.degrade).is_some() || !local.exists() {
         c.degrade.clone()
     } else {
         local.display().to_string()
     };
-    let degradations = omni_twin::degradation::Degradations::named_or_file(&named)
+    let degradations = omni_twin_model::degradation::Degradations::named_or_file(&named)
         .map_err(|e| ctx.err("camera.degrade", e.to_string()))?;
     Ok(super::SceneCamera {
         rate: c.rate,

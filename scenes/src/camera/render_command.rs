@@ -25,7 +25,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub duration: Option<f64>,
     /// Fidelity of the run that moves the robots.
-    #[arg(long, value_enum, default_value_t = Fidelity::Kinematic)]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser(), default_value_t = Fidelity::Kinematic)]
     pub fidelity: Fidelity,
     /// Camera degradations: a preset (clean, lab, dim, bright, warm, glare, defocus,
     /// motion, noisy, jpeg, dropped, latency) or a TOML file of `Degradations`.

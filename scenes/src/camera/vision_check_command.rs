@@ -2,10 +2,10 @@
 //! written as `vision_check.json` with an error map per preset.
 
 use super::track_frames::tracker_inputs;
-use omni_scene::vision_check::{budget, check};
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation::Degradations;
 use omni_twin::degradation_preset::PRESET_NAMES;
+use omni_vision_check::{budget, check};
 use std::path::Path;
 use std::process::ExitCode;
 

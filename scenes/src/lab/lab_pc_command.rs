@@ -127,7 +127,7 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
     if let Some(r) = args.rate.filter(|&r| !in_range(r)) {
         return fail(format!(
             "--rate {}: give frames per second in [{MIN_RATE}, {MAX_RATE}]",
-            omni_robot::robot_config::short(r)
+            omni_logs::number_text::short(r)
         ));
     }
     let key = match args.key.load() {
@@ -148,7 +148,7 @@ pub fn lab_main(args: LabArgs) -> ExitCode {
             return fail(format!(
                 "--video {} declares {} frames per second, outside [{MIN_RATE}, {MAX_RATE}]; give --rate",
                 args.video,
-                omni_robot::robot_config::short(r)
+                omni_logs::number_text::short(r)
             ));
         }
         None => {

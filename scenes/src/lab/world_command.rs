@@ -20,7 +20,7 @@ pub struct WorldArgs {
     pub scene: PathBuf,
     /// Fidelity: `full` (the camera, the lab PC and the network), or `dynamic` (ideal
     /// sensing and network; lockstep only).
-    #[arg(long, value_enum, default_value_t = omni_scene::Fidelity::Full)]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser(), default_value_t = omni_scene::Fidelity::Full)]
     pub fidelity: omni_scene::Fidelity,
     /// Run in lockstep on simulated time: at each tick of a robot outside, send it what
     /// it would receive and a step, and wait for its wheel command before stepping on; as
@@ -128,7 +128,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
     if !(timeout.is_finite() && timeout > 0.0 && timeout <= omni_runner::external::MAX_BODY_TIMEOUT_S) {
         return fail(format!(
             "--body-timeout {}: give seconds in (0, {}]",
-            omni_robot::robot_config::short(timeout),
+            omni_logs::number_text::short(timeout),
             omni_runner::external::MAX_BODY_TIMEOUT_S
         ));
     }

@@ -2,7 +2,7 @@
 //! per robot and frame at its marker's pixel, coloured by error; misses are black crosses.
 
 use omni_runner::output::trajectory_plot::{PlotError, ensure_font};
-use omni_scene::vision_check::VisionReport;
+use omni_vision_check::VisionReport;
 use plotters::prelude::*;
 use std::path::Path;
 

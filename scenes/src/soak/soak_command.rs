@@ -33,7 +33,7 @@ pub struct SoakArgs {
     #[arg(long, default_value_t = 2)]
     pub jobs: usize,
     /// Fidelity [default: the scene's].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser())]
     pub fidelity: Option<omni_scene::Fidelity>,
     /// Output folder: `soak.csv`, `soak.json`, and `job-<j>/` with each job's latest run.
     #[arg(long, default_value = "runs/soak")]

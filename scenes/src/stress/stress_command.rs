@@ -12,7 +12,7 @@ use std::process::{Command, ExitCode};
 #[derive(Debug, clap::Args)]
 pub struct StressArgs {
     /// Fidelities to measure, in this order.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "kinematic,dynamic,full")]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser(), value_delimiter = ',', default_value = "kinematic,dynamic,full")]
     pub fidelity: Vec<omni_scene::Fidelity>,
     /// Robot counts to measure [default: 2, 5, 10, 20, 50, ... up to --max-robots, each
     /// fidelity until it falls below real time].

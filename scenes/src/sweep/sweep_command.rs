@@ -37,7 +37,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub shard: Option<String>,
     /// Fidelity [default: the scene's].
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = crate::fidelity_arg::fidelity_parser())]
     pub fidelity: Option<omni_scene::Fidelity>,
     /// Simulated seconds per run [default: the scene's].
     #[arg(long)]

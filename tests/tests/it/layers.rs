@@ -1,5 +1,6 @@
 //! The house rules, checked on the source: crates only depend on crates of a lower layer,
-//! the robot's crates reach none of the twin's engines, and inside a crate no two files
+//! the robot's crates reach none of the twin's engines, the scene format no engine, tracker
+//! or command line, the MCAP writer no bevy and the runner not the robot's process, and inside a crate no two files
 //! (nor two folders) import each other, directly or round a circle.
 //! The layers are written down in `docs/architecture.md`; this test is what keeps them.
 
@@ -11,13 +12,15 @@ use std::path::{Path, PathBuf};
 /// lower layer.
 const LAYERS: &[(&str, &str, u32)] = &[
     ("omni-controllers", "controllers", 0),
-    ("omni-protocol", "controllers/protocol", 0),
+    ("omni-protocol", "controllers/protocol", 1),
     ("omni-logs", "controllers/logs", 1),
     ("omni-robot", "controllers/robot", 2),
     ("omni-camera", "twin/camera-model", 0),
-    ("omni-twin", "twin", 1),
-    ("omni-vision", "vision", 1),
+    ("omni-twin-model", "twin/model", 1),
+    ("omni-twin", "twin", 2),
+    ("omni-vision", "vision", 2),
     ("omni-scene", "scenes/format", 2),
+    ("omni-vision-check", "vision/check", 3),
     ("omni-runner", "scenes/runner", 3),
     ("omni-mcap", "scenes/mcap", 4),
     ("omni-scenes", "scenes", 5),
@@ -104,7 +107,7 @@ fn id_name(metadata: &serde_json::Value, id: &str) -> String {
 }
 
 #[test]
-fn the_robot_s_crates_reach_no_engine_of_the_twin_and_the_mcap_writer_no_bevy() {
+fn crates_reach_only_what_their_layer_says() {
     let out = std::process::Command::new(env!("CARGO"))
         .args(["metadata", "--format-version", "1", "--offline", "--manifest-path"])
         .arg(repo_root().join("Cargo.toml"))
@@ -124,12 +127,32 @@ fn the_robot_s_crates_reach_no_engine_of_the_twin_and_the_mcap_writer_no_bevy() 
             }
         }
     }
+    // The scene format is plain data: no physics, no tracker, no engine, no command line.
+    let scene = reachable(&metadata, "omni-scene");
+    for heavy in [
+        "bevy",
+        "rapier2d",
+        "parry2d",
+        "opencv",
+        "clap",
+        "tiny-skia",
+        "omni-twin",
+        "omni-vision",
+    ] {
+        if scene.iter().any(|r| r == heavy || r.starts_with(&format!("{heavy}_"))) {
+            bad.push(format!("omni-scene reaches {heavy}"));
+        }
+    }
     // The MCAP writer reads logs and writes a file: no game engine.
     if reachable(&metadata, "omni-mcap")
         .iter()
         .any(|r| r == "bevy" || r.starts_with("bevy_"))
     {
         bad.push("omni-mcap reaches bevy".into());
+    }
+    // The runner runs scenes; the robot's process is a program of its own.
+    if reachable(&metadata, "omni-runner").contains("omni-robot") {
+        bad.push("omni-runner reaches omni-robot".into());
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
     // The check sees an engine where there is one.

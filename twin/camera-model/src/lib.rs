@@ -4,6 +4,9 @@
 //! World frame: x right, y up on the floor, z up. The default lab camera hangs 2.5 m above
 //! the arena centre looking straight down, image x along world x and image y along -y.
 
+pub mod marker_pattern;
+pub use marker_pattern::PatternLayout;
+
 use serde::{Deserialize, Serialize};
 
 /// The largest image side (px).

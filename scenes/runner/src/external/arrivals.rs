@@ -10,8 +10,8 @@ use crate::runner::lab_network::{AgentOutbox, LabNetwork, Packet};
 use crate::runner::robot::{BaseCommand, Removed};
 use bevy::prelude::*;
 use omni_controllers::Pose2;
+use omni_protocol::agent_wire::{message_of, state_of};
 use omni_protocol::{CameraPose, RunCommand, WheelState};
-use omni_robot::wire::{message_of, state_of};
 use std::time::Instant;
 
 impl Bridge<'_> {

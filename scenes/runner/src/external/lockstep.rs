@@ -15,8 +15,8 @@ use crate::runner::robot::{Controller, Removed, RobotIndex, TrueState, ticks_at}
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use omni_controllers::AgentMessage;
+use omni_protocol::agent_wire::broadcast_of;
 use omni_protocol::{CameraPose, RunCommand};
-use omni_robot::wire::broadcast_of;
 use std::time::{Duration, Instant};
 
 /// The longest a tick's answers are waited for at once before the robots' programs are

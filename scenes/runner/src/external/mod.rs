@@ -21,8 +21,8 @@ use bevy::time::TimeUpdateStrategy;
 pub use lockstep::Lockstep;
 use omni_controllers::mission::MissionState;
 use omni_logs::quantiles::quantiles;
+use omni_protocol::agent_wire::broadcast_of;
 use omni_protocol::{CameraPose, InboxLimits, Kind, LAB, LabKey, Origin, RunCommand, SourceRule, ValueRanges};
-use omni_robot::wire::broadcast_of;
 use omni_scene::Scene;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
@@ -100,7 +100,7 @@ pub const RUN_TIME_SLACK_S: f64 = 60.0;
 /// The values a robot of `scene` can take: its arena (0.5 m beyond its walls), its
 /// robots' speeds, its duration and [`RUN_TIME_SLACK_S`].
 pub fn scene_value_ranges(scene: &Scene) -> ValueRanges {
-    let reach: Vec<_> = scene.agents.iter().map(omni_robot::robot_config::reach).collect();
+    let reach: Vec<_> = scene.agents.iter().map(omni_protocol::agent_wire::reach).collect();
     ValueRanges::of(scene.arena, &reach, scene.duration + RUN_TIME_SLACK_S)
 }
 
@@ -258,7 +258,7 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
     if !(ext.body_timeout_s.is_finite() && ext.body_timeout_s > 0.0 && ext.body_timeout_s <= MAX_BODY_TIMEOUT_S) {
         return refuse(format!(
             "--body-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
-            omni_robot::robot_config::short(ext.body_timeout_s)
+            omni_logs::number_text::short(ext.body_timeout_s)
         ));
     }
     Ok(())
@@ -277,7 +277,7 @@ pub fn check_clock(fidelity: Fidelity, lockstep: Option<f64>) -> Result<(), Stri
         }
         Some(t) if !(t.is_finite() && t > 0.0 && t <= MAX_BODY_TIMEOUT_S) => Err(format!(
             "--tick-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
-            omni_robot::robot_config::short(t)
+            omni_logs::number_text::short(t)
         )),
         _ => Ok(()),
     }

@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use omni_controllers::Pose2;
 use omni_controllers::geometry::wrap_angle;
 use omni_logs::csv_writer::CsvWriter;
-use omni_scene::vision_check::percentiles;
+use omni_logs::quantiles::percentiles;
 use omni_scene::{Colour, Scene};
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};
 use std::collections::BTreeMap;

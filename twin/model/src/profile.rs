@@ -140,7 +140,7 @@ pub struct DcMotorParams {
     pub command_delay: f64,
     /// The drive controller's set-speed step at the motor (rad/s, 0..=100; default 0, any
     /// speed): set speeds are taken in whole steps toward zero
-    /// ([`crate::speed_setpoint::SetpointSteps`]).
+    /// (`omni_twin::speed_setpoint::SetpointSteps`).
     #[serde(default)]
     pub set_speed_step: f64,
     /// How far the drive's set speed sags under load (rad/s at the motor per A of motor

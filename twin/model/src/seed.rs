@@ -10,11 +10,13 @@ pub struct SplitMix64(u64);
 
 impl SplitMix64 {
     /// A stream from `seed`.
+    #[inline]
     pub fn new(seed: u64) -> Self {
         Self(seed)
     }
 
     /// The next 64 random bits.
+    #[inline]
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(GOLDEN_GAMMA);
         let mut z = self.0;
@@ -24,6 +26,7 @@ impl SplitMix64 {
     }
 
     /// Uniform in `[lo, hi)`.
+    #[inline]
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
     }
@@ -42,6 +45,13 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
+}
+
+/// A 64-bit mix of a seed and a counter: draw `counter` of the SplitMix64 stream `seed`,
+/// without stepping through the ones before it.
+#[inline]
+pub fn mix(seed: u64, counter: u64) -> u64 {
+    SplitMix64::new(seed.wrapping_add(counter.wrapping_mul(GOLDEN_GAMMA))).next_u64()
 }
 
 #[cfg(test)]

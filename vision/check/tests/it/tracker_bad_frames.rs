@@ -9,10 +9,10 @@
 //! - a marker cut by the image border: what is visible is reported, nothing panics.
 
 use omni_scene::Colour;
-use omni_scene::vision_check::difference;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::frame_renderer::{FrameScene, RobotMarkers, render};
 use omni_vision::{Calibration, Detections, FastTracker, PixelFormat, TrackError, Tracker, TrackerConfig};
+use omni_vision_check::difference;
 use std::sync::{Mutex, OnceLock};
 
 /// The reference and the fast tracker; every frame goes through both, which must agree.

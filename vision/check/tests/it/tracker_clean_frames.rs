@@ -4,10 +4,10 @@
 //! 2.5 times what is measured; every robot and obstacle detected, nothing invented, and the
 //! fast tracker within 0.1 px of the reference.
 
-use omni_scene::vision_check::check;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation::Degradations;
 use omni_vision::{Calibration, TrackerConfig};
+use omni_vision_check::check;
 
 #[test]
 fn clean_frames_meet_the_accuracy_budget() {

@@ -1,9 +1,10 @@
-//! `omnitwin vision-check`: random placements of 4 robots and 2 obstacles, exposed through a
-//! degraded camera, tracked by the reference and the fast tracker, scored against the
-//! ground truth. The same code backs the integration tests of every preset's budget.
+//! Vision checking, above the tracker and the renderer (`omnitwin vision-check`): random
+//! placements of 4 robots and 2 obstacles, exposed through a degraded camera, tracked by
+//! the reference and the fast tracker, scored against the ground truth. The same code backs
+//! the integration tests of every preset's budget.
 
-use crate::Colour;
 use omni_controllers::geometry::wrap_angle;
+use omni_scene::Colour;
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::camera_stream::{CameraStream, Exposure};
 use omni_twin::degradation::Degradations;
@@ -171,10 +172,7 @@ pub fn placement(rng: &mut SplitMix64) -> FrameScene {
     FrameScene { robots, discs }
 }
 
-/// Median, 95th percentile and maximum of `v` (NaN when empty).
-pub fn percentiles(mut v: Vec<f64>) -> [f64; 3] {
-    omni_logs::quantiles::quantiles(&mut v, [0.5, 0.95, 1.0], f64::NAN)
-}
+pub use omni_logs::quantiles::percentiles;
 
 /// Renders, degrades, tracks and scores `frames` placements drawn from `seed`.
 pub fn check(

@@ -1,9 +1,10 @@
-//! The agent's messages on the wire: `AgentMessage` to a protocol broadcast and back.
+//! The agent on the wire: its `AgentMessage` to a protocol broadcast and back, and what a
+//! robot its configuration drives can reach (the ranges an inbox accepts).
 
-use omni_controllers::AgentMessage;
+use crate::{Broadcast, MissionFields, Reach};
 use omni_controllers::messages::MissionBroadcast;
 use omni_controllers::mission::MissionState;
-use omni_protocol::{Broadcast, MissionFields};
+use omni_controllers::{AgentConfig, AgentMessage};
 
 /// Mission states in the order of their wire codes (`docs/protocol.md`).
 const STATES: [MissionState; 6] = [
@@ -60,6 +61,17 @@ pub fn message_of(robot: usize, b: &Broadcast) -> Option<AgentMessage> {
         velocity: b.velocity,
         mission,
     })
+}
+
+/// What a robot controlled by `a` can reach.
+pub fn reach(a: &AgentConfig) -> Reach {
+    Reach {
+        wheel_radius: a.geometry.wheel_radius,
+        centre_to_wheel: a.geometry.centre_to_wheel,
+        max_shaft_speed: a.max_shaft_speed,
+        speed_limit: a.speed_limit,
+        max_servo_command: a.servo.max_command(),
+    }
 }
 
 #[cfg(test)]

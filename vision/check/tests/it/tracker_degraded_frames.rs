@@ -3,10 +3,10 @@
 //! through the degraded lab camera, tracked by the reference and the fast tracker, each
 //! scored against the true poses; the two must agree within 0.1 px.
 
-use omni_scene::vision_check::{VisionReport, budget, check};
 use omni_twin::camera_calibration::CameraCalibration;
 use omni_twin::degradation_preset::{PRESET_NAMES, preset};
 use omni_vision::{Calibration, TrackerConfig};
+use omni_vision_check::{VisionReport, budget, check};
 
 /// Measured per preset (seed 1, 300 placements; docs/camera.md): position median, p95 and
 /// max (mm), heading median (deg), robots found, false positives. The same for both

@@ -1,8 +1,8 @@
 //! A frame not made by our renderer: drawn with OpenCV's own calls (`projectPoints`,
 //! `fillPoly`, `circle`) in BGR, with Gaussian sensor noise (`randn`), then tracked.
 
-use omni_scene::vision_check::difference;
 use omni_vision::{Calibration, FastTracker, PixelFormat, TrackerConfig};
+use omni_vision_check::difference;
 use opencv::core::{self, Mat, Point, Point2d, Point3d, Scalar, Vector};
 use opencv::prelude::*;
 use opencv::{calib3d, imgproc};

@@ -179,14 +179,8 @@ impl Degradations {
 
     /// Whether the frame with this number (from 0) is dropped, for this seed.
     pub fn dropped(&self, seed: u64, frame: u64) -> bool {
-        self.drop_probability > 0.0 && unit(mix(seed ^ 0xd409_f2a1, frame)) < self.drop_probability
+        self.drop_probability > 0.0 && unit(crate::seed::mix(seed ^ 0xd409_f2a1, frame)) < self.drop_probability
     }
-}
-
-/// A 64-bit mix of a seed and a counter: draw `counter` of the SplitMix64 stream `seed`,
-/// without stepping through the ones before it.
-pub(crate) fn mix(seed: u64, counter: u64) -> u64 {
-    crate::seed::SplitMix64::new(seed.wrapping_add(counter.wrapping_mul(crate::seed::GOLDEN_GAMMA))).next_u64()
 }
 
 /// A uniform draw in [0, 1) from 64 random bits.
