@@ -8,7 +8,7 @@ SCENE ?= scenes/thesis/4.7-four-robot-square-lab.toml
 # share one; `lint` also checks the headless build that compiles no renderer.
 FEATURES = --features omni-scenes/window
 
-.PHONY: setup python-env demo test lint lint-rest fuzz soak lab-demo lockstep-demo stress ci bench calibration-check coverage-scan slurm-check break-check
+.PHONY: setup python-env demo test check lint lint-rest fuzz soak lab-demo lockstep-demo stress ci bench calibration-check coverage-scan slurm-check break-check
 
 # System packages: OpenCV's core, imgproc and calib3d (the tracker), clang (the opencv
 # crate generates its bindings with libclang), Mesa's Vulkan drivers (rendering without a
@@ -37,6 +37,18 @@ test: setup python-env
 	cargo test --workspace $(FEATURES)
 	OMNITWIN_BIN=$(abspath $(CARGO_TARGET_DIR))/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests
 
+# The fast tier, the loop to use while working: every crate below the bevy runner, each
+# one's unit and integration tests (the controllers, the protocol, the logs, the robot's
+# parts and configuration, the camera model, the twin's physics and frame renderer, the
+# tracker, the scene format); left to `make test`: bevy (the runner and everything above
+# it), the robot's processes on the wall clock (robot_process, fail_safe) and the tracker's
+# budgets on rendered frames (omni-vision-check). Timed in docs/testing.md.
+# `make test` stays the whole suite.
+FAST_CRATES = -p omni-controllers -p omni-protocol -p omni-logs -p omni-camera -p omni-twin-model \
+	-p omni-twin -p omni-vision -p omni-scene
+check: setup
+	cargo test $(FAST_CRATES) -p omni-robot -- --skip robot_process:: --skip fail_safe::
+
 # The Python package as a user installs it (`pip install ./python/omnitwin`), with pytest,
 # in a virtual environment of its own; reinstalled each time, so its tests run this code.
 PYTHON_VENV = $(CARGO_TARGET_DIR)/python-venv
@@ -61,14 +73,14 @@ lint-rest: setup
 
 # 10^6 mutated inputs per loader (scene, camera calibration, calibrated parameters,
 # tracker settings, both log readers) and of the lab protocol's packets, on the test
-# build: about 40 s on 2 cores.
+# build (timed in docs/testing.md's CI table).
 fuzz: setup
 	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test it -- loader_fuzz packet_fuzz --nocapture
 
 # 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
 # with a new seed, two runs at a time in one process of the test build (the per-pixel
 # crates are optimised there as in release); each run's logs are checked and the memory
-# noted (runs/soak/soak.csv, soak.json). About 6 min on 2 cores.
+# noted (runs/soak/soak.csv, soak.json); timed in docs/testing.md's CI table.
 soak: setup
 	cargo test --workspace $(FEATURES) --no-run
 	$(CARGO_TARGET_DIR)/debug/omnitwin soak scenes/thesis/4.7-four-robot-square-lab.toml \
@@ -125,7 +137,7 @@ calibration-check: setup
 
 # The stochastic twin's coverage against the size of its spread (the shipped spreads times
 # 0.6 to 1.1), on the gray split's training and held-out runs: runs/coverage-scan/. Logs as
-# for calibration-check; about 5 min on the test build.
+# for calibration-check (its time is in docs/lab-logs.md).
 coverage-scan: setup
 	cargo test --workspace $(FEATURES) --no-run
 	@$(ROBOTINO_DIR); \

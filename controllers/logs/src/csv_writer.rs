@@ -94,6 +94,19 @@ impl CsvWriter {
         self.line.extend_from_slice(v.as_bytes());
     }
 
+    /// Any text as one field, in double quotes (quotes doubled) when it holds a comma, a
+    /// quote or a line end (RFC 4180), so that it reads back unaltered.
+    pub fn text(&mut self, v: &str) {
+        self.sep();
+        if v.contains([',', '"', '\n', '\r']) {
+            self.line.push(b'"');
+            self.line.extend_from_slice(v.replace('"', "\"\"").as_bytes());
+            self.line.push(b'"');
+        } else {
+            self.line.extend_from_slice(v.as_bytes());
+        }
+    }
+
     /// An empty field.
     pub fn empty(&mut self) {
         self.line.push(b',');
@@ -123,6 +136,27 @@ mod tests {
         let mut b = Vec::new();
         push_number(&mut b, v);
         String::from_utf8(b).unwrap()
+    }
+
+    #[test]
+    fn text_with_commas_and_quotes_reads_back_unaltered() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("faults.csv");
+        let details = ["area [0.0, 1.0, 2.0, 3.0] mu 0.2", "a \"quoted\" word", "plain", ""];
+        let mut w = CsvWriter::create(&path, "index,detail").unwrap();
+        for (i, d) in details.iter().enumerate() {
+            w.u(i as u64);
+            w.text(d);
+            w.end().unwrap();
+        }
+        w.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("0,\"area [0.0, 1.0, 2.0, 3.0] mu 0.2\"\n"), "{text}");
+        assert!(text.contains("2,plain\n"), "unquoted when it needs none: {text}");
+        let table =
+            crate::csv_table::CsvTable::read(&path, crate::csv_table::HeaderRule::Exactly("index,detail")).unwrap();
+        let read: Vec<&str> = table.rows().map(|r| r.text("detail").unwrap()).collect();
+        assert_eq!(read, details);
     }
 
     #[test]

@@ -5,6 +5,7 @@
 
 pub mod agent_log;
 pub mod camera_image;
+pub mod csv_table;
 pub mod csv_writer;
 pub mod files;
 pub mod log_headers;

@@ -71,3 +71,36 @@ pub enum ExportError {
         why: String,
     },
 }
+
+impl From<omni_logs::csv_table::CsvError> for ExportError {
+    fn from(e: omni_logs::csv_table::CsvError) -> Self {
+        use omni_logs::csv_table::CsvError;
+        match e {
+            CsvError::Read { path, source } => Self::Read { path, source },
+            CsvError::Header { path, found, expected } => Self::Header { path, found, expected },
+            CsvError::Truncated { path, why } => Self::Truncated { path, why },
+            CsvError::Fields {
+                path,
+                line,
+                found,
+                expected,
+            } => Self::Csv {
+                path,
+                line,
+                column: String::new(),
+                why: format!("{found} fields where the header has {expected}"),
+            },
+            CsvError::Field {
+                path,
+                line,
+                column,
+                why,
+            } => Self::Csv {
+                path,
+                line,
+                column,
+                why,
+            },
+        }
+    }
+}

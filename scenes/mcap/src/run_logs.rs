@@ -1,7 +1,7 @@
 //! A finished run's folder read back: `summary.json` and every CSV log, typed, checked
 //! against each other (robot numbers in range, logs reaching the run's end).
 
-use crate::csv_table::{CsvRow, CsvTable};
+use crate::csv_table::{self, CsvRow, CsvTable, time_ns};
 use crate::error::ExportError;
 use omni_logs::agent_log::{AGENTS_HEAD, AGENTS_HEADER, AGENTS_TAIL};
 use omni_logs::log_headers::{CONTACTS_HEADER, FAULTS_HEADER, POSES_HEADER, TRACKER_HEADER, WHEELS_HEADER};
@@ -192,7 +192,9 @@ impl RunLogs {
         let robot = |row: &CsvRow<'_>, column: &'static str| -> Result<usize, ExportError> {
             let n = row.count(column)? as usize;
             if n == 0 || n > robots {
-                return Err(row.error(column, format!("robot {n} where the run has robots 1 to {robots}")));
+                return Err(row
+                    .error(column, format!("robot {n} where the run has robots 1 to {robots}"))
+                    .into());
             }
             Ok(n - 1)
         };
@@ -207,14 +209,14 @@ impl RunLogs {
                     why: format!("missing, where a {fidelity} run writes it"),
                 });
             }
-            CsvTable::read(&path, header).map(Some)
+            csv_table::read(&path, header).map(Some)
         };
 
         let poses_table = table("poses.csv", POSES_HEADER, true)?.expect("required");
         let mut poses = Vec::new();
         for r in poses_table.rows() {
             poses.push(PoseRow {
-                t: r.time_ns("t")?,
+                t: time_ns(&r, "t")?,
                 robot: robot(&r, "robot")?,
                 pose: [r.number("x")?, r.number("y")?, r.number("psi")?],
             });
@@ -227,7 +229,7 @@ impl RunLogs {
             log_period,
         )?;
 
-        let agents_table = CsvTable::read_agents(&dir.join("agents.csv"))?;
+        let agents_table = csv_table::read_agents(&dir.join("agents.csv"))?;
         let thesis = agents_table.columns().join(",") == AGENTS_HEADER;
         let head = AGENTS_HEAD.split(',').count();
         let tail = AGENTS_TAIL.split(',').count();
@@ -238,7 +240,12 @@ impl RunLogs {
             let own = if thesis {
                 OwnCells::Thesis(thesis_cells(&r)?)
             } else {
-                OwnCells::Columns(agent_columns.iter().map(|c| r.text(c).to_string()).collect())
+                OwnCells::Columns(
+                    agent_columns
+                        .iter()
+                        .map(|c| r.text(c).map(str::to_string))
+                        .collect::<Result<_, _>>()?,
+                )
             };
             agents.push(agent_row(&r, robot(&r, "robot")?, own)?);
         }
@@ -248,9 +255,9 @@ impl RunLogs {
             .flat_map(CsvTable::rows)
         {
             contacts.push(ContactRow {
-                t: r.time_ns("t")?,
-                event: r.text("event").to_string(),
-                between: [r.text("a").to_string(), r.text("b").to_string()],
+                t: time_ns(&r, "t")?,
+                event: r.text("event")?.to_string(),
+                between: [r.text("a")?.to_string(), r.text("b")?.to_string()],
                 peak_force_n: r.number("peak_force_n")?,
                 impact_speed: r.number("impact_speed")?,
             });
@@ -262,14 +269,16 @@ impl RunLogs {
         {
             let wheel = r.count("wheel")? as usize;
             if !(1..=3).contains(&wheel) {
-                return Err(r.error("wheel", format!("wheel {wheel} where a robot has wheels 1 to 3")));
+                return Err(r
+                    .error("wheel", format!("wheel {wheel} where a robot has wheels 1 to 3"))
+                    .into());
             }
             let mut values = [0.0; 7];
             for (v, c) in values.iter_mut().zip(WHEEL_COLUMNS) {
                 *v = r.number(c)?;
             }
             wheels.push(WheelRow {
-                t: r.time_ns("t")?,
+                t: time_ns(&r, "t")?,
                 robot: robot(&r, "robot")?,
                 wheel: wheel - 1,
                 values,
@@ -283,12 +292,12 @@ impl RunLogs {
             let seen = match (r.maybe_number("x")?, r.maybe_number("y")?, r.maybe_number("psi")?) {
                 (Some(x), Some(y), Some(psi)) => Some([x, y, psi]),
                 (None, None, None) => None,
-                _ => return Err(r.error("x", "x, y and psi must be all given or all empty")),
+                _ => return Err(r.error("x", "x, y and psi must be all given or all empty").into()),
             };
             tracker.push(TrackerRow {
                 frame: r.count("frame")?,
-                exposed: r.time_ns("exposed")?,
-                delivered: r.time_ns("delivered")?,
+                exposed: time_ns(&r, "exposed")?,
+                delivered: time_ns(&r, "delivered")?,
                 robot: robot(&r, "robot")?,
                 seen,
             });
@@ -299,11 +308,11 @@ impl RunLogs {
             .flat_map(CsvTable::rows)
         {
             faults.push(FaultRow {
-                t: r.time_ns("t")?,
-                event: r.text("event").to_string(),
-                fault: r.text("fault").to_string(),
+                t: time_ns(&r, "t")?,
+                event: r.text("event")?.to_string(),
+                fault: r.text("fault")?.to_string(),
                 index: r.count("index")?,
-                detail: r.text("detail").to_string(),
+                detail: r.text("detail")?.to_string(),
             });
         }
         Ok(Self {
@@ -419,11 +428,15 @@ fn agent_row(r: &CsvRow<'_>, robot: usize, own: OwnCells) -> Result<AgentRow, Ex
             [r.number("camera_x")?, r.number("camera_y")?, r.number("camera_psi")?],
             r.maybe_number("camera_exposed")?,
         )),
-        n => return Err(r.error("camera", format!("{n} where 0 (no pose) or 1 (a pose) belongs"))),
+        n => {
+            return Err(r
+                .error("camera", format!("{n} where 0 (no pose) or 1 (a pose) belongs"))
+                .into());
+        }
     };
     let triple = |a, b, c| -> Result<[f64; 3], ExportError> { Ok([r.number(a)?, r.number(b)?, r.number(c)?]) };
     Ok(AgentRow {
-        t: r.time_ns("t")?,
+        t: time_ns(r, "t")?,
         robot,
         camera,
         estimate: triple("est_x", "est_y", "est_psi")?,
@@ -438,7 +451,7 @@ fn thesis_cells(r: &CsvRow<'_>) -> Result<ThesisCells, ExportError> {
     let pair = |a, b| -> Result<[f64; 2], ExportError> { Ok([r.number(a)?, r.number(b)?]) };
     Ok(ThesisCells {
         neighbours: r.count("neighbours")?,
-        mission_state: r.text("mission_state").to_string(),
+        mission_state: r.text("mission_state")?.to_string(),
         formation: r.count("formation")?,
         mission_velocity: pair("mission_vx", "mission_vy")?,
         lowest_velocity: pair("lowest_vx", "lowest_vy")?,

@@ -18,12 +18,12 @@
 //! are evaluated in a fixed order.
 
 use super::lab_run::LabRun;
-use super::par_map::par_map;
 use super::replay;
 use super::run_metrics::{commanded_distance, steady_wheel_speed_mse, track_error};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use omni_twin::profile::{ActuatorParams, RobotProfile};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -398,7 +398,7 @@ struct Stage<'a> {
 impl Stage<'_> {
     fn mean_cost(&self, x: &[f64]) -> f64 {
         let p = with(self.base, self.bounds, x);
-        let costs = par_map(self.runs, |r| (self.cost)(r, &p));
+        let costs: Vec<f64> = self.runs.par_iter().map(|r| (self.cost)(r, &p)).collect();
         let c = costs.iter().sum::<f64>() / costs.len() as f64;
         if c.is_finite() { c } else { FAILED_COST }
     }

@@ -6,9 +6,9 @@ use super::cross_validation::{CrossValidation, cross_validate};
 use super::lab_run::LabRun;
 use super::log_error::LogError;
 use super::motor_response::{MotorComparison, MotorSeries, compare_motors};
-use super::par_map::par_map;
 use super::robotino_log::CameraScale;
 use omni_twin::profile::RobotProfile;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -42,7 +42,8 @@ impl FailedRun {
     }
 }
 
-/// [`par_map`] with a progress bar saying `what`.
+/// `f` over `items` on every core (rayon), results in input order, with a progress bar
+/// saying `what`.
 fn with_progress<T: Sync, R: Send>(items: &[T], what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let bar = indicatif::ProgressBar::new(items.len() as u64);
     bar.set_style(
@@ -51,11 +52,14 @@ fn with_progress<T: Sync, R: Send>(items: &[T], what: &str, f: impl Fn(&T) -> R 
             .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
-    let out = par_map(items, |x| {
-        let r = f(x);
-        bar.inc(1);
-        r
-    });
+    let out = items
+        .par_iter()
+        .map(|x| {
+            let r = f(x);
+            bar.inc(1);
+            r
+        })
+        .collect();
     bar.finish_and_clear();
     out
 }

@@ -10,6 +10,7 @@ use super::end_spread::{coverage, run_spread};
 use super::lab_run::LabRun;
 use super::run_comparison::compare_run;
 use omni_twin::profile::RobotProfile;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The cross-validated figures of a recipe.
@@ -76,11 +77,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
                 errors.push(c.twin_final_error_m / c.distance_m.max(1e-9));
             }
         }
-        spreads.extend(
-            super::par_map::par_map(&judged, |r| run_spread(r, &p, SAMPLES))
-                .into_iter()
-                .flatten(),
-        );
+        spreads.par_extend(judged.par_iter().filter_map(|r| run_spread(r, &p, SAMPLES)));
     }
     let runs = errors.len();
     let (final_error_median, final_error_p90) = median_p90(errors);

@@ -13,7 +13,6 @@ pub mod end_spread;
 pub mod lab_run;
 pub mod log_error;
 pub mod motor_response;
-pub mod par_map;
 pub mod replay;
 pub mod robotino_log;
 pub mod run_comparison;
@@ -43,7 +42,7 @@ pub fn read_any_with(
 ) -> Result<LabRun, LogError> {
     let text = omni_logs::files::read_capped(path, MAX_LOG_BYTES).map_err(|e| LogError::io(path, e))?;
     if text.lines().next().is_some_and(|l| l.starts_with("t,robot,")) {
-        twin_log::parse(path, &text, twin_log::only_robot(&text).unwrap_or(robot))
+        twin_log::parse(path, &text, robot)
     } else {
         robotino_log::parse_with(path, &text, scale)
     }

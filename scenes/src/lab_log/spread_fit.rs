@@ -15,7 +15,9 @@
 use super::curve_fit_baseline::{SAME_SPEED_MPS, distinct_speeds, end_displacement};
 use super::end_spread::{along_across, twin_end};
 use super::lab_run::LabRun;
+use nalgebra::{DMatrix, DVector};
 use omni_twin::profile::RobotProfile;
+use rayon::prelude::*;
 
 /// The centre of mass step of the effect replays (m).
 const LOAD_STEP_M: f64 = 1e-3;
@@ -88,10 +90,7 @@ struct MeanSquares {
 /// The spreads for `profile` (already fitted) on the camera runs of `runs`, `fitted` the
 /// number of parameters fitted on them; `None` with no more runs than parameters.
 pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Option<Spreads> {
-    let effects: Vec<(f64, [[f64; 2]; 5])> = super::par_map::par_map(runs, |r| run_effects(r, profile))
-        .into_iter()
-        .flatten()
-        .collect();
+    let effects: Vec<(f64, [[f64; 2]; 5])> = runs.par_iter().filter_map(|r| run_effects(r, profile)).collect();
     let n = effects.len();
     if n <= fitted {
         return None;
@@ -160,37 +159,29 @@ fn residual(rows: &[MeanSquares], x: &[f64; 3]) -> f64 {
 }
 
 /// The weighted least-squares solution with only the spreads of `free` non-zero, by the
-/// normal equations; `None` where they are singular (the rows cannot tell those apart).
+/// normal equations (LU with partial pivoting); `None` where they are singular (the rows
+/// cannot tell those apart: a pivot below `1e-12` of the matrix's trace).
 fn least_squares(rows: &[MeanSquares], free: &[usize]) -> Option<[f64; 3]> {
     let k = free.len();
-    let mut a = [[0.0; 4]; 3];
+    let mut a = DMatrix::<f64>::zeros(k, k);
+    let mut b = DVector::<f64>::zeros(k);
     for r in rows {
         for (i, &fi) in free.iter().enumerate() {
             for (j, &fj) in free.iter().enumerate() {
-                a[i][j] += r.weight * r.effects[fi] * r.effects[fj];
+                a[(i, j)] += r.weight * r.effects[fi] * r.effects[fj];
             }
-            a[i][3] += r.weight * r.effects[fi] * r.miss;
+            b[i] += r.weight * r.effects[fi] * r.miss;
         }
     }
-    let size: f64 = (0..k).map(|i| a[i][i]).sum();
-    // Gauss-Jordan with partial pivoting on the k x k system.
-    for c in 0..k {
-        let p = (c..k).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
-        if a[p][c].abs() <= 1e-12 * size {
-            return None;
-        }
-        a.swap(c, p);
-        let pivot = a[c];
-        for (i, row) in a.iter_mut().enumerate().take(k) {
-            if i != c {
-                let f = row[c] / pivot[c];
-                row.iter_mut().zip(pivot).skip(c).for_each(|(v, p)| *v -= f * p);
-            }
-        }
+    let size = a.trace();
+    let lu = a.lu();
+    if lu.u().diagonal().iter().any(|p| p.abs() <= 1e-12 * size) {
+        return None;
     }
+    let solved = lu.solve(&b)?;
     let mut x = [0.0; 3];
     for (i, &fi) in free.iter().enumerate() {
-        x[fi] = a[i][3] / a[i][i];
+        x[fi] = solved[i];
     }
     Some(x)
 }

@@ -4,6 +4,7 @@
 use super::lab_run::{LabRun, LabSample};
 use super::log_error::LogError;
 use omni_controllers::Pose2;
+use omni_logs::csv_table::{CsvError, CsvTable, HeaderRule};
 use std::path::Path;
 
 /// Columns read; all must be there.
@@ -28,61 +29,79 @@ const COLUMNS: &[&str] = &[
 
 /// The robot (from 1) of an `agents.csv` whose rows are all one robot's (a robot's own
 /// process writes such a log), `None` for a log of several robots or none.
-pub fn only_robot(text: &str) -> Option<usize> {
-    let mut robots = text
-        .lines()
-        .skip(1)
-        .filter_map(|l| l.split(',').nth(1)?.parse::<usize>().ok());
+fn only_robot(table: &CsvTable) -> Option<usize> {
+    let mut robots = table.rows().filter_map(|r| r.text("robot").ok()?.parse::<usize>().ok());
     let first = robots.next()?;
     robots.all(|r| r == first).then_some(first)
 }
 
-/// Parses robot `robot`'s (from 1) rows of an `agents.csv`.
-pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> {
-    let mut lines = text.lines().enumerate();
-    let header: Vec<&str> = lines.next().map(|(_, l)| l.split(',').collect()).unwrap_or_default();
-    let raw = text.lines().next().unwrap_or("");
-    super::log_error::check_header(path, 1, raw, &header, ',', "an omnitwin agents.csv")?;
-    let mut index = [0usize; COLUMNS.len()];
-    for (k, name) in COLUMNS.iter().enumerate() {
-        index[k] = header.iter().position(|h| h == name).ok_or_else(|| {
-            LogError::at(
-                path,
-                1,
-                Some(name),
-                "missing from the header: is this an omnitwin agents.csv?",
-            )
-        })?;
+/// The located error of the shared reader's `e`, as the lab-log tools report it.
+fn located(header: &[&str], e: CsvError) -> LogError {
+    match e {
+        CsvError::Read { path, source } => LogError::io(&path, source),
+        CsvError::Header { path, found, expected } => {
+            LogError::at(&path, 1, None, format!("header `{found}` is not {expected}"))
+        }
+        CsvError::Truncated { path, why } => LogError::file(&path, why),
+        CsvError::Fields {
+            path,
+            line,
+            found,
+            expected,
+        } => LogError::at(
+            &path,
+            line,
+            header.get(found).copied(),
+            if found < expected {
+                format!("{found} of {expected} fields: the line is cut short")
+            } else {
+                format!("{found} fields where the header has {expected}: a corrupt row?")
+            },
+        ),
+        CsvError::Field {
+            path,
+            line,
+            column,
+            why,
+        } => LogError::at(
+            &path,
+            line,
+            Some(&column).filter(|c| !c.is_empty()).map(|c| c.as_str()),
+            why,
+        ),
     }
+}
+
+/// Parses robot `robot`'s (from 1) rows of an `agents.csv`, or the robot's own when every
+/// row is one robot's (a robot's process writes such a log).
+pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> {
+    let raw = text.lines().next().unwrap_or("");
+    let header: Vec<&str> = raw.split(',').collect();
+    super::log_error::check_header(path, 1, raw, &header, ',', "an omnitwin agents.csv")?;
+    if let Some(name) = COLUMNS.iter().find(|c| !header.contains(c)) {
+        return Err(LogError::at(
+            path,
+            1,
+            Some(name),
+            "missing from the header: is this an omnitwin agents.csv?",
+        ));
+    }
+    let table = CsvTable::parse(path, text, HeaderRule::Naming(COLUMNS)).map_err(|e| located(&header, e))?;
+    let robot = only_robot(&table).unwrap_or(robot);
     let mut samples = Vec::new();
     let mut t0 = None;
-    for (n, line) in lines {
-        let number = n + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() < header.len() {
-            return Err(LogError::at(
-                path,
-                number,
-                header.get(f.len()).copied(),
-                format!("{} of {} fields: the line is cut short", f.len(), header.len()),
-            ));
-        }
+    for row in table.rows() {
+        let number = row.line();
         let num = |k: usize| -> Result<f64, LogError> {
-            let s = f[index[k]];
-            let v =
-                s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-                    LogError::at(path, number, Some(COLUMNS[k]), format!("`{s}` is not a finite number"))
-                })?;
+            let v = row.number(COLUMNS[k]).map_err(|e| located(&header, e))?;
             if v.abs() > omni_scene::span_index::MAX_MAGNITUDE {
                 return Err(LogError::at(
                     path,
                     number,
                     Some(COLUMNS[k]),
                     format!(
-                        "`{s}` is beyond +-{:e}: omnitwin never logs such a value; a corrupt row?",
+                        "`{}` is beyond +-{:e}: omnitwin never logs such a value; a corrupt row?",
+                        row.text(COLUMNS[k]).unwrap_or_default(),
                         omni_scene::span_index::MAX_MAGNITUDE
                     ),
                 ));
@@ -140,9 +159,12 @@ mod tests {
 
     #[test]
     fn a_robot_s_own_log_is_that_robot_s_and_a_group_log_is_no_one_s() {
+        let robots = |text: &str| {
+            only_robot(&CsvTable::parse(Path::new("agents.csv"), text, HeaderRule::Naming(&["robot"])).unwrap())
+        };
         let head = "t,robot,camera\n";
-        assert_eq!(only_robot(&format!("{head}0,3,0\n0.1,3,1\n")), Some(3));
-        assert_eq!(only_robot(&format!("{head}0,1,0\n0,2,0\n")), None);
-        assert_eq!(only_robot(head), None);
+        assert_eq!(robots(&format!("{head}0,3,0\n0.1,3,1\n")), Some(3));
+        assert_eq!(robots(&format!("{head}0,1,0\n0,2,0\n")), None);
+        assert_eq!(robots(head), None);
     }
 }

@@ -1,6 +1,8 @@
-//! Whether a finished run's logs are complete: every file there, every row written, each
-//! file ending in a whole line.
+//! Whether a finished run's logs are complete: every file there under this version's
+//! header, every row written, each file ending in a whole line.
 
+use omni_logs::csv_table::{CsvTable, HeaderRule};
+use omni_logs::log_headers::{POSES_HEADER, TRACKER_HEADER};
 use std::path::Path;
 
 /// Rows found in a run's logs.
@@ -14,13 +16,10 @@ pub struct LogCheck {
     pub tracker: usize,
 }
 
-fn data_rows(dir: &Path, name: &str) -> Result<Vec<String>, String> {
-    let path = dir.join(name);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    if !text.ends_with('\n') {
-        return Err(format!("{}: the last line is cut short", path.display()));
-    }
-    Ok(text.lines().skip(1).map(str::to_string).collect())
+/// `name` in `dir`, read by the one CSV reader under this version's `rule` (its header, a
+/// whole last line, every row's fields).
+fn table(dir: &Path, name: &str, rule: HeaderRule) -> Result<CsvTable, String> {
+    CsvTable::read(&dir.join(name), rule).map_err(|e| e.to_string())
 }
 
 /// Checks the logs `omnitwin run` wrote into `dir` for a run of `robots` robots logged
@@ -35,37 +34,29 @@ pub fn check_logs(dir: &Path, robots: usize, log_period: f64, tick_period: f64) 
         .as_f64()
         .ok_or_else(|| format!("{}: no duration_s", summary_path.display()))?;
     // Truth at every log period from 0 to the end, every robot.
-    let poses = data_rows(dir, "poses.csv")?;
+    let poses = table(dir, "poses.csv", HeaderRule::Exactly(POSES_HEADER))?;
     let samples = (duration / log_period + 1e-9).floor() as usize + 1;
-    if poses.len() != samples * robots {
+    if poses.rows().len() != samples * robots {
         return Err(format!(
             "poses.csv: {} rows, {samples} samples of {robots} robots expected",
-            poses.len()
+            poses.rows().len()
         ));
     }
-    let last_t: f64 = poses
-        .last()
-        .and_then(|l| l.split(',').next())
-        .and_then(|t| t.parse().ok())
-        .ok_or("poses.csv: the last row has no time")?;
+    let last_t = match poses.rows().next_back() {
+        Some(row) => row.number("t").map_err(|e| e.to_string())?,
+        None => return Err("poses.csv: no rows".into()),
+    };
     if (last_t - (samples - 1) as f64 * log_period).abs() > 1e-6 {
         return Err(format!(
             "poses.csv ends at t = {last_t} s, not at the run's end ({duration} s)"
         ));
     }
     // Every robot ticked all along: its tick count and its last tick at the end.
-    let agents = data_rows(dir, "agents.csv")?;
+    let agents = table(dir, "agents.csv", HeaderRule::Agents)?;
     let mut per_robot = vec![(0usize, f64::NEG_INFINITY); robots];
-    for row in &agents {
-        let mut f = row.split(',');
-        let t: f64 = f
-            .next()
-            .and_then(|t| t.parse().ok())
-            .ok_or("agents.csv: a row has no time")?;
-        let r: usize = f
-            .next()
-            .and_then(|r| r.parse().ok())
-            .ok_or("agents.csv: a row has no robot")?;
+    for row in agents.rows() {
+        let t = row.number("t").map_err(|e| e.to_string())?;
+        let r = row.count("robot").map_err(|e| e.to_string())? as usize;
         let slot = per_robot
             .get_mut(r.wrapping_sub(1))
             .ok_or_else(|| format!("agents.csv: robot {r} of {robots}"))?;
@@ -96,20 +87,21 @@ pub fn check_logs(dir: &Path, robots: usize, log_period: f64, tick_period: f64) 
     // One row per robot per frame the lab PC tracked.
     let tracker = match summary["tracker"]["frames_tracked"].as_u64() {
         Some(frames) => {
-            let rows = data_rows(dir, "tracker.csv")?;
-            if rows.len() as u64 != frames * robots as u64 {
+            let rows = table(dir, "tracker.csv", HeaderRule::Exactly(TRACKER_HEADER))?
+                .rows()
+                .len();
+            if rows as u64 != frames * robots as u64 {
                 return Err(format!(
-                    "tracker.csv: {} rows for {frames} frames of {robots} robots",
-                    rows.len()
+                    "tracker.csv: {rows} rows for {frames} frames of {robots} robots"
                 ));
             }
-            rows.len()
+            rows
         }
         None => 0,
     };
     Ok(LogCheck {
-        poses: poses.len(),
-        agents: agents.len(),
+        poses: poses.rows().len(),
+        agents: agents.rows().len(),
         tracker,
     })
 }
@@ -146,7 +138,7 @@ mod tests {
         let text = std::fs::read_to_string(&poses).unwrap();
         std::fs::write(&poses, &text[..text.len() - 3]).unwrap();
         let e = check_logs(dir.path(), 3, log, tick).unwrap_err();
-        assert!(e.contains("poses.csv: the last line is cut short"), "{e}");
+        assert!(e.contains("poses.csv: truncated") && e.contains("no line end"), "{e}");
 
         let mut lines: Vec<&str> = text.lines().collect();
         lines.remove(5);

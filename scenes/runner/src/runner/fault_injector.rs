@@ -87,7 +87,7 @@ impl FaultInjector {
             w.s(if started { "start" } else { "end" });
             w.s(self.faults[k].name());
             w.u(k as u64 + 1);
-            w.s(&self.faults[k].detail().replace(',', " "));
+            w.text(&self.faults[k].detail());
             if let Err(e) = w.end() {
                 self.error.get_or_insert(e);
             }
