@@ -298,6 +298,8 @@ mod tests {
     #[test]
     fn an_own_log_needs_its_header_and_its_last_line_end() {
         let t = parse("t,x\n0,1.5\n\n0.1,2\n", HeaderRule::Exactly("t,x")).unwrap();
+        assert_eq!(t.columns(), ["t", "x"]);
+        assert_eq!(t.path(), Path::new("log.csv"));
         let rows: Vec<_> = t.rows().map(|r| (r.line(), r.number("x").unwrap())).collect();
         assert_eq!(rows, [(2, 1.5), (4, 2.0)], "blank lines skipped, lines counted");
         let e = parse("t,x\n0,1", HeaderRule::Exactly("t,x")).unwrap_err().to_string();

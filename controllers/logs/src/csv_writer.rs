@@ -139,6 +139,20 @@ mod tests {
     }
 
     #[test]
+    fn each_field_kind_is_written_as_it_reads() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("log.csv");
+        let mut w = CsvWriter::create(&path, "t,name,gap,n").unwrap();
+        w.f(0.25);
+        w.s("start");
+        w.empty();
+        w.u(7);
+        w.end().unwrap();
+        w.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "t,name,gap,n\n0.25,start,,7\n");
+    }
+
+    #[test]
     fn text_with_commas_and_quotes_reads_back_unaltered() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("faults.csv");
