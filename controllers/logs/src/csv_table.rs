@@ -47,6 +47,16 @@ pub enum CsvError {
         /// What the rule asks for.
         expected: String,
     },
+    /// A column the rule needs is not in the header.
+    #[error("{path}:1: column `{column}`: missing from the header, which needs columns {needed}")]
+    MissingColumn {
+        /// The log.
+        path: PathBuf,
+        /// The first column missing, in the rule's order.
+        column: String,
+        /// Every column the rule needs.
+        needed: String,
+    },
     /// Cut short, or not text.
     #[error("{path}: truncated: {why}")]
     Truncated {
@@ -121,6 +131,15 @@ impl CsvTable {
             });
         }
         let found = text.split('\n').next().unwrap_or("");
+        if let HeaderRule::Naming(names) = rule
+            && let Some(column) = names.iter().find(|n| !found.split(',').any(|h| h == **n))
+        {
+            return Err(CsvError::MissingColumn {
+                path: path.to_path_buf(),
+                column: column.to_string(),
+                needed: names.join(", "),
+            });
+        }
         if !fits(rule, found) {
             return Err(CsvError::Header {
                 path: path.to_path_buf(),
@@ -223,10 +242,8 @@ fn fits(rule: HeaderRule, found: &str) -> bool {
                             .all(|c| !c.is_empty() && c.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_'))
                     })
         }
-        HeaderRule::Naming(names) => {
-            let have: Vec<&str> = found.split(',').collect();
-            names.iter().all(|n| have.contains(n))
-        }
+        // Each named column is checked, and named when missing, before the header is.
+        HeaderRule::Naming(_) => true,
     }
 }
 
@@ -235,7 +252,7 @@ fn expected(rule: HeaderRule) -> String {
     match rule {
         HeaderRule::Exactly(h) => h.to_string(),
         HeaderRule::Agents => format!("{AGENTS_HEAD},<the controller's columns>,{AGENTS_TAIL}"),
-        HeaderRule::Naming(names) => format!("columns {} (any order, others allowed)", names.join(", ")),
+        HeaderRule::Naming(names) => format!("columns {}", names.join(", ")),
     }
 }
 

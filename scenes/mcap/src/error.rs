@@ -79,6 +79,12 @@ impl From<omni_logs::csv_table::CsvError> for ExportError {
             CsvError::Read { path, source } => Self::Read { path, source },
             CsvError::Header { path, found, expected } => Self::Header { path, found, expected },
             CsvError::Truncated { path, why } => Self::Truncated { path, why },
+            CsvError::MissingColumn { path, column, needed } => Self::Csv {
+                path,
+                line: 1,
+                column,
+                why: format!("missing from the header, which needs columns {needed}"),
+            },
             CsvError::Fields {
                 path,
                 line,

@@ -42,6 +42,12 @@ fn located(header: &[&str], e: CsvError) -> LogError {
         CsvError::Header { path, found, expected } => {
             LogError::at(&path, 1, None, format!("header `{found}` is not {expected}"))
         }
+        CsvError::MissingColumn { path, column, .. } => LogError::at(
+            &path,
+            1,
+            Some(&column),
+            "missing from the header: is this an omnitwin agents.csv?",
+        ),
         CsvError::Truncated { path, why } => LogError::file(&path, why),
         CsvError::Fields {
             path,
@@ -63,12 +69,7 @@ fn located(header: &[&str], e: CsvError) -> LogError {
             line,
             column,
             why,
-        } => LogError::at(
-            &path,
-            line,
-            Some(&column).filter(|c| !c.is_empty()).map(|c| c.as_str()),
-            why,
-        ),
+        } => LogError::at(&path, line, (!column.is_empty()).then_some(column.as_str()), why),
     }
 }
 
@@ -78,14 +79,6 @@ pub fn parse(path: &Path, text: &str, robot: usize) -> Result<LabRun, LogError> 
     let raw = text.lines().next().unwrap_or("");
     let header: Vec<&str> = raw.split(',').collect();
     super::log_error::check_header(path, 1, raw, &header, ',', "an omnitwin agents.csv")?;
-    if let Some(name) = COLUMNS.iter().find(|c| !header.contains(c)) {
-        return Err(LogError::at(
-            path,
-            1,
-            Some(name),
-            "missing from the header: is this an omnitwin agents.csv?",
-        ));
-    }
     let table = CsvTable::parse(path, text, HeaderRule::Naming(COLUMNS)).map_err(|e| located(&header, e))?;
     let robot = only_robot(&table).unwrap_or(robot);
     let mut samples = Vec::new();
