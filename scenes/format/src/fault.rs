@@ -1,22 +1,29 @@
 //! Faults a scene injects: what fails, from when to when, and how badly.
+//!
+//! A new fault is one variant of [`FaultKind`] (its serde name is the `kind` a scene
+//! writes, its fields the entry's fields) and its arms in `check`, `detail` and `acts_from`.
 
-use super::schema::FaultSpec;
+use super::fault_table::{FaultTable, TableError};
+use serde::de::{self, Deserialize, Deserializer};
 
-/// What fails.
-#[derive(Clone, Debug, PartialEq)]
+/// What fails: one `[[faults]]` entry's `kind` (the variant's name in kebab case) and its
+/// fields. Robots and wheels are written from 1 and held from 0.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub enum FaultKind {
     /// Camera frames lost at random, in bursts of `burst` frames on average.
     FrameDrops {
         /// Share of frames lost, in [0, 1].
         probability: f64,
-        /// Mean burst length (frames, >= 1).
+        /// Mean burst length (frames, >= 1; default 1 = independent drops).
+        #[serde(default = "one")]
         burst: f64,
     },
     /// Every camera frame lost.
     CameraBlackout,
     /// The room's light drifts linearly from the scene's level to `gain` times it.
     LightingDrift {
-        /// Light level at the end (relative, > 0).
+        /// Light level at the end (relative, in [0.01, 10]).
         gain: f64,
     },
     /// The tracker misses a robot it should see.
@@ -28,26 +35,30 @@ pub enum FaultKind {
     TrackerGhosts {
         /// Chance per robot and frame, in [0, 1].
         probability: f64,
-        /// Largest distance of the ghost from the robot (m).
+        /// Largest distance of the ghost from the robot (m, default 0.3).
+        #[serde(default = "ghost_offset")]
         offset: f64,
     },
     /// The tracker takes two robots' colours for each other.
     ColourSwap {
         /// The two robots (from 0).
+        #[serde(deserialize_with = "robot_pair")]
         robots: [usize; 2],
     },
     /// Gaussian noise on every tracked pose.
     PositionNoise {
         /// Position standard deviation (m).
         sigma: f64,
-        /// Heading standard deviation (rad).
+        /// Heading standard deviation (rad, default 0).
+        #[serde(default)]
         heading_sigma: f64,
     },
     /// Extra delay and jitter on every packet.
     NetworkDelay {
         /// Extra delay (s).
         delay: f64,
-        /// Extra uniform delay in `[0, jitter]` (s).
+        /// Extra uniform delay in `[0, jitter]` (s, default 0).
+        #[serde(default)]
         jitter: f64,
     },
     /// Extra packet loss.
@@ -58,34 +69,76 @@ pub enum FaultKind {
     /// `robots` cannot exchange broadcasts with the others (the lab PC still reaches all).
     NetworkPartition {
         /// The cut-off group (from 0).
+        #[serde(deserialize_with = "robot_list")]
         robots: Vec<usize>,
     },
     /// One wheel's drive (or all of a robot's) holds the command it had when it stuck.
     ServoStuck {
         /// The robot (from 0).
+        #[serde(deserialize_with = "from_one")]
         robot: usize,
-        /// The wheel (from 0), or all.
+        /// The wheel (from 0), or all (the default).
+        #[serde(default, deserialize_with = "some_from_one")]
         wheel: Option<usize>,
     },
     /// A robot's drives stop: every wheel is commanded to stand still whatever its
     /// controller asks (it still senses and broadcasts).
     ServoDead {
         /// The robot (from 0).
-        robot: usize,
-    },
-    /// A robot taken off the floor for good: its controller stops (no more broadcasts), its
-    /// body leaves the physics and the camera's view.
-    RobotRemoved {
-        /// The robot (from 0).
+        #[serde(deserialize_with = "from_one")]
         robot: usize,
     },
     /// A floor patch with less friction.
     LowFriction {
         /// `[x_min, y_min, x_max, y_max]` (m).
         area: [f64; 4],
-        /// Friction coefficient inside.
+        /// Friction coefficient inside, in [0, 2].
         mu: f64,
     },
+    /// A robot taken off the floor for good: its controller stops (no more broadcasts), its
+    /// body leaves the physics and the camera's view.
+    RobotRemoved {
+        /// The robot (from 0).
+        #[serde(deserialize_with = "from_one")]
+        robot: usize,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn ghost_offset() -> f64 {
+    0.3
+}
+
+/// A robot or wheel number as written (from 1), held from 0.
+fn from_one<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let n = usize::deserialize(d)?;
+    n.checked_sub(1)
+        .ok_or_else(|| de::Error::custom("robots and wheels are numbered from 1, found 0"))
+}
+
+fn some_from_one<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
+    from_one(d).map(Some)
+}
+
+/// Robots as written (from 1), held from 0.
+fn robot_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<usize>, D::Error> {
+    let list = Vec::<usize>::deserialize(d)?;
+    list.into_iter()
+        .map(|n| {
+            n.checked_sub(1)
+                .ok_or_else(|| de::Error::custom("robots are numbered from 1, found 0"))
+        })
+        .collect()
+}
+
+fn robot_pair<'de, D: Deserializer<'de>>(d: D) -> Result<[usize; 2], D::Error> {
+    match robot_list(d)?[..] {
+        [a, b] => Ok([a, b]),
+        ref other => Err(de::Error::custom(format!("takes 2 robots, found {}", other.len()))),
+    }
 }
 
 /// One fault of a scene.
@@ -98,24 +151,6 @@ pub struct Fault {
     /// End (s); `f64::INFINITY` for the rest of the run.
     pub end: f64,
 }
-
-/// The `kind` names, for the error that lists them.
-pub const KINDS: [&str; 14] = [
-    "frame-drops",
-    "camera-blackout",
-    "lighting-drift",
-    "missed-detections",
-    "tracker-ghosts",
-    "colour-swap",
-    "position-noise",
-    "network-delay",
-    "network-loss",
-    "network-partition",
-    "servo-stuck",
-    "servo-dead",
-    "low-friction",
-    "robot-removed",
-];
 
 impl Fault {
     /// Whether it acts at time `t` (s): from `start` (included) to `end` (excluded).
@@ -137,24 +172,13 @@ impl Fault {
         }
     }
 
-    /// The `kind` name.
-    pub fn name(&self) -> &'static str {
-        KINDS[match self.kind {
-            FaultKind::FrameDrops { .. } => 0,
-            FaultKind::CameraBlackout => 1,
-            FaultKind::LightingDrift { .. } => 2,
-            FaultKind::MissedDetections { .. } => 3,
-            FaultKind::TrackerGhosts { .. } => 4,
-            FaultKind::ColourSwap { .. } => 5,
-            FaultKind::PositionNoise { .. } => 6,
-            FaultKind::NetworkDelay { .. } => 7,
-            FaultKind::NetworkLoss { .. } => 8,
-            FaultKind::NetworkPartition { .. } => 9,
-            FaultKind::ServoStuck { .. } => 10,
-            FaultKind::ServoDead { .. } => 11,
-            FaultKind::LowFriction { .. } => 12,
-            FaultKind::RobotRemoved { .. } => 13,
-        }]
+    /// The `kind` name, as a scene writes it (serde's name of the variant).
+    pub fn name(&self) -> String {
+        match serde_json::to_value(&self.kind) {
+            Ok(serde_json::Value::String(unit)) => unit,
+            Ok(serde_json::Value::Object(fields)) => fields.keys().next().cloned().unwrap_or_default(),
+            _ => String::new(),
+        }
     }
 
     /// Its parameters in words, for `faults.csv` (robots and wheels from 1).
@@ -181,237 +205,173 @@ impl Fault {
     }
 }
 
+/// A bad field of a fault: its name and what is wrong.
+type FieldError = (String, String);
+
+impl FaultKind {
+    /// The kinds' names, as scenes write them (serde's list of variants).
+    pub fn names() -> &'static [&'static str] {
+        let nothing = FaultTable {
+            kind: "",
+            fields: Vec::new(),
+        };
+        match FaultKind::deserialize(nothing) {
+            Err(TableError::UnknownKind { known }) => known,
+            _ => &[],
+        }
+    }
+
+    /// Reads one `[[faults]]` table (without `start` and `end`): the kind it names, with
+    /// the fields that kind takes.
+    fn read(kind: &str, fields: Vec<(&str, &toml::Value)>) -> Result<Self, FieldError> {
+        FaultKind::deserialize(FaultTable { kind, fields }).map_err(|e| match e {
+            TableError::UnknownKind { known } => (
+                "kind".into(),
+                format!("unknown fault `{kind}`: use one of {}", known.join(", ")),
+            ),
+            TableError::NotTaken { field, takes } => {
+                let message = format!("`{kind}` takes no `{field}`; it takes: {}", or_none(takes));
+                (field, message)
+            }
+            TableError::Missing { field } => (field.into(), format!("`{kind}` needs `{field}`")),
+            TableError::Value { field, message } => (field, message),
+            TableError::Other(message) => ("kind".into(), message),
+        })
+    }
+
+    /// Its numbers in range and its robots and wheels on a scene of `robots` robots.
+    fn check(&self, robots: usize) -> Result<(), FieldError> {
+        let within = |f: &str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err((f.to_string(), format!("must be in [{lo}, {hi}], found {v}")))
+            }
+        };
+        let robot = |f: &str, r: usize| {
+            if r < robots {
+                Ok(())
+            } else {
+                let message = format!("robot {} does not exist: the scene has {robots} (from 1)", r + 1);
+                Err((f.to_string(), message))
+            }
+        };
+        let group = |list: &[usize]| {
+            if list.is_empty() {
+                return Err(("robots".into(), "takes some robots, found 0".into()));
+            }
+            for (k, &r) in list.iter().enumerate() {
+                robot("robots", r)?;
+                if list[..k].contains(&r) {
+                    return Err(("robots".into(), format!("robot {} is listed twice", r + 1)));
+                }
+            }
+            Ok(())
+        };
+        match self {
+            FaultKind::FrameDrops { probability, burst } => {
+                within("probability", *probability, 0.0, 1.0)?;
+                within("burst", *burst, 1.0, 1e4)
+            }
+            FaultKind::CameraBlackout => Ok(()),
+            FaultKind::LightingDrift { gain } => within("gain", *gain, 0.01, 10.0),
+            FaultKind::MissedDetections { probability } | FaultKind::NetworkLoss { probability } => {
+                within("probability", *probability, 0.0, 1.0)
+            }
+            FaultKind::TrackerGhosts { probability, offset } => {
+                within("probability", *probability, 0.0, 1.0)?;
+                within("offset", *offset, 0.0, 100.0)
+            }
+            FaultKind::ColourSwap { robots } => group(robots),
+            FaultKind::PositionNoise { sigma, heading_sigma } => {
+                within("sigma", *sigma, 0.0, 10.0)?;
+                within("heading_sigma", *heading_sigma, 0.0, 3.2)
+            }
+            FaultKind::NetworkDelay { delay, jitter } => {
+                within("delay", *delay, 0.0, 2.0)?;
+                within("jitter", *jitter, 0.0, 1.0)
+            }
+            FaultKind::NetworkPartition { robots } => group(robots),
+            FaultKind::ServoStuck { robot: r, wheel } => {
+                robot("robot", *r)?;
+                match wheel {
+                    Some(w) if *w >= 3 => Err((
+                        "wheel".into(),
+                        format!("wheel {} does not exist: wheels are 1, 2, 3", w + 1),
+                    )),
+                    _ => Ok(()),
+                }
+            }
+            FaultKind::ServoDead { robot: r } | FaultKind::RobotRemoved { robot: r } => robot("robot", *r),
+            FaultKind::LowFriction { area: a, mu } => {
+                if !(a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3]) {
+                    let message = format!("must be [x_min, y_min, x_max, y_max] with min < max, found {a:?}");
+                    return Err(("area".into(), message));
+                }
+                within("mu", *mu, 0.0, 2.0)
+            }
+        }
+    }
+}
+
 /// Validates `[[faults]]` of a scene with `robots` robots; `err(field, message)` makes the
 /// located error (fields as `faults[2].probability`, counted from 1).
 pub(super) fn validate<E>(
-    specs: &[FaultSpec],
+    tables: &[toml::Table],
     robots: usize,
     err: impl Fn(&str, String) -> E,
 ) -> Result<Vec<Fault>, E> {
-    let mut out = Vec::with_capacity(specs.len());
-    for (k, spec) in specs.iter().enumerate() {
-        let entry = Entry {
-            spec,
-            index: k,
-            robots,
-            err: &err,
+    let mut out = Vec::with_capacity(tables.len());
+    for (k, table) in tables.iter().enumerate() {
+        let at = |(f, message): FieldError| err(&format!("faults[{}].{f}", k + 1), message);
+        let kind = match table.get("kind") {
+            Some(toml::Value::String(kind)) => kind.as_str(),
+            _ => {
+                let message = format!("say which fault: `kind` is one of {}", FaultKind::names().join(", "));
+                return Err(at(("kind".into(), message)));
+            }
         };
-        entry.only_its_fields()?;
-        let kind = entry.kind()?;
-        let start = entry.number("start", spec.start, Some(0.0), 0.0, f64::MAX)?;
-        let end = match spec.end {
+        let time = |f: &str| match table.get(f) {
+            None => Ok(None),
+            Some(toml::Value::Float(v)) => Ok(Some(*v)),
+            Some(toml::Value::Integer(v)) => Ok(Some(*v as f64)),
+            Some(_) => Err(at((f.into(), "must be a number of seconds".into()))),
+        };
+        let (start, end) = (time("start")?.unwrap_or(0.0), time("end")?);
+        let fields = table
+            .iter()
+            .filter(|(f, _)| !matches!(f.as_str(), "kind" | "start" | "end"))
+            .map(|(f, v)| (f.as_str(), v))
+            .collect();
+        let fault = FaultKind::read(kind, fields).and_then(|f| f.check(robots).map(|()| f));
+        let fault = fault.map_err(at)?;
+        if !(start.is_finite() && (0.0..=f64::MAX).contains(&start)) {
+            return Err(at((
+                "start".into(),
+                format!("must be in [0, {}], found {start}", f64::MAX),
+            )));
+        }
+        let end = match end {
             None => f64::INFINITY,
+            Some(_) if matches!(fault, FaultKind::RobotRemoved { .. }) => {
+                let message = "a removed robot does not come back: drop `end`";
+                return Err(at(("end".into(), message.into())));
+            }
             Some(e) if e.is_finite() && e > start => e,
-            Some(e) => return Err(entry.error("end", format!("must be after start ({start} s), found {e}"))),
+            Some(e) => {
+                return Err(at((
+                    "end".into(),
+                    format!("must be after start ({start} s), found {e}"),
+                )));
+            }
         };
-        out.push(Fault { kind, start, end });
+        out.push(Fault {
+            kind: fault,
+            start,
+            end,
+        });
     }
     Ok(out)
-}
-
-/// The fields each kind takes (besides `kind`, `start` and `end`), or `None` for an
-/// unknown kind.
-fn fields_of(kind: &str) -> Option<&'static [&'static str]> {
-    Some(match kind {
-        "frame-drops" => &["probability", "burst"],
-        "camera-blackout" => &[],
-        "lighting-drift" => &["gain"],
-        "missed-detections" | "network-loss" => &["probability"],
-        "tracker-ghosts" => &["probability", "offset"],
-        "colour-swap" | "network-partition" => &["robots"],
-        "position-noise" => &["sigma", "heading_sigma"],
-        "network-delay" => &["delay", "jitter"],
-        "servo-stuck" => &["robot", "wheel"],
-        "servo-dead" | "robot-removed" => &["robot"],
-        "low-friction" => &["area", "mu"],
-        _ => return None,
-    })
-}
-
-/// One `[[faults]]` entry being validated, with what its errors need.
-struct Entry<'a, E, F: Fn(&str, String) -> E> {
-    spec: &'a FaultSpec,
-    /// Its index (0-based; errors count from 1).
-    index: usize,
-    /// Robots of the scene.
-    robots: usize,
-    err: &'a F,
-}
-
-impl<E, F: Fn(&str, String) -> E> Entry<'_, E, F> {
-    /// The error at field `f` of this entry.
-    fn error(&self, f: &str, message: String) -> E {
-        (self.err)(&format!("faults[{}].{f}", self.index + 1), message)
-    }
-
-    /// A known kind, and no field that kind does not take.
-    fn only_its_fields(&self) -> Result<(), E> {
-        let s = self.spec;
-        let takes = fields_of(&s.kind).ok_or_else(|| {
-            self.error(
-                "kind",
-                format!("unknown fault `{}`: use one of {}", s.kind, KINDS.join(", ")),
-            )
-        })?;
-        let set = [
-            ("probability", s.probability.is_some()),
-            ("burst", s.burst.is_some()),
-            ("robot", s.robot.is_some()),
-            ("robots", s.robots.is_some()),
-            ("wheel", s.wheel.is_some()),
-            ("gain", s.gain.is_some()),
-            ("offset", s.offset.is_some()),
-            ("sigma", s.sigma.is_some()),
-            ("heading_sigma", s.heading_sigma.is_some()),
-            ("delay", s.delay.is_some()),
-            ("jitter", s.jitter.is_some()),
-            ("area", s.area.is_some()),
-            ("mu", s.mu.is_some()),
-        ];
-        match set.iter().find(|(f, set)| *set && !takes.contains(f)) {
-            Some((f, _)) => Err(self.error(f, format!("`{}` takes no `{f}`; it takes: {}", s.kind, or_none(takes)))),
-            None => Ok(()),
-        }
-    }
-
-    /// Number field `f` (or its `default`), finite and in `[lo, hi]`.
-    fn number(&self, f: &str, v: Option<f64>, default: Option<f64>, lo: f64, hi: f64) -> Result<f64, E> {
-        let v = v
-            .or(default)
-            .ok_or_else(|| self.error(f, format!("`{}` needs `{f}`", self.spec.kind)))?;
-        if v.is_finite() && (lo..=hi).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.error(f, format!("must be in [{lo}, {hi}], found {v}")))
-        }
-    }
-
-    /// Robot `i` (from 1) of field `f`, as an index from 0.
-    fn robot(&self, i: usize, f: &str) -> Result<usize, E> {
-        if (1..=self.robots).contains(&i) {
-            Ok(i - 1)
-        } else {
-            let n = self.robots;
-            Err(self.error(f, format!("robot {i} does not exist: the scene has {n} (from 1)")))
-        }
-    }
-
-    /// The `robot` field.
-    fn one_robot(&self) -> Result<usize, E> {
-        let kind = &self.spec.kind;
-        let i = self
-            .spec
-            .robot
-            .ok_or_else(|| self.error("robot", format!("`{kind}` needs `robot`")))?;
-        self.robot(i, "robot")
-    }
-
-    /// The `robots` field: `n` distinct robots (any number but none when `n` is `None`).
-    fn group(&self, n: Option<usize>) -> Result<Vec<usize>, E> {
-        let kind = &self.spec.kind;
-        let r = self
-            .spec
-            .robots
-            .as_ref()
-            .ok_or_else(|| self.error("robots", format!("`{kind}` needs `robots`")))?;
-        if n.is_some_and(|n| r.len() != n) || r.is_empty() {
-            let wanted = n.map_or("some".into(), |n| n.to_string());
-            return Err(self.error("robots", format!("`{kind}` takes {wanted} robots, found {}", r.len())));
-        }
-        let mut out = Vec::new();
-        for &i in r {
-            let i = self.robot(i, "robots")?;
-            if out.contains(&i) {
-                return Err(self.error("robots", format!("robot {} is listed twice", i + 1)));
-            }
-            out.push(i);
-        }
-        Ok(out)
-    }
-
-    /// The `wheel` field (from 1), if given, as an index from 0.
-    fn wheel(&self) -> Result<Option<usize>, E> {
-        match self.spec.wheel {
-            Some(w) if (1..=3).contains(&w) => Ok(Some(w - 1)),
-            Some(w) => Err(self.error("wheel", format!("wheel {w} does not exist: wheels are 1, 2, 3"))),
-            None => Ok(None),
-        }
-    }
-
-    /// The `area` field: `[x_min, y_min, x_max, y_max]` (m), finite, min below max.
-    fn area(&self) -> Result<[f64; 4], E> {
-        let a = self
-            .spec
-            .area
-            .ok_or_else(|| self.error("area", "`low-friction` needs `area`".into()))?;
-        if a.iter().all(|v| v.is_finite()) && a[0] < a[2] && a[1] < a[3] {
-            Ok(a)
-        } else {
-            let message = format!("must be [x_min, y_min, x_max, y_max] with min < max, found {a:?}");
-            Err(self.error("area", message))
-        }
-    }
-
-    /// The fault with its parameters checked (the kind is known: [`Self::only_its_fields`]).
-    fn kind(&self) -> Result<FaultKind, E> {
-        let s = self.spec;
-        let probability = || self.number("probability", s.probability, None, 0.0, 1.0);
-        Ok(match s.kind.as_str() {
-            "frame-drops" => FaultKind::FrameDrops {
-                probability: probability()?,
-                burst: self.number("burst", s.burst, Some(1.0), 1.0, 1e4)?,
-            },
-            "camera-blackout" => FaultKind::CameraBlackout,
-            "lighting-drift" => FaultKind::LightingDrift {
-                gain: self.number("gain", s.gain, None, 0.01, 10.0)?,
-            },
-            "missed-detections" => FaultKind::MissedDetections {
-                probability: probability()?,
-            },
-            "tracker-ghosts" => FaultKind::TrackerGhosts {
-                probability: probability()?,
-                offset: self.number("offset", s.offset, Some(0.3), 0.0, 100.0)?,
-            },
-            "colour-swap" => {
-                let g = self.group(Some(2))?;
-                FaultKind::ColourSwap { robots: [g[0], g[1]] }
-            }
-            "position-noise" => FaultKind::PositionNoise {
-                sigma: self.number("sigma", s.sigma, None, 0.0, 10.0)?,
-                heading_sigma: self.number("heading_sigma", s.heading_sigma, Some(0.0), 0.0, 3.2)?,
-            },
-            "network-delay" => FaultKind::NetworkDelay {
-                delay: self.number("delay", s.delay, None, 0.0, 2.0)?,
-                jitter: self.number("jitter", s.jitter, Some(0.0), 0.0, 1.0)?,
-            },
-            "network-loss" => FaultKind::NetworkLoss {
-                probability: probability()?,
-            },
-            "network-partition" => FaultKind::NetworkPartition {
-                robots: self.group(None)?,
-            },
-            "servo-stuck" => FaultKind::ServoStuck {
-                robot: self.one_robot()?,
-                wheel: self.wheel()?,
-            },
-            "servo-dead" => FaultKind::ServoDead {
-                robot: self.one_robot()?,
-            },
-            "robot-removed" => {
-                if s.end.is_some() {
-                    return Err(self.error("end", "a removed robot does not come back: drop `end`".into()));
-                }
-                FaultKind::RobotRemoved {
-                    robot: self.one_robot()?,
-                }
-            }
-            "low-friction" => FaultKind::LowFriction {
-                area: self.area()?,
-                mu: self.number("mu", s.mu, None, 0.0, 2.0)?,
-            },
-            other => return Err(self.error("kind", format!("unknown fault `{other}`"))),
-        })
-    }
 }
 
 fn or_none(f: &[&str]) -> String {
@@ -476,7 +436,7 @@ mod tests {
             ),
             (
                 "kind = \"colour-swap\"\nrobots = [1]",
-                "`colour-swap` takes 2 robots, found 1",
+                "faults[1].robots`: takes 2 robots, found 1",
             ),
             ("kind = \"servo-stuck\"\nrobot = 1\nwheel = 4", "wheel 4 does not exist"),
             (
@@ -489,7 +449,31 @@ mod tests {
             ),
             (
                 "kind = \"network-loss\"\nprobabilty = 0.1",
-                "unknown field `probabilty`",
+                "faults[1].probabilty`: `network-loss` takes no `probabilty`; it takes: probability",
+            ),
+            (
+                "kind = \"servo-dead\"\nrobot = 0",
+                "faults[1].robot`: robots and wheels are numbered from 1",
+            ),
+            (
+                "kind = \"servo-dead\"\nrobot = \"one\"",
+                "faults[1].robot`: invalid type: string",
+            ),
+            (
+                "kind = 3",
+                "faults[1].kind`: say which fault: `kind` is one of frame-drops",
+            ),
+            (
+                "kind = \"servo-dead\"\nrobot = 1\nstart = \"now\"",
+                "faults[1].start`: must be a number",
+            ),
+            (
+                "kind = \"network-partition\"\nrobots = [1, 1]",
+                "faults[1].robots`: robot 1 is listed twice",
+            ),
+            (
+                "kind = \"network-partition\"\nrobots = []",
+                "takes some robots, found 0",
             ),
             (
                 "kind = \"robot-removed\"\nrobot = 1\nend = 3.0",
@@ -499,5 +483,26 @@ mod tests {
             let e = parse(&format!("[[faults]]\n{faults}\n")).unwrap_err();
             assert!(e.contains(says), "{faults}: {e}");
         }
+    }
+
+    /// Every kind has a name serde reads back to it, and the scene chapter's table lists it.
+    #[test]
+    fn every_kind_is_named_once_and_documented() {
+        let names = super::FaultKind::names();
+        assert_eq!(names.len(), 14);
+        let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenes.md")).unwrap();
+        for name in names {
+            assert!(docs.contains(&format!("| `{name}` |")), "docs/scenes.md lacks `{name}`");
+        }
+        let s = parse(
+            "[[faults]]\nkind = \"camera-blackout\"\n\
+             [[faults]]\nkind = \"colour-swap\"\nrobots = [2, 1]\n\
+             [[faults]]\nkind = \"low-friction\"\narea = [0, 0, 1, 1]\nmu = 0.2\n",
+        )
+        .unwrap();
+        let read: Vec<String> = s.faults.iter().map(|f| f.name()).collect();
+        assert_eq!(read, ["camera-blackout", "colour-swap", "low-friction"]);
+        assert_eq!(s.faults[1].kind, super::FaultKind::ColourSwap { robots: [1, 0] });
+        assert_eq!(s.faults[1].detail(), "robots 2 1");
     }
 }

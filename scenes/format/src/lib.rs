@@ -5,6 +5,7 @@
 pub mod camera_view;
 pub mod error;
 pub mod fault;
+mod fault_table;
 pub mod fidelity;
 mod field_check;
 pub mod marker_layout;

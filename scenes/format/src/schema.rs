@@ -45,48 +45,10 @@ pub struct SceneFile {
     /// The lab network of the `full` fidelity.
     #[serde(default)]
     pub network: NetworkSpec,
-    /// Faults injected during the run (`[[faults]]`), each from `start` to `end`.
+    /// Faults injected during the run (`[[faults]]`), each from `start` to `end`: a
+    /// `kind` and the fields that kind takes, read by [`crate::fault::FaultKind`].
     #[serde(default)]
-    pub faults: Vec<FaultSpec>,
-}
-
-/// `[[faults]]`: one fault. `kind` says which; the other fields are the ones that kind
-/// takes (see the README's fault table); a field another kind takes is refused.
-#[derive(Debug, Deserialize, Default, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct FaultSpec {
-    /// Which fault.
-    pub kind: String,
-    /// When it starts (s; default 0).
-    pub start: Option<f64>,
-    /// When it ends (s; default: the end of the run).
-    pub end: Option<f64>,
-    /// A chance per frame, detection or packet, in [0, 1].
-    pub probability: Option<f64>,
-    /// Mean length of a burst of dropped frames (frames, >= 1; 1 = independent drops).
-    pub burst: Option<f64>,
-    /// The robot it strikes (from 1).
-    pub robot: Option<usize>,
-    /// The robots it strikes (from 1).
-    pub robots: Option<Vec<usize>>,
-    /// One wheel (from 1); all wheels if absent.
-    pub wheel: Option<usize>,
-    /// Light level reached at `end`, relative to the scene's (> 0).
-    pub gain: Option<f64>,
-    /// Largest distance of a ghost detection from the robot (m).
-    pub offset: Option<f64>,
-    /// Standard deviation of position noise (m).
-    pub sigma: Option<f64>,
-    /// Standard deviation of heading noise (rad).
-    pub heading_sigma: Option<f64>,
-    /// Extra delay of every packet (s).
-    pub delay: Option<f64>,
-    /// Extra uniform delay in `[0, jitter]` (s).
-    pub jitter: Option<f64>,
-    /// Floor area `[x_min, y_min, x_max, y_max]` (m).
-    pub area: Option<[f64; 4]>,
-    /// Friction coefficient inside `area`.
-    pub mu: Option<f64>,
+    pub faults: Vec<toml::Table>,
 }
 
 /// `[camera]`.

@@ -85,7 +85,7 @@ impl FaultInjector {
         if let Some(w) = self.log.as_mut() {
             w.f(t);
             w.s(if started { "start" } else { "end" });
-            w.s(self.faults[k].name());
+            w.s(&self.faults[k].name());
             w.u(k as u64 + 1);
             w.text(&self.faults[k].detail());
             if let Err(e) = w.end() {
