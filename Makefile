@@ -75,7 +75,7 @@ lint-rest: setup
 # tracker settings, both log readers) and of the lab protocol's packets, on the test
 # build (timed in docs/testing.md's CI table).
 fuzz: setup
-	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test it -- loader_fuzz packet_fuzz --nocapture
+	OMNI_FUZZ_EXECS=1000000 cargo test --workspace $(FEATURES) --test fuzz -- --nocapture
 
 # 24 simulated hours of the 4.7 lab experiment at full fidelity, restarted every 3 minutes
 # with a new seed, two runs at a time in one process of the test build (the per-pixel

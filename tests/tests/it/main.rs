@@ -1,5 +1,5 @@
 //! The end-to-end tests, one binary: each module is one area (the thesis outcomes, faults,
-//! the tracker on rendered frames, the bad-file corpus, the loaders' fuzzing, ...).
+//! the tracker on rendered frames, the bad-file corpus, ...; the fuzzers are `tests/tests/fuzz`).
 
 mod bad_files;
 mod closed_form_formation;
@@ -12,9 +12,7 @@ mod full_logs;
 mod full_outcomes;
 mod lab_compare;
 mod layers;
-mod loader_fuzz;
 mod neighbour_query;
-mod packet_fuzz;
 mod pinned_logs;
 mod scene_errors;
 mod thesis_outcomes;
