@@ -33,9 +33,18 @@ demo: setup
 	cargo test --workspace $(FEATURES) --no-run
 	$(CARGO_TARGET_DIR)/debug/omnitwin run $(SCENE) --render offscreen
 
+# Four test threads on two cores: the end-to-end binaries' lab, lockstep and window tests
+# wait on robot processes and the wall clock (scenes/tests/it used 61 % of two cores on
+# two threads), so the CPU-bound tests run meanwhile; measured in docs/testing.md.
+# pytest runs beside them on the programs of the same build (its log shown after), and
+# the target fails if either fails.
 test: setup python-env
-	cargo test --workspace $(FEATURES)
-	OMNITWIN_BIN=$(abspath $(CARGO_TARGET_DIR))/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests
+	cargo test --workspace $(FEATURES) --no-run
+	@OMNITWIN_BIN=$(abspath $(CARGO_TARGET_DIR))/debug $(PYTHON_VENV)/bin/pytest -q python/omnitwin/tests \
+	  > $(CARGO_TARGET_DIR)/pytest.log 2>&1 & py=$$!; \
+	cargo test --workspace $(FEATURES) -- --test-threads 4; rust=$$?; \
+	wait $$py; python=$$?; echo "pytest -q python/omnitwin/tests:"; cat $(CARGO_TARGET_DIR)/pytest.log; \
+	test $$rust = 0 && test $$python = 0
 
 # The fast tier, the loop to use while working: every crate below the bevy runner, each
 # one's unit and integration tests (the controllers, the protocol, the logs, the robot's
@@ -50,12 +59,16 @@ check: setup
 	cargo test $(FAST_CRATES) -p omni-robot -- --skip robot_process:: --skip fail_safe::
 
 # The Python package as a user installs it (`pip install ./python/omnitwin`), with pytest,
-# in a virtual environment of its own; reinstalled each time, so its tests run this code.
+# in a virtual environment of its own; reinstalled whenever its sources change, so its
+# tests run this code.
 PYTHON_VENV = $(CARGO_TARGET_DIR)/python-venv
-python-env:
+PYTHON_SOURCES = $(wildcard python/omnitwin/src/omnitwin/*.py) python/omnitwin/pyproject.toml
+python-env: $(PYTHON_VENV)/installed.stamp
+$(PYTHON_VENV)/installed.stamp: $(PYTHON_SOURCES)
 	@test -x $(PYTHON_VENV)/bin/pytest || { python3 -m venv $(PYTHON_VENV) && $(PYTHON_VENV)/bin/pip install -q pytest setuptools wheel; } \
 	  || { echo "python3 -m venv failed: install Python 3 with its venv module (Debian: python3-venv)"; exit 1; }
 	$(PYTHON_VENV)/bin/pip install -q --no-deps --no-build-isolation --force-reinstall ./python/omnitwin
+	@touch $@
 
 lint: setup
 	cargo fmt --all -- --check

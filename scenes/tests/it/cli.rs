@@ -1146,14 +1146,18 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     let dir = tempfile::tempdir().unwrap();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/robotino");
     // Four camera runs: the two vendored ones and a copy of each under another name, in
-    // an order that puts a run and its copy in different folds (every second run).
+    // an order that puts a run and its copy in different folds (every second run). Each
+    // is cut to its first 72 samples (2.2 s: the start and the steady speed): three fits
+    // cost in proportion to the samples, and what is checked does not need the rest.
     let mut logs = Vec::new();
     for (k, name) in ["exp144.csv", "exp144.csv", "exp156.csv", "exp156.csv"]
         .iter()
         .enumerate()
     {
         let to = dir.path().join(format!("{k}-{name}"));
-        std::fs::copy(root.join(name), &to).unwrap();
+        let text = std::fs::read_to_string(root.join(name)).unwrap();
+        let head: String = text.split_inclusive('\n').take(75).collect();
+        std::fs::write(&to, head).unwrap();
         logs.push(to);
     }
     let params = dir.path().join("params.json");

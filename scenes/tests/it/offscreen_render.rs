@@ -102,7 +102,8 @@ fn pattern_dots_are_drawn_where_they_are() {
 }
 
 /// Regression: `--render offscreen` held every frame for the GIF: the 60 s hexagon took
-/// 2.2 GB. Encoded as they come, its peak stays far below 500 MB (the process's own
+/// 2.2 GB, about 3.1 MB a frame over a streaming run's 316 MB. Its first 12 s (121 frames,
+/// so about 690 MB if held) encoded as they come peak far below 500 MB (the process's own
 /// high-water mark, read from /proc while it runs).
 #[test]
 fn a_long_rendered_run_streams_its_frames_and_keeps_its_memory() {
@@ -114,6 +115,8 @@ fn a_long_rendered_run_streams_its_frames_and_keeps_its_memory() {
             "--render",
             "offscreen",
             "--no-mcap",
+            "--duration",
+            "12",
             "--out",
         ])
         .arg(dir.path())
@@ -136,8 +139,8 @@ fn a_long_rendered_run_streams_its_frames_and_keeps_its_memory() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(peak_kib > 0, "the process was seen");
     assert!(peak_kib < 500 * 1024, "peak resident memory {} MB", peak_kib / 1024);
-    // 601 frames, each in the GIF and the MP4; the report's wall time includes encoding.
-    assert!(dir.path().join("video.gif").metadata().unwrap().len() > 1_000_000);
+    // 121 frames, each in the GIF and the MP4; the report's wall time includes encoding.
+    assert!(dir.path().join("video.gif").metadata().unwrap().len() > 200_000);
     assert!(dir.path().join("video.mp4").metadata().unwrap().len() > 100_000);
     let report = String::from_utf8_lossy(&out.stdout);
     assert!(

@@ -8,7 +8,7 @@ use std::path::Path;
 
 const SCENE: &str = "scenes/thesis/4.7-four-robot-square-lab.toml";
 
-/// Runs the lab square for 8 s into `out` with `extra` arguments.
+/// Runs the lab square for 4 s (16 camera frames) into `out` with `extra` arguments.
 fn run_into(out: &Path, extra: &[&str]) {
     let status = omnitwin()
         .args([
@@ -17,7 +17,7 @@ fn run_into(out: &Path, extra: &[&str]) {
             "--fidelity",
             "full",
             "--duration",
-            "8",
+            "4",
             "--quiet",
             "--out",
         ])

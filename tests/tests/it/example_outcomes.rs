@@ -1,6 +1,7 @@
 //! The example scenes a new user starts from (`scenes/examples`: the first scene of
 //! `docs/scenes.md`, a hexagon led past obstacles, two triangles crossing through each
-//! other), with the defaults a new scene gets, at every fidelity and ten seeds: no pair
+//! other), with the defaults a new scene gets, at every fidelity and ten seeds (two below
+//! full, where the seed draws nothing: checked): no pair
 //! closer than `d_c` less 5 mm, no robot closer to an obstacle than `d_o` less 5 mm, no
 //! contact, the target reached; the hexagon at rest holds its shape to a millimetre with
 //! no robot's command changing its sign. Checked on `summary.json` and `poses.csv`.
@@ -22,10 +23,16 @@ fn example(stem: &str) -> Scene {
 /// Every run of `stem` at every fidelity and seed, checked; the runs, for more checks.
 fn every_run_is_safe(stem: &str) -> Vec<(Fidelity, u64, RunArtifacts)> {
     let base = example(stem);
-    let plan: Vec<(Fidelity, u64)> = [Fidelity::Kinematic, Fidelity::Dynamic, Fidelity::Full]
-        .into_iter()
-        .flat_map(|f| SEEDS.map(move |s| (f, s)))
-        .collect();
+    // Below full fidelity the seed draws nothing in these scenes (no camera, network or
+    // faults): two seeds stand for all ten, and must give the same poses.
+    let plan: Vec<(Fidelity, u64)> = [
+        (Fidelity::Kinematic, 1..3),
+        (Fidelity::Dynamic, 1..3),
+        (Fidelity::Full, SEEDS),
+    ]
+    .into_iter()
+    .flat_map(|(f, seeds)| seeds.map(move |s| (f, s)))
+    .collect();
     let runs: Vec<_> = plan
         .into_par_iter()
         .map(|(fidelity, seed)| {
@@ -34,6 +41,15 @@ fn every_run_is_safe(stem: &str) -> Vec<(Fidelity, u64, RunArtifacts)> {
             (fidelity, seed, run_with(&scene, fidelity, false))
         })
         .collect();
+    for pair in runs.windows(2).filter(|w| w[0].0 == w[1].0 && w[0].0 != Fidelity::Full) {
+        assert!(
+            pair[0].2.poses == pair[1].2.poses,
+            "{stem} {}: seeds {} and {} differ, so every seed needs its run",
+            pair[0].0.name(),
+            pair[0].1,
+            pair[1].1
+        );
+    }
     for (fidelity, seed, run) in &runs {
         let what = format!("{stem} {} seed {seed}", fidelity.name());
         let s = &run.summary;

@@ -80,6 +80,14 @@ fn bad_logs_fail_alone_and_say_where() {
     assert!(failed[2].error.contains("cannot read"), "{}", failed[2].error);
 }
 
+/// The vendored runs' calibration, fitted once for the tests that read it (a fit is the
+/// costliest thing these tests do).
+fn vendored_fit() -> &'static omni_scenes::lab_log::calibration::CalibratedParams {
+    use omni_scenes::lab_log::calibration::calibrate;
+    static FIT: std::sync::OnceLock<omni_scenes::lab_log::calibration::CalibratedParams> = std::sync::OnceLock::new();
+    FIT.get_or_init(|| calibrate(&vendored_runs(), &load_profile("robotino").unwrap()).unwrap())
+}
+
 /// The two Robotino runs vendored in `tests/data/robotino`.
 fn vendored_runs() -> Vec<omni_scenes::lab_log::lab_run::LabRun> {
     ["exp144.csv", "exp156.csv"]
@@ -93,10 +101,10 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
     use omni_scenes::lab_log::calibration::calibrate;
     let runs = vendored_runs();
     let profile = load_profile("robotino").unwrap();
-    let a = calibrate(&runs, &profile).unwrap();
+    let a = vendored_fit();
     let b = calibrate(&runs, &profile).unwrap();
     assert_eq!(
-        serde_json::to_string(&a).unwrap(),
+        serde_json::to_string(a).unwrap(),
         serde_json::to_string(&b).unwrap(),
         "same inputs, same parameter file"
     );
@@ -119,7 +127,6 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
 
 #[test]
 fn the_drive_dead_time_is_read_off_the_logs_and_calibrated_as_read() {
-    use omni_scenes::lab_log::calibration::calibrate;
     use omni_scenes::lab_log::drive_delay::dead_time;
     let runs = vendored_runs();
     // Both are 30-degree runs: each starts two wheels from rest (the third stays still)
@@ -129,8 +136,7 @@ fn the_drive_dead_time_is_read_off_the_logs_and_calibrated_as_read() {
     assert_eq!(d.changes, 4, "{d:?}");
     assert!((0.08..0.13).contains(&d.seconds), "{d:?}");
     // calibrate takes it as read, not searched.
-    let params = calibrate(&runs, &load_profile("robotino").unwrap()).unwrap();
-    let fitted = params
+    let fitted = vendored_fit()
         .values
         .iter()
         .find(|(n, _)| n == "dc_motor.command_delay")

@@ -63,7 +63,21 @@ fn within_measured(name: &str, r: &VisionReport) {
     );
 }
 
-fn run(name: &str) -> VisionReport {
+/// The preset's report, checked; made once per preset (the latency test reads two again).
+fn run(name: &'static str) -> VisionReport {
+    type Reports = std::collections::HashMap<&'static str, std::sync::Arc<std::sync::OnceLock<VisionReport>>>;
+    static REPORTS: std::sync::Mutex<Option<Reports>> = std::sync::Mutex::new(None);
+    let cell = REPORTS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .get_or_insert_with(Reports::new)
+        .entry(name)
+        .or_default()
+        .clone();
+    cell.get_or_init(|| checked(name)).clone()
+}
+
+fn checked(name: &str) -> VisionReport {
     let cal: Calibration = Calibration::default_lab();
     let d = preset(name).unwrap();
     let r = check(
