@@ -161,8 +161,8 @@ impl Fault {
     /// The lowest fidelity at which the fault acts: the camera, tracker and network are
     /// only simulated at full fidelity, floor friction from dynamic up; drives and removal
     /// act at every level.
-    pub fn acts_from(&self) -> crate::Fidelity {
-        use crate::Fidelity;
+    pub fn acts_from(&self) -> crate::fidelity::Fidelity {
+        use crate::fidelity::Fidelity;
         match self.kind {
             FaultKind::ServoStuck { .. } | FaultKind::ServoDead { .. } | FaultKind::RobotRemoved { .. } => {
                 Fidelity::Kinematic

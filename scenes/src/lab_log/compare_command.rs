@@ -93,6 +93,8 @@ pub struct Comparison {
     pub drive: Vec<super::drive_response::DrivePoint>,
     /// Files that failed.
     pub failed: Vec<FailedRun>,
+    /// The floor's figures per speed beside the curve fit (filled by [`compare_command`]).
+    pub floor: Vec<super::floor_table::FloorRow>,
 }
 
 /// Compares `runs` with the twin of `profile`.
@@ -190,6 +192,7 @@ pub fn compare(runs: &[LabRun], profile: &RobotProfile, mut failed: Vec<FailedRu
         motors,
         drive,
         failed,
+        floor: Vec::new(),
     }
 }
 
@@ -205,6 +208,7 @@ pub fn compare_command(
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let (runs, failed) = read_batch(files, scale);
     let mut c = compare(&runs, profile, failed);
+    let (mut fit, mut cov) = (Vec::new(), Vec::new());
     if samples > 0 {
         let tracked: Vec<&LabRun> = runs.iter().filter(|r| r.first_pose().is_some()).collect();
         let spreads: Vec<_> = with_progress(&tracked, "sampling", |r| {
@@ -215,7 +219,7 @@ pub fn compare_command(
         .collect();
         if let serde_json::Value::Object(doc) = &mut c.metrics {
             doc.insert("samples".into(), samples.into());
-            let cov = super::end_spread::coverage(&spreads);
+            cov = super::end_spread::coverage(&spreads);
             doc.insert("coverage".into(), serde_json::to_value(&cov).expect("serialises"));
             doc.insert(
                 "run_spreads".into(),
@@ -230,12 +234,19 @@ pub fn compare_command(
             .iter()
             .filter_map(super::curve_fit_baseline::end_displacement)
             .collect();
-        let shares = super::curve_fit_baseline::error_shares(&ends, &runs, &c.runs);
+        fit = super::curve_fit_baseline::error_shares(&ends, &runs, &c.runs);
         if let serde_json::Value::Object(doc) = &mut c.metrics {
             doc.insert("curve_fit_training_runs".into(), ends.len().into());
-            doc.insert("curve_fit".into(), serde_json::to_value(&shares).expect("serialises"));
+            doc.insert("curve_fit".into(), serde_json::to_value(&fit).expect("serialises"));
         }
         c.failed.extend(train_failed);
+    }
+    c.floor = super::floor_table::rows(&super::speed_figures::speed_figures(&c.runs), &fit, &cov);
+    if let serde_json::Value::Object(doc) = &mut c.metrics {
+        doc.insert(
+            "floor_table".into(),
+            serde_json::to_value(&c.floor).expect("serialises"),
+        );
     }
     let path = out.join("metrics.json");
     let json = serde_json::to_string_pretty(&c.metrics).expect("serialises");
@@ -427,18 +438,10 @@ pub fn compare_main(
                     m.steady_motor_speed_rmse
                 );
             }
-            if let Some(cov) = m["coverage"].as_array() {
-                for g in cov {
-                    let speed = g["speed_mps"]
-                        .as_f64()
-                        .map_or("pooled".into(), |v| format!("{v:.2} m/s"));
-                    crate::outln!(
-                        "coverage ({speed}, {} runs): {:.0} % inside the 50 % region, {:.0} % inside the 90 % region",
-                        g["runs"],
-                        g["inside_50"].as_f64().unwrap_or(f64::NAN) * 100.0,
-                        g["inside_90"].as_f64().unwrap_or(f64::NAN) * 100.0
-                    );
-                }
+            // The floor's figures per speed: the twin's final error over distance beside the
+            // curve fit of `--train` and the coverage of `--samples` draws.
+            if !c.floor.is_empty() {
+                crate::outln!("{}", super::floor_table::table(&c.floor).trim_end());
             }
             crate::outln!("wrote {}/metrics.json and its figures", out.display());
             batch_exit(&c.failed)
@@ -505,6 +508,7 @@ pub fn calibrate_main(
                     100.0 * cv.inside_90,
                     super::cross_validation::SAMPLES
                 );
+                crate::outln!("{}", super::floor_table::table(&cv.per_speed).trim_end());
             }
             crate::outln!("wrote {} in {:.1} s", out.display(), started.elapsed().as_secs_f64());
             batch_exit(&failed)

@@ -5,8 +5,9 @@
 //! never by the held-out runs.
 
 use super::calibration::{CalibratedParams, FitError, calibrate};
-use super::curve_fit_baseline::median_p90;
+use super::curve_fit_baseline::{end_displacement, group_shares, median_p90, share_rows};
 use super::end_spread::{coverage, run_spread};
+use super::floor_table::FloorRow;
 use super::lab_run::LabRun;
 use super::run_comparison::compare_run;
 use omni_twin::profile::RobotProfile;
@@ -32,6 +33,10 @@ pub struct CrossValidation {
     /// The same for the 90 % region (about 0.9).
     #[serde(default)]
     pub inside_90: f64,
+    /// Per commanded speed and pooled: the twin beside the curve fit of each fit's own
+    /// training runs, both judged on the runs left out, with the coverage.
+    #[serde(default)]
+    pub per_speed: Vec<FloorRow>,
 }
 
 /// Draws per left-out run for the coverage, as `compare --samples 20`.
@@ -59,6 +64,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
     let motor: Vec<LabRun> = runs.iter().filter(|r| r.first_pose().is_none()).cloned().collect();
     let mut errors = Vec::new();
     let mut spreads = Vec::new();
+    let mut shares = Vec::new();
     for k in 0..folds {
         let mut train = motor.clone();
         let mut judged = Vec::new();
@@ -72,17 +78,22 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
         let fitted: CalibratedParams = calibrate(&train, profile)?;
         let mut p = profile.clone();
         fitted.apply(&mut p).map_err(FitError::CrossValidation)?;
+        let mut compared = Vec::new();
         for r in &judged {
             if let Ok((c, _)) = compare_run(r, &p) {
                 errors.push(c.twin_final_error_m / c.distance_m.max(1e-9));
+                compared.push(c);
             }
         }
+        let ends: Vec<_> = train.iter().filter_map(end_displacement).collect();
+        shares.extend(share_rows(&ends, &judged, &compared));
         spreads.par_extend(judged.par_iter().filter_map(|r| run_spread(r, &p, SAMPLES)));
     }
     let runs = errors.len();
     let (final_error_median, final_error_p90) = median_p90(errors);
     // The pooled group comes first.
-    let pooled = &coverage(&spreads)[0];
+    let cov = coverage(&spreads);
+    let pooled = &cov[0];
     Ok(CrossValidation {
         folds,
         runs,
@@ -90,6 +101,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
         final_error_p90,
         inside_50: pooled.inside_50,
         inside_90: pooled.inside_90,
+        per_speed: super::floor_table::rows(&[], &group_shares(&shares), &cov),
     })
 }
 

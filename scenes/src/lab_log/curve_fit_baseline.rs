@@ -108,11 +108,14 @@ pub fn median_p90(mut v: Vec<f64>) -> (f64, f64) {
     (median, p90)
 }
 
+/// One held-out run's final error over distance: (commanded speed m/s, twin, curve fit).
+pub type ShareRow = (f64, f64, f64);
+
 /// The twin's and the curve fit's final errors over distance for the `held` runs (their
-/// `compared` rows matched by file), pooled and per commanded speed, the curve fit trained
-/// on `train`.
-pub fn error_shares(train: &[EndDisplacement], held: &[LabRun], compared: &[RunComparison]) -> Vec<ErrorShares> {
-    let mut rows: Vec<(f64, f64, f64)> = Vec::new(); // (speed, twin, curve fit)
+/// `compared` rows matched by file), the curve fit trained on `train`; runs the fit cannot
+/// predict (no training run of their speed) are left out.
+pub fn share_rows(train: &[EndDisplacement], held: &[&LabRun], compared: &[RunComparison]) -> Vec<ShareRow> {
+    let mut rows = Vec::new();
     for c in compared {
         let Some(run) = held.iter().find(|r| r.file.display().to_string() == c.file) else {
             continue;
@@ -123,9 +126,14 @@ pub fn error_shares(train: &[EndDisplacement], held: &[LabRun], compared: &[RunC
             rows.push((c.speed_mps, c.twin_final_error_m / d, e / d));
         }
     }
+    rows
+}
+
+/// `rows` pooled (first), then per commanded speed, slowest first.
+pub fn group_shares(rows: &[ShareRow]) -> Vec<ErrorShares> {
     let speeds = distinct_speeds(rows.iter().map(|r| r.0));
     let group = |speed: Option<f64>| {
-        let of: Vec<&(f64, f64, f64)> = rows
+        let of: Vec<&ShareRow> = rows
             .iter()
             .filter(|r| speed.is_none_or(|s| (s - r.0).abs() < SAME_SPEED_MPS))
             .collect();
@@ -143,6 +151,12 @@ pub fn error_shares(train: &[EndDisplacement], held: &[LabRun], compared: &[RunC
     std::iter::once(group(None))
         .chain(speeds.into_iter().map(|s| group(Some(s))))
         .collect()
+}
+
+/// [`group_shares`] of [`share_rows`].
+pub fn error_shares(train: &[EndDisplacement], held: &[LabRun], compared: &[RunComparison]) -> Vec<ErrorShares> {
+    let held: Vec<&LabRun> = held.iter().collect();
+    group_shares(&share_rows(train, &held, compared))
 }
 
 #[cfg(test)]

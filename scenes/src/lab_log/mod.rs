@@ -10,6 +10,7 @@ pub mod drive_delay;
 pub mod drive_response;
 pub mod drive_steps;
 pub mod end_spread;
+pub mod floor_table;
 pub mod lab_run;
 pub mod log_error;
 pub mod motor_response;

@@ -369,6 +369,26 @@ fn compare_and_calibrate_round_trip_on_vendored_robotino_runs() {
         speeds[0]["heading_drift_correlation"].is_null(),
         "two runs give no correlation"
     );
+    // The floor's table: the one speed, then all runs, the twin worse than a fit judged on
+    // its own training runs (which it meets exactly).
+    let printed = String::from_utf8_lossy(&out.stdout);
+    let table: Vec<&str> = printed
+        .lines()
+        .skip_while(|l| !l.starts_with("speed "))
+        .take(3)
+        .collect();
+    assert!(table.len() == 3 && table[0].ends_with("twin vs fit"), "{printed}");
+    assert!(
+        table[1].starts_with("0.30 m/s") && table[1].ends_with("worse"),
+        "{printed}"
+    );
+    assert!(table[2].starts_with("all") && table[2].contains("0.0 %"), "{printed}");
+    assert_eq!(
+        m["floor_table"].as_array().map(Vec::len),
+        Some(2),
+        "{}",
+        m["floor_table"]
+    );
 
     // Bad parameter and camera files: exit 2, naming the file and the fix.
     let bad = dir.path().join("bad.json");
@@ -1185,7 +1205,21 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     let (in50, in90) = (cv["inside_50"].as_f64().unwrap(), cv["inside_90"].as_f64().unwrap());
     assert!(in50 <= in90 && in90 <= 1.0, "{cv}");
     assert_eq!([in50 * 4.0, in90 * 4.0].map(|x| x.fract()), [0.0; 2], "{cv}");
-    assert!(String::from_utf8_lossy(&out.stdout).contains("cross-validated (2 folds, 4 runs"));
+    let printed = String::from_utf8_lossy(&out.stdout);
+    assert!(printed.contains("cross-validated (2 folds, 4 runs"), "{printed}");
+    // Out of fold, per speed: each left-out run judged by the twin and by the curve fit of
+    // the same fit's training runs (its copy among them, so the fit meets it exactly).
+    let rows = cv["per_speed"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "all runs, then 0.3 m/s: {cv}");
+    assert_eq!(
+        (rows[0]["runs"].as_u64(), rows[0]["curve_fit"][0].as_f64()),
+        (Some(4), Some(0.0)),
+        "{cv}"
+    );
+    assert!(
+        printed.contains("twin vs fit") && printed.lines().any(|l| l.starts_with("0.30 m/s")),
+        "{printed}"
+    );
 }
 
 #[test]
