@@ -112,11 +112,15 @@ fn ghost_offset() -> f64 {
     0.3
 }
 
+/// Number `n` of `what` as written (from 1), held from 0.
+fn from_one_index<E: de::Error>(n: usize, what: &str) -> Result<usize, E> {
+    n.checked_sub(1)
+        .ok_or_else(|| E::custom(format!("{what} are numbered from 1, found 0")))
+}
+
 /// A robot or wheel number as written (from 1), held from 0.
 fn from_one<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
-    let n = usize::deserialize(d)?;
-    n.checked_sub(1)
-        .ok_or_else(|| de::Error::custom("robots and wheels are numbered from 1, found 0"))
+    from_one_index(usize::deserialize(d)?, "robots and wheels")
 }
 
 fn some_from_one<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
@@ -125,12 +129,9 @@ fn some_from_one<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Er
 
 /// Robots as written (from 1), held from 0.
 fn robot_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<usize>, D::Error> {
-    let list = Vec::<usize>::deserialize(d)?;
-    list.into_iter()
-        .map(|n| {
-            n.checked_sub(1)
-                .ok_or_else(|| de::Error::custom("robots are numbered from 1, found 0"))
-        })
+    Vec::<usize>::deserialize(d)?
+        .into_iter()
+        .map(|n| from_one_index(n, "robots"))
         .collect()
 }
 

@@ -66,11 +66,10 @@ fn within_measured(name: &str, r: &VisionReport) {
 /// The preset's report, checked; made once per preset (the latency test reads two again).
 fn run(name: &'static str) -> VisionReport {
     type Reports = std::collections::HashMap<&'static str, std::sync::Arc<std::sync::OnceLock<VisionReport>>>;
-    static REPORTS: std::sync::Mutex<Option<Reports>> = std::sync::Mutex::new(None);
+    static REPORTS: std::sync::LazyLock<std::sync::Mutex<Reports>> = std::sync::LazyLock::new(Default::default);
     let cell = REPORTS
         .lock()
         .unwrap_or_else(|e| e.into_inner())
-        .get_or_insert_with(Reports::new)
         .entry(name)
         .or_default()
         .clone();
