@@ -11,6 +11,13 @@
 //! drives and a turn rate by the time it takes. The misses' mean squares are first scaled
 //! by `n / (n - k)` for the `k` parameters the floor stage fitted on the same `n` runs (an
 //! in-sample miss is smaller than a new run's).
+//!
+//! Mean squares size a spread whose misses are normal. Where the model fits the floor less
+//! well the misses have heavier tails, and a region sized by mean squares holds too few of
+//! them, so the variances are then scaled together until the 90 % region (the normal
+//! spread they give each run along and across its track) holds 90 % of the training runs'
+//! misses, scaled by `n / (n - k)` as above: the mean squares set the shares of the three
+//! spreads, the misses' 90th percentile their size.
 
 use super::curve_fit_baseline::{SAME_SPEED_MPS, distinct_speeds, end_displacement};
 use super::end_spread::{along_across, twin_end};
@@ -119,7 +126,12 @@ pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Op
         }
     }
     let v = solve_nonnegative(&rows);
-    let sd = [v[0].sqrt().min(0.05), v[1].sqrt().min(0.5), v[2].sqrt().min(0.2)];
+    let size = tail_factor(&effects, &v, scale);
+    let sd = [
+        (v[0] * size).sqrt().min(0.05),
+        (v[1] * size).sqrt().min(0.5),
+        (v[2] * size).sqrt().min(0.2),
+    ];
     let pooled = |f: &dyn Fn(&MeanSquares) -> f64| rows.iter().map(|r| r.weight * f(r)).sum::<f64>();
     Some(Spreads {
         load_spread: sd[0],
@@ -129,6 +141,42 @@ pub fn fit_spreads(runs: &[LabRun], profile: &RobotProfile, fitted: usize) -> Op
         miss_m2: pooled(&|r| r.miss),
         spread_m2: pooled(&|r| (0..3).map(|k| r.effects[k] * sd[k].powi(2)).sum()),
     })
+}
+
+/// The radius a 90 % region of a normal spread in the plane reaches, in Mahalanobis
+/// distance squared: `-2 ln(0.1)`.
+const CHI2_90: f64 = 4.605_170_185_988_091;
+
+/// What the variances `v` (load, grip, turn) must be multiplied by for the 90 % region to
+/// hold 90 % of the training runs' ends, each run's miss scaled by `scale` (`n / (n - k)`,
+/// in squares): the mean squares size a spread whose misses are normal, and the misses of
+/// a floor the model fits less well have heavier tails. Each run's region is the normal
+/// spread the variances give along and across its track (its own effects); runs whose
+/// spread is flat count as outside. 1 without any spread.
+fn tail_factor(effects: &[(f64, [[f64; 2]; 5])], v: &[f64; 3], scale: f64) -> f64 {
+    let mut d2: Vec<f64> = effects
+        .iter()
+        .map(|(_, e)| {
+            let mut c = [[0.0; 2]; 2];
+            for (k, var) in [(1, v[0]), (2, v[0]), (3, v[1]), (4, v[2])] {
+                for (a, row) in c.iter_mut().enumerate() {
+                    for (b, x) in row.iter_mut().enumerate() {
+                        *x += var * e[k][a] * e[k][b];
+                    }
+                }
+            }
+            let m = e[0];
+            let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+            let trace = c[0][0] + c[1][1];
+            if det > 1e-12 * trace * trace && det > 0.0 {
+                scale * (c[1][1] * m[0] * m[0] - 2.0 * c[0][1] * m[0] * m[1] + c[0][0] * m[1] * m[1]) / det
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    let [q] = omni_logs::quantiles::quantiles(&mut d2, [0.9], f64::NAN);
+    if q.is_finite() && q > 0.0 { q / CHI2_90 } else { 1.0 }
 }
 
 /// Non-negative variances `x` minimising `sum weight (effects . x - miss)^2` over `rows`:
@@ -240,6 +288,42 @@ mod tests {
                 "{x:?} against {probe:?}"
             );
         }
+    }
+
+    /// A run whose load spread alone moves its end by a unit along and across (two load
+    /// axes, `[along, across]` each) and which missed by `miss`.
+    fn unit_run(miss: [f64; 2]) -> (f64, [[f64; 2]; 5]) {
+        (0.1, [miss, [1.0, 0.0], [0.0, 1.0], [0.0; 2], [0.0; 2]])
+    }
+
+    #[test]
+    fn misses_at_the_90_percent_radius_keep_the_spread_and_heavier_tails_widen_it() {
+        // Ten runs: eight well inside the unit spread's 90 % radius, one on it and one far
+        // out. The nearest-sample 90th percentile is the one on it, so the size stays.
+        let r = CHI2_90.sqrt();
+        let mut runs: Vec<_> = (0..8).map(|k| unit_run([0.1 * f64::from(k), 0.0])).collect();
+        runs.push(unit_run([0.0, r]));
+        runs.push(unit_run([3.0 * r, 0.0]));
+        let f = tail_factor(&runs, &[1.0, 0.0, 0.0], 1.0);
+        assert!((f - 1.0).abs() < 1e-12, "{f}");
+        // Two far out: the variances grow until the 90 % region reaches the nearer.
+        runs[7] = unit_run([2.0 * r, 0.0]);
+        let f = tail_factor(&runs, &[1.0, 0.0, 0.0], 1.0);
+        assert!((f - 4.0).abs() < 1e-9, "{f}");
+        // The in-sample scaling counts as the misses grown by it.
+        let g = tail_factor(&runs, &[1.0, 0.0, 0.0], 1.5);
+        assert!((g - 6.0).abs() < 1e-9, "{g}");
+    }
+
+    #[test]
+    fn without_a_spread_the_size_is_left_alone() {
+        let runs = vec![unit_run([1.0, 1.0]); 5];
+        assert_eq!(tail_factor(&runs, &[0.0; 3], 1.3), 1.0);
+        // A spread only along the track cannot hold a miss across it: outside, not a NaN.
+        let flat: Vec<_> = (0..5)
+            .map(|_| (0.1, [[0.0, 1.0], [1.0, 0.0], [0.0; 2], [0.0; 2], [0.0; 2]]))
+            .collect();
+        assert_eq!(tail_factor(&flat, &[1.0, 0.0, 0.0], 1.0), 1.0);
     }
 
     #[test]
