@@ -151,8 +151,9 @@ const CHI2_90: f64 = 4.605_170_185_988_091;
 /// hold 90 % of the training runs' ends, each run's miss scaled by `scale` (`n / (n - k)`,
 /// in squares): the mean squares size a spread whose misses are normal, and the misses of
 /// a floor the model fits less well have heavier tails. Each run's region is the normal
-/// spread the variances give along and across its track (its own effects); runs whose
-/// spread is flat count as outside. 1 without any spread.
+/// spread the variances give along and across its track (its own effects); a run whose
+/// spread is flat counts as outside. 1 where a tenth of the runs or more have a flat one
+/// (nothing to scale: no spread at all, or one that cannot reach across the track).
 fn tail_factor(effects: &[(f64, [[f64; 2]; 5])], v: &[f64; 3], scale: f64) -> f64 {
     let mut d2: Vec<f64> = effects
         .iter()
@@ -168,7 +169,7 @@ fn tail_factor(effects: &[(f64, [[f64; 2]; 5])], v: &[f64; 3], scale: f64) -> f6
             let m = e[0];
             let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
             let trace = c[0][0] + c[1][1];
-            if det > 1e-12 * trace * trace && det > 0.0 {
+            if det > 1e-12 * trace * trace {
                 scale * (c[1][1] * m[0] * m[0] - 2.0 * c[0][1] * m[0] * m[1] + c[0][0] * m[1] * m[1]) / det
             } else {
                 f64::INFINITY
