@@ -69,6 +69,15 @@ pub fn along_across(track: [f64; 2], v: [f64; 2]) -> [f64; 2] {
     [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }
 
+/// The squared Mahalanobis distance of `v` in the covariance `[sxx, sxy, syy]` (m^2);
+/// `None` for a covariance too thin to invert (its determinant below `1e-12` of its
+/// trace squared).
+pub fn mahalanobis2([sxx, sxy, syy]: [f64; 3], v: [f64; 2]) -> Option<f64> {
+    let det = sxx * syy - sxy * sxy;
+    let scale = (sxx + syy).max(1e-300);
+    (det > 1e-12 * scale * scale).then(|| (syy * v[0] * v[0] - 2.0 * sxy * v[0] * v[1] + sxx * v[1] * v[1]) / det)
+}
+
 /// `samples` replays of `run`, each with the robot drawn from `profile`'s spreads, and the
 /// lab's depth among them; `None` without a camera or with fewer than [`MIN_SAMPLES`].
 pub fn run_spread(run: &LabRun, profile: &RobotProfile, samples: usize) -> Option<RunSpread> {
@@ -95,15 +104,7 @@ pub fn run_spread(run: &LabRun, profile: &RobotProfile, samples: usize) -> Optio
     });
     // Mahalanobis in the samples' covariance; a spread too thin to invert (no spreads set)
     // leaves the plain distance, so a deterministic twin's regions are its one point.
-    let det = sxx * syy - sxy * sxy;
-    let scale = (sxx + syy).max(1e-300);
-    let distance = |v: [f64; 2]| {
-        if det > 1e-12 * scale * scale {
-            (syy * v[0] * v[0] - 2.0 * sxy * v[0] * v[1] + sxx * v[1] * v[1]) / det
-        } else {
-            v[0] * v[0] + v[1] * v[1]
-        }
-    };
+    let distance = |v: [f64; 2]| mahalanobis2([sxx, sxy, syy], v).unwrap_or(v[0] * v[0] + v[1] * v[1]);
     let lab_d = distance([lab.displacement[0] - mean[0], lab.displacement[1] - mean[1]]);
     let nearer = d.iter().filter(|v| distance(**v) < lab_d).count();
     let split: Vec<[f64; 2]> = d.iter().map(|v| along_across(mean, *v)).collect();

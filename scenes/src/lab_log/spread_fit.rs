@@ -20,7 +20,7 @@
 //! spreads, the misses' 90th percentile their size.
 
 use super::curve_fit_baseline::{SAME_SPEED_MPS, distinct_speeds, end_displacement};
-use super::end_spread::{along_across, twin_end};
+use super::end_spread::{along_across, mahalanobis2, twin_end};
 use super::lab_run::LabRun;
 use nalgebra::{DMatrix, DVector};
 use omni_twin::profile::RobotProfile;
@@ -158,22 +158,15 @@ fn tail_factor(effects: &[(f64, [[f64; 2]; 5])], v: &[f64; 3], scale: f64) -> f6
     let mut d2: Vec<f64> = effects
         .iter()
         .map(|(_, e)| {
-            let mut c = [[0.0; 2]; 2];
+            // The spreads' covariance along and across: `[sxx, sxy, syy]`.
+            let mut c = [0.0; 3];
             for (k, var) in [(1, v[0]), (2, v[0]), (3, v[1]), (4, v[2])] {
-                for (a, row) in c.iter_mut().enumerate() {
-                    for (b, x) in row.iter_mut().enumerate() {
-                        *x += var * e[k][a] * e[k][b];
-                    }
-                }
+                let [a, b] = e[k];
+                c[0] += var * a * a;
+                c[1] += var * a * b;
+                c[2] += var * b * b;
             }
-            let m = e[0];
-            let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
-            let trace = c[0][0] + c[1][1];
-            if det > 1e-12 * trace * trace {
-                scale * (c[1][1] * m[0] * m[0] - 2.0 * c[0][1] * m[0] * m[1] + c[0][0] * m[1] * m[1]) / det
-            } else {
-                f64::INFINITY
-            }
+            mahalanobis2(c, e[0]).map_or(f64::INFINITY, |d| scale * d)
         })
         .collect();
     let [q] = omni_logs::quantiles::quantiles(&mut d2, [0.9], f64::NAN);
