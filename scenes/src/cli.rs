@@ -128,6 +128,10 @@ pub enum Command {
         /// file): how to choose between recipes without the held-out runs.
         #[arg(long, default_value_t = 0, value_name = "K")]
         cross_validate: usize,
+        /// Also fit this floor term, which the shipped recipe leaves off (repeatable):
+        /// `floor.slip_ratio` or `floor.roller_bias`; judge it with --cross-validate.
+        #[arg(long = "fit-also", value_name = "FIELD")]
+        fit_also: Vec<String>,
         /// Log files: motor identification logs fit the speed loop, camera runs traction.
         #[arg(required = true)]
         logs: Vec<PathBuf>,
@@ -285,6 +289,7 @@ pub fn main() -> ExitCode {
             out,
             camera_params,
             cross_validate,
+            fit_also,
             logs,
         } => crate::lab_log::compare_command::calibrate_main(
             &profile,
@@ -292,6 +297,7 @@ pub fn main() -> ExitCode {
             &out,
             &logs,
             cross_validate,
+            &fit_also,
         ),
     }
 }

@@ -166,7 +166,20 @@ pub struct TractionRows {
     soft_inverse: [[f64; 3]; 3],
     /// Each wheel's slip stiffness (N s/m) and grip force (N, 0 for a linear curve).
     curve: [(f64, f64); 3],
+    /// [`Floor::slip_ratio`]: how far the stiffness falls as the wheel's speed grows.
+    slip_ratio: f64,
+    /// [`Floor::roller_bias`]: the rollers' resistance outward against inward.
+    roller_bias: f64,
 }
+
+/// The speed at which a slip-ratio curve's stiffness is the floor's `slip_stiffness`
+/// (m/s): the middle of the Robotino lab's rim speeds.
+pub const SLIP_RATIO_SPEED: f64 = 0.2;
+
+/// The least speed a slip ratio divides by (m/s): a wheel starting from rest has a
+/// stiffness at most `SLIP_RATIO_SPEED / SLIP_RATIO_FLOOR` = 10 times the floor's, which
+/// the implicit row still holds steady at the lab's 1 ms step.
+const SLIP_RATIO_FLOOR: f64 = 0.02;
 
 impl TractionRows {
     /// The rows of `set` for a chassis of inverse mass `inv_mass` (1/kg) and inverse yaw
@@ -232,15 +245,26 @@ impl TractionRows {
             jacobian,
             soft_inverse: inverse3(&a),
             curve,
+            slip_ratio: floor.slip_ratio,
+            roller_bias: floor.roller_bias,
         }
     }
 
     /// How far below the rim speed (m/s) wheel `k`'s linear row aims so that its force
-    /// follows the bent curve at slip `s0`: `s0 - (G / C) tanh(C s0 / G)`, 0 without a grip
-    /// force.
-    fn curve_offset(&self, k: usize, s0: f64) -> f64 {
+    /// follows the curve at slip `s0` and wheel speed `u` (m/s, the larger of rim and
+    /// ground): `s0 - (G / C) tanh(C' s0 / G)`, with `C'` the stiffness at `u`
+    /// ([`Floor::slip_ratio`]); 0 for a straight line of the row's own stiffness.
+    fn curve_offset(&self, k: usize, s0: f64, u: f64) -> f64 {
         let (c, g) = self.curve[k];
-        if g > 0.0 && c > 0.0 && s0.is_finite() {
+        if !(c > 0.0 && s0.is_finite()) {
+            return 0.0;
+        }
+        if self.slip_ratio > 0.0 {
+            let w = self.slip_ratio;
+            let at_u = c / (1.0 - w + w * u.max(SLIP_RATIO_FLOOR) / SLIP_RATIO_SPEED);
+            let force = if g > 0.0 { g * (at_u * s0 / g).tanh() } else { at_u * s0 };
+            s0 - force / c
+        } else if g > 0.0 {
             s0 - g / c * (c * s0 / g).tanh()
         } else {
             0.0
@@ -263,10 +287,23 @@ impl TractionRows {
         let v = [c * vx + s * vy, c * vy - s * vx];
         let wz = body.yaw_rate;
         let slip0: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - contact_speed(v, wz, i));
-        let aim: [f64; 3] = std::array::from_fn(|i| rim_speeds[i] - self.curve_offset(i, slip0[i]));
-        let lambda = match self.direct([v[0], v[1], wz], aim, warm) {
+        // What each soft row aims its contact speed at: the drive rows the rim speed less
+        // the curve's offset, the roller rows 0, or with a roller bias `-b |v_a|` at the
+        // step's axle speed `v_a`, which gives `-R v_a - b R |v_a|`.
+        let mut aim = [0.0; ROWS];
+        for i in 0..3 {
+            let u = rim_speeds[i].abs().max((rim_speeds[i] - slip0[i]).abs());
+            aim[i] = rim_speeds[i] - self.curve_offset(i, slip0[i], u);
+            if self.roller_bias != 0.0 {
+                let axle = contact_speed(v, wz, i + 3);
+                if axle.is_finite() {
+                    aim[i + 3] = -self.roller_bias * axle.abs();
+                }
+            }
+        }
+        let lambda = match self.direct([v[0], v[1], wz], &aim, warm) {
             Some(l) => l,
-            None => self.sweeps([v[0], v[1], wz], aim, warm),
+            None => self.sweeps([v[0], v[1], wz], &aim, warm),
         };
         *warm = lambda;
         let dt = self.dt;
@@ -287,7 +324,7 @@ impl TractionRows {
     /// holds: every dry row at its limit (the rollers turning), no drive or roller row at
     /// its limit. Then the soft rows are linear in the velocity, which comes out of one
     /// 3 x 3 product; `None` when the result breaks the assumption (the sweeps decide).
-    fn direct(&self, u: [f64; 3], rim_speeds: [f64; 3], warm: &[f64; ROWS]) -> Option<[f64; ROWS]> {
+    fn direct(&self, u: [f64; 3], aim: &[f64; ROWS], warm: &[f64; ROWS]) -> Option<[f64; ROWS]> {
         let (rows, j) = (&self.rows, &self.jacobian);
         let mut lambda = [0.0; ROWS];
         let mut b: [f64; 3] = std::array::from_fn(|p| self.inertia[p] * u[p]);
@@ -297,8 +334,7 @@ impl TractionRows {
                 if warm[k].abs() >= limit {
                     return None;
                 }
-                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
-                (0..3).for_each(|p| b[p] += j[k][p] * target / rows[k].gamma);
+                (0..3).for_each(|p| b[p] += j[k][p] * aim[k] / rows[k].gamma);
             } else {
                 if warm[k].abs() != limit {
                     return None;
@@ -312,8 +348,7 @@ impl TractionRows {
         let speed = |k: usize| j[k][0] * next[0] + j[k][1] * next[1] + j[k][2] * next[2];
         for k in 0..ROWS {
             if k < 6 {
-                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
-                lambda[k] = (target - speed(k)) / rows[k].gamma;
+                lambda[k] = (aim[k] - speed(k)) / rows[k].gamma;
                 if lambda[k].abs() > rows[k].limit {
                     return None;
                 }
@@ -326,7 +361,7 @@ impl TractionRows {
     }
 
     /// Projected Gauss-Seidel over the nine rows from `warm`, for velocity `u`.
-    fn sweeps(&self, u: [f64; 3], rim_speeds: [f64; 3], warm: &[f64; ROWS]) -> [f64; ROWS] {
+    fn sweeps(&self, u: [f64; 3], aim: &[f64; ROWS], warm: &[f64; ROWS]) -> [f64; ROWS] {
         let rows = &self.rows;
         let contact_speed = |v: [f64; 2], wz: f64, k: usize| {
             let Row { dir, arm, .. } = rows[k];
@@ -351,8 +386,7 @@ impl TractionRows {
                     dw,
                     ..
                 } = rows[k];
-                let target = if k < 3 { rim_speeds[k] } else { 0.0 };
-                let error = target - contact_speed(v, wz, k);
+                let error = aim[k] - contact_speed(v, wz, k);
                 let new = (lambda[k] + (error - gamma * lambda[k]) * inv_den).clamp(-limit, limit);
                 let d = new - lambda[k];
                 lambda[k] = new;
@@ -435,6 +469,11 @@ mod tests {
         }
     }
 
+    /// The rows' aims for rims at `rim` (m/s) on a linear curve without roller bias.
+    fn aims(rim: [f64; 3]) -> [f64; ROWS] {
+        std::array::from_fn(|k| if k < 3 { rim[k] } else { 0.0 })
+    }
+
     /// Relative agreement the heavy chassis allows (see [`heavy_rows`]).
     const LAW: f64 = 1e-8;
 
@@ -515,7 +554,7 @@ mod tests {
             );
         }
         // The same through the sweeps, which meet the limits as clamps.
-        let lambda = rows.sweeps([0.0; 3], rim, &[0.0; ROWS]);
+        let lambda = rows.sweeps([0.0; 3], &aims(rim), &[0.0; ROWS]);
         for k in 0..3 {
             assert!((lambda[k] / 0.001 - p.floor.mu * loads[k] * rim[k].signum()).abs() < 1e-12);
         }
@@ -528,13 +567,15 @@ mod tests {
     }
 
     #[test]
-    fn rollers_resist_sideways_motion_viscously_and_by_dry_rolling_resistance() {
-        // docs/physics.md: across the drive direction F = -c N_k / N (a . v), and the dry
-        // part -c_rr N_k sign(a . v); the rims turn at the ground speed (no drive slip).
+    fn rollers_resist_sideways_motion_viscously_by_direction_and_by_dry_rolling_resistance() {
+        // docs/physics.md: across the drive direction F = -c (1 + b sign(a . v)) N_k / N
+        // (a . v), and the dry part -c_rr N_k sign(a . v); the rims turn at the ground
+        // speed (no drive slip).
         let mut floor = RobotProfile::built_in("ntnu-omni").unwrap().floor;
         floor.roller_resistance = 3.0;
-        for c_rr in [0.0, 0.02] {
+        for (c_rr, bias) in [(0.0, 0.0), (0.02, 0.0), (0.0, 0.4), (0.02, -0.3)] {
             floor.rolling_resistance = c_rr;
+            floor.roller_bias = bias;
             let (rows, wheels, loads) = heavy_rows(&floor);
             for (v, psi) in [([0.03, 0.0], 0.0), ([-0.01, 0.02], 0.0), ([0.02, 0.015], 1.1)] {
                 let body = moving(v, 0.0, psi);
@@ -542,12 +583,12 @@ mod tests {
                 let t = rows.solve(&body, rim, &mut [0.0; ROWS]);
                 for k in 0..3 {
                     let across = dot(rot(psi.sin_cos(), wheels[k].axle), v);
-                    let expected =
-                        -floor.roller_resistance * loads[k] / 5.0 * across - c_rr * loads[k] * across.signum();
+                    let viscous = floor.roller_resistance * (1.0 + bias * across.signum()) * loads[k] / 5.0;
+                    let expected = -viscous * across - c_rr * loads[k] * across.signum();
                     let got = axle_force(&t[k], &wheels[k], psi);
                     assert!(
                         (got - expected).abs() <= LAW * expected.abs() + 1e-12,
-                        "c_rr {c_rr}, v {v:?}, wheel {k}: {got} N against {expected} N"
+                        "c_rr {c_rr}, bias {bias}, v {v:?}, wheel {k}: {got} N against {expected} N"
                     );
                     assert!(t[k].drive_force.abs() < 1e-9, "no drive slip: {}", t[k].drive_force);
                 }
@@ -602,6 +643,8 @@ mod tests {
             roller_resistance: 0.0,
             rolling_resistance: 0.0,
             grip_force: g,
+            slip_ratio: 0.0,
+            roller_bias: 0.0,
             load_spread: 0.0,
             grip_spread: 0.0,
             turn_spread: 0.0,
@@ -639,6 +682,55 @@ mod tests {
         let rows = TractionRows::new(&WheelSet { floor: &linear, ..set }, 1e-9, 1e-9, 0.001);
         let t = rows.solve(&at_rest, [0.05, 0.0, 0.0], &mut [0.0; ROWS]);
         assert!((t[0].drive_force - c * 0.05).abs() < 1e-6, "{}", t[0].drive_force);
+    }
+
+    #[test]
+    fn on_a_slip_ratio_curve_the_same_slip_ratio_gives_the_same_force_at_any_speed() {
+        // docs/physics.md: at `slip_ratio` 1 the force is C (0.2 m/s / u) s, which is a
+        // function of s / u alone; at 0 it is C s however fast the wheel turns.
+        let p = RobotProfile::built_in("ntnu-omni").unwrap();
+        let ratio = Floor {
+            mu: 2.0,
+            grip_force: 0.0,
+            slip_ratio: 1.0,
+            ..p.floor.clone()
+        };
+        let force = |floor: &Floor, ground: f64, slip: f64| {
+            let (rows, wheels, _) = heavy_rows(floor);
+            let v = [wheels[0].drive[0] * ground, wheels[0].drive[1] * ground];
+            let mut rim: [f64; 3] = std::array::from_fn(|k| dot(wheels[k].drive, v));
+            rim[0] += slip;
+            rows.solve(&moving(v, 0.0, 0.0), rim, &mut [0.0; ROWS])[0].drive_force
+        };
+        let c0 = p.floor.slip_stiffness * 4.0 / 5.0;
+        for (ground, slip) in [(0.1f64, 0.005), (0.3, 0.015), (0.2, -0.01)] {
+            let rim = ground + slip;
+            let expected = c0 * SLIP_RATIO_SPEED / rim.abs().max(ground) * slip;
+            let f = force(&ratio, ground, slip);
+            assert!(
+                (f - expected).abs() < LAW * expected.abs(),
+                "{ground} m/s: {f} N, not {expected} N"
+            );
+        }
+        assert!((force(&ratio, 0.1, 0.005) - force(&ratio, 0.3, 0.015)).abs() < 1e-6);
+        // Near rest the speed it divides by stops at SLIP_RATIO_FLOOR.
+        let f = force(&ratio, 0.0, 0.001);
+        let expected = c0 * SLIP_RATIO_SPEED / SLIP_RATIO_FLOOR * 0.001;
+        assert!((f - expected).abs() < LAW * expected, "{f} N, not {expected} N");
+        // Half way: the stiffness at 0.2 m/s is C, at 0.6 m/s C / 2.
+        let half = Floor {
+            slip_ratio: 0.5,
+            ..ratio.clone()
+        };
+        let f = force(&half, 0.58, 0.02);
+        assert!((f - c0 / 2.0 * 0.02).abs() < LAW * c0 * 0.02, "{f} N");
+        // Off, the slip speed's line.
+        let line = Floor {
+            slip_ratio: 0.0,
+            ..ratio
+        };
+        let f = force(&line, 0.3, 0.01);
+        assert!((f - c0 * 0.01).abs() < LAW * c0 * 0.01, "{f} N");
     }
 
     #[test]
@@ -684,12 +776,12 @@ mod tests {
                 let j = rows.jacobian[i];
                 j[0] * u[0] + j[1] * u[1] + j[2] * u[2] + slip[i]
             });
-            let warm = rows.sweeps(u, rim, &[0.0; ROWS]);
-            let Some(fast) = rows.direct(u, rim, &warm) else {
+            let warm = rows.sweeps(u, &aims(rim), &[0.0; ROWS]);
+            let Some(fast) = rows.direct(u, &aims(rim), &warm) else {
                 continue;
             };
             direct += 1;
-            let slow = rows.sweeps(u, rim, &warm);
+            let slow = rows.sweeps(u, &aims(rim), &warm);
             for (f, s) in fast.iter().zip(&slow) {
                 assert!((f - s).abs() < 1e-9, "state {k}: {fast:?} against {slow:?}");
             }

@@ -9,7 +9,8 @@
 //! - traction (`floor.mu`, `floor.slip_stiffness`, `floor.roller_resistance`,
 //!   `floor.rolling_resistance`), the load distribution (`chassis.centre_of_mass`) and again
 //!   the drive's dry friction on runs with a camera: the whole twin replayed, its track
-//!   against the camera's;
+//!   against the camera's; with `calibrate --fit-also`, terms of the floor left off in the
+//!   shipped recipe then refine that stage's end ([`ExtraTerm`]);
 //!
 //! and the floor spreads solved from what the fitted twin still misses
 //! ([`super::spread_fit`]).
@@ -86,6 +87,47 @@ const FLOOR: [Bound; 10] = [
     bound("wheels.radius", 0.036, 0.05, false),
 ];
 
+/// Terms the floor stage leaves at the profile's values unless a recipe asks for them
+/// (`calibrate --fit-also`): tried on the slippery floor (docs/lab-logs.md), not kept.
+const EXTRA: [Bound; 2] = [
+    bound("floor.slip_ratio", 0.0, 1.0, false),
+    bound("floor.roller_bias", -0.9, 0.9, false),
+];
+
+/// A term of [`EXTRA`] that a recipe adds to the floor stage, after the shipped ten.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExtraTerm(usize);
+
+impl ExtraTerm {
+    /// The term fitting profile field `name` (as `floor.roller_bias`).
+    pub fn parse(name: &str) -> Result<Self, FitError> {
+        EXTRA
+            .iter()
+            .position(|b| b.name == name)
+            .map(Self)
+            .ok_or_else(|| FitError::UnknownTerm {
+                name: name.into(),
+                known: Self::names().join(", "),
+            })
+    }
+
+    /// Every term a recipe can add.
+    pub fn names() -> Vec<&'static str> {
+        EXTRA.iter().map(|b| b.name).collect()
+    }
+}
+
+/// The floor stage's bounds: the shipped ten, then `also` in the order given (each once).
+fn floor_bounds(also: &[ExtraTerm]) -> Vec<Bound> {
+    let mut bounds = FLOOR.to_vec();
+    for t in also {
+        if !bounds.iter().any(|b| b.name == EXTRA[t.0].name) {
+            bounds.push(EXTRA[t.0]);
+        }
+    }
+    bounds
+}
+
 /// Not searched: solved from the fitted twin's misses (`spread_fit`); the ranges are the
 /// profile's.
 const SPREAD: [Bound; 3] = [
@@ -134,6 +176,8 @@ fn field<'a>(p: &'a mut RobotProfile, name: &str) -> Option<&'a mut f64> {
         "floor.roller_resistance" => Some(&mut p.floor.roller_resistance),
         "floor.rolling_resistance" => Some(&mut p.floor.rolling_resistance),
         "floor.grip_force" => Some(&mut p.floor.grip_force),
+        "floor.slip_ratio" => Some(&mut p.floor.slip_ratio),
+        "floor.roller_bias" => Some(&mut p.floor.roller_bias),
         "floor.load_spread" => Some(&mut p.floor.load_spread),
         "floor.grip_spread" => Some(&mut p.floor.grip_spread),
         "floor.turn_spread" => Some(&mut p.floor.turn_spread),
@@ -216,6 +260,14 @@ pub enum FitError {
     /// Cross-validation cannot be made as asked.
     #[error("--cross-validate: {0}")]
     CrossValidation(String),
+    /// A term no recipe can add.
+    #[error("--fit-also {name}: not a term the fit can add; the terms are {known}")]
+    UnknownTerm {
+        /// The name given.
+        name: String,
+        /// The terms there are.
+        known: String,
+    },
     /// A log holds too little to fit anything to.
     #[error("{file}: {why}: it cannot identify the parameters; leave it out of the fit")]
     Unidentifiable {
@@ -286,7 +338,7 @@ pub fn at_bounds(params: &CalibratedParams) -> Vec<(String, f64, f64, f64)> {
         .values
         .iter()
         .filter_map(|(name, v)| {
-            let b = MOTOR.iter().chain(&FLOOR).find(|b| b.name == name)?;
+            let b = MOTOR.iter().chain(&FLOOR).chain(&EXTRA).find(|b| b.name == name)?;
             let u = if b.log && b.lo > 0.0 {
                 (v.ln() - b.lo.ln()) / (b.hi.ln() - b.lo.ln())
             } else {
@@ -445,15 +497,22 @@ fn simplex_search(problem: Stage, x0: &[f64], iterations: u64) -> Result<(Vec<f6
 fn fit(
     stage: &str,
     what: &str,
-    problem: Stage,
+    (problem, from): (Stage, &[f64]),
     iterations: u64,
     grid: usize,
-) -> Result<(RobotProfile, StageReport), FitError> {
+) -> Result<(RobotProfile, StageReport, Vec<f64>), FitError> {
     let (base, bounds, n_runs) = (problem.base, problem.bounds, problem.runs.len());
     let mut probe = base.clone();
+    // The first coordinates from `from` (an earlier stage's end, exactly), the rest from
+    // the profile's values.
     let x0: Vec<f64> = bounds
         .iter()
-        .map(|b| b.coordinate(b.start(field(&mut probe, b.name).map_or(b.lo, |v| *v))))
+        .enumerate()
+        .map(|(i, b)| {
+            from.get(i)
+                .copied()
+                .unwrap_or_else(|| b.coordinate(b.start(field(&mut probe, b.name).map_or(b.lo, |v| *v))))
+        })
         .collect();
     let initial_cost = problem.mean_cost(&x0);
     let mut grid_evaluations = 1u64;
@@ -507,12 +566,13 @@ fn fit(
             evaluations,
             cost: what.into(),
         },
+        best,
     ))
 }
 
 /// Fits `profile` to `runs`: the speed loop on the runs without a camera, then traction and
-/// load on those with one.
-pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedParams, FitError> {
+/// load on those with one, with the terms `also` beside the shipped ones.
+pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) -> Result<CalibratedParams, FitError> {
     if !matches!(profile.actuator, ActuatorParams::DcMotor(_)) {
         return Err(FitError::Unsupported(profile.name.clone()));
     }
@@ -544,15 +604,18 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         values.push(("dc_motor.command_delay".into(), dead.seconds));
     }
     if !with_speeds.is_empty() {
-        let (q, r) = fit(
+        let (q, r, _) = fit(
             "motor",
             "mean square motor speed error ((rad/s)^2 at the motor), twin replay",
-            Stage {
-                runs: &with_speeds,
-                base: &p,
-                bounds: &MOTOR,
-                cost: motor_cost,
-            },
+            (
+                Stage {
+                    runs: &with_speeds,
+                    base: &p,
+                    bounds: &MOTOR,
+                    cost: motor_cost,
+                },
+                &[],
+            ),
             120,
             3,
         )?;
@@ -560,24 +623,38 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile) -> Result<CalibratedPa
         fit_reports.push(r);
         names.extend(MOTOR.iter());
     }
+    let floor = floor_bounds(also);
     if !tracked.is_empty() {
-        let (q, r) = fit(
-            "floor",
-            "mean of (final error / commanded distance)^2 + (ATE / commanded distance)^2",
-            Stage {
+        const COST: &str = "mean of (final error / commanded distance)^2 + (ATE / commanded distance)^2";
+        let stage = |base: &RobotProfile, bounds: &[Bound], from: &[f64]| {
+            let problem = Stage {
                 runs: &tracked,
-                base: &p,
-                bounds: &FLOOR,
+                base,
+                bounds,
                 cost: floor_cost,
-            },
-            120,
-            3,
-        )?;
+            };
+            let grid = if from.is_empty() { 3 } else { 0 };
+            let name = if grid == 0 { "floor, added terms" } else { "floor" };
+            fit(name, COST, (problem, from), 120, grid)
+        };
+        let (q, r, best) = stage(&p, &FLOOR, &[])?;
+        let shipped_cost = r.final_cost;
         p = q;
         fit_reports.push(r);
-        names.extend(FLOOR.iter());
+        // Added terms refine the shipped recipe's end, from exactly there with each term
+        // at its profile value, and are kept only where they lower the cost: a search of
+        // all of them from the grid ended above the recipe without them (the simplex took
+        // another path into another valley), which judged the search, not the term.
+        if floor.len() > FLOOR.len() {
+            let (q, r, _) = stage(&p, &floor, &best)?;
+            if r.final_cost < shipped_cost {
+                p = q;
+            }
+            fit_reports.push(r);
+        }
+        names.extend(floor.iter());
         // What the fitted twin still misses on these runs, as seeded spread.
-        if let Some(s) = super::spread_fit::fit_spreads(&tracked, &p, FLOOR.len()) {
+        if let Some(s) = super::spread_fit::fit_spreads(&tracked, &p, floor.len()) {
             p.floor.load_spread = s.load_spread;
             p.floor.grip_spread = s.grip_spread;
             p.floor.turn_spread = s.turn_spread;
@@ -623,7 +700,7 @@ mod tests {
             bounds: &FLOOR,
             cost: |_, _| f64::NAN,
         };
-        let err = fit("floor", "test", stage, 5, 0).unwrap_err();
+        let err = fit("floor", "test", (stage, &[]), 5, 0).unwrap_err();
         assert!(
             matches!(err, FitError::NotConverged { ref stage, .. } if stage == "floor"),
             "{err}"
@@ -632,8 +709,27 @@ mod tests {
     }
 
     #[test]
+    fn extra_terms_are_profile_fields_off_by_default_and_added_once() {
+        let mut p = RobotProfile::built_in("robotino").unwrap();
+        for name in ExtraTerm::names() {
+            assert_eq!(
+                field(&mut p, name).copied(),
+                Some(0.0),
+                "{name}: a field, off in the profile"
+            );
+        }
+        let bias = ExtraTerm::parse("floor.roller_bias").unwrap();
+        let bounds = floor_bounds(&[bias, bias]);
+        assert_eq!(bounds.len(), FLOOR.len() + 1);
+        assert_eq!(bounds.last().unwrap().name, "floor.roller_bias");
+        assert_eq!(floor_bounds(&[]).len(), FLOOR.len());
+        let err = ExtraTerm::parse("floor.mu").unwrap_err().to_string();
+        assert!(err.contains("floor.slip_ratio, floor.roller_bias"), "{err}");
+    }
+
+    #[test]
     fn bounds_map_every_real_into_the_physical_range_and_back() {
-        for b in MOTOR.iter().chain(&FLOOR) {
+        for b in MOTOR.iter().chain(&FLOOR).chain(&EXTRA) {
             for x in [-50.0, -1.0, 0.0, 0.3, 2.0, 50.0] {
                 let v = b.value(x);
                 assert!(v >= b.lo && v <= b.hi, "{} = {v}", b.name);

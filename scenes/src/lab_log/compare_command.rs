@@ -1,7 +1,7 @@
 //! `omnitwin compare` and `omnitwin calibrate`: batches of lab logs on both cores, with a
 //! progress bar; a file that cannot be read is reported and the rest still run.
 
-use super::calibration::{CalibratedParams, SETTLE_S, calibrate};
+use super::calibration::{CalibratedParams, ExtraTerm, SETTLE_S, calibrate};
 use super::cross_validation::{CrossValidation, cross_validate};
 use super::lab_run::LabRun;
 use super::log_error::LogError;
@@ -272,17 +272,18 @@ pub fn compare_command(
     Ok(c)
 }
 
-/// `omnitwin calibrate`: fits and writes the parameter file.
+/// `omnitwin calibrate`: fits `profile` with the terms `also` added and writes the
+/// parameter file.
 pub fn calibrate_command(
     profile: &RobotProfile,
     files: &[PathBuf],
-    folds: usize,
+    (folds, also): (usize, &[ExtraTerm]),
     scale: CameraScale,
     out: &Path,
 ) -> Result<(CalibratedParams, Option<CrossValidation>, Vec<FailedRun>), String> {
     let (runs, failed) = read_batch(files, scale);
     // A fit that cannot be made says why each unreadable file was left out, too.
-    let params = calibrate(&runs, profile).map_err(|e| {
+    let params = calibrate(&runs, profile, also).map_err(|e| {
         failed
             .iter()
             .map(|f| format!("{}\nerror: ", f.error))
@@ -290,7 +291,7 @@ pub fn calibrate_command(
             .collect::<String>()
     })?;
     let cv = (folds > 0)
-        .then(|| cross_validate(&runs, profile, folds).map_err(|e| e.to_string()))
+        .then(|| cross_validate(&runs, profile, folds, also).map_err(|e| e.to_string()))
         .transpose()?;
     /// The file as the fit writes it, the cross-validation's figures after its fields.
     #[derive(Serialize)]
@@ -460,8 +461,16 @@ pub fn calibrate_main(
     out: &Path,
     files: &[PathBuf],
     folds: usize,
+    also: &[String],
 ) -> std::process::ExitCode {
     use std::process::ExitCode;
+    let also: Vec<ExtraTerm> = match also.iter().map(|n| ExtraTerm::parse(n)).collect() {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let mut inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     inputs.extend(camera);
     if let Err(e) = omni_logs::files::refuse_output_over_inputs(out, "--out", &inputs) {
@@ -476,7 +485,7 @@ pub fn calibrate_main(
         }
     };
     let started = std::time::Instant::now();
-    match calibrate_command(&p, files, folds, scale, out) {
+    match calibrate_command(&p, files, (folds, &also), scale, out) {
         Ok((params, cv, failed)) => {
             report_failures(&failed);
             for s in &params.fit {

@@ -4,7 +4,7 @@
 //! modelling choice (a profile field, a fitted parameter) is then chosen by these figures,
 //! never by the held-out runs.
 
-use super::calibration::{CalibratedParams, FitError, calibrate};
+use super::calibration::{CalibratedParams, ExtraTerm, FitError, calibrate};
 use super::curve_fit_baseline::{end_displacement, group_shares, median_p90, share_rows};
 use super::end_spread::{coverage, run_spread};
 use super::floor_table::FloorRow;
@@ -51,9 +51,15 @@ fn in_fold(index: usize, k: usize, folds: usize) -> bool {
     index % folds == k
 }
 
-/// Cross-validates the calibration of `profile` on `runs` with `folds` folds; runs
-/// without a camera (motor identification) are in every fit.
-pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> Result<CrossValidation, FitError> {
+/// Cross-validates the calibration of `profile` on `runs` with `folds` folds, the terms
+/// `also` added to the recipe; runs without a camera (motor identification) are in every
+/// fit.
+pub fn cross_validate(
+    runs: &[LabRun],
+    profile: &RobotProfile,
+    folds: usize,
+    also: &[ExtraTerm],
+) -> Result<CrossValidation, FitError> {
     let tracked: Vec<&LabRun> = runs.iter().filter(|r| r.first_pose().is_some()).collect();
     if folds < MIN_FOLDS || tracked.len() < 2 * folds {
         return Err(FitError::CrossValidation(format!(
@@ -75,7 +81,7 @@ pub fn cross_validate(runs: &[LabRun], profile: &RobotProfile, folds: usize) -> 
                 train.push((*r).clone());
             }
         }
-        let fitted: CalibratedParams = calibrate(&train, profile)?;
+        let fitted: CalibratedParams = calibrate(&train, profile, also)?;
         let mut p = profile.clone();
         fitted.apply(&mut p).map_err(FitError::CrossValidation)?;
         let mut compared = Vec::new();

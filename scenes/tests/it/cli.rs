@@ -923,18 +923,36 @@ fn refused_calibration(params: &std::path::Path, log: &std::path::Path) -> Strin
     refused_calibration_with(params, &[log.to_path_buf()], &[])
 }
 
-/// `omnitwin calibrate ARGS --out params logs`, which must fail: its stderr.
-fn refused_calibration_with(params: &std::path::Path, logs: &[std::path::PathBuf], args: &[&str]) -> String {
-    let out = omnitwin()
+/// `omnitwin calibrate ARGS --out params logs`.
+fn calibration(params: &std::path::Path, logs: &[std::path::PathBuf], args: &[&str]) -> std::process::Output {
+    omnitwin()
         .arg("calibrate")
         .args(args)
         .arg("--out")
         .arg(params)
         .args(logs)
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// `omnitwin calibrate ARGS --out params logs`, which must fail: its stderr.
+fn refused_calibration_with(params: &std::path::Path, logs: &[std::path::PathBuf], args: &[&str]) -> String {
+    let out = calibration(params, logs, args);
     assert!(!out.status.success(), "calibrate took {logs:?}");
     String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// `omnitwin calibrate ARGS --out params logs`, which must succeed: the parameter file it
+/// wrote and what it printed.
+fn calibrated_with(
+    params: &std::path::Path,
+    logs: &[std::path::PathBuf],
+    args: &[&str],
+) -> (serde_json::Value, String) {
+    let out = calibration(params, logs, args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let p = serde_json::from_str(&std::fs::read_to_string(params).unwrap()).unwrap();
+    (p, String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 #[test]
@@ -1184,14 +1202,7 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     let err = refused_calibration_with(&params, &logs[..2], &["--cross-validate", "2"]);
     assert!(err.contains("2 folds of 2 camera runs"), "{err}");
     assert!(!params.exists(), "no parameter file from a refused cross-validation");
-    let out = omnitwin()
-        .args(["calibrate", "--cross-validate", "2", "--out"])
-        .arg(&params)
-        .args(&logs)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&params).unwrap()).unwrap();
+    let (p, printed) = calibrated_with(&params, &logs, &["--cross-validate", "2"]);
     let cv = &p["cross_validation"];
     assert_eq!((cv["folds"].as_u64(), cv["runs"].as_u64()), (Some(2), Some(4)), "{cv}");
     let (median, p90) = (
@@ -1205,7 +1216,6 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     let (in50, in90) = (cv["inside_50"].as_f64().unwrap(), cv["inside_90"].as_f64().unwrap());
     assert!(in50 <= in90 && in90 <= 1.0, "{cv}");
     assert_eq!([in50 * 4.0, in90 * 4.0].map(|x| x.fract()), [0.0; 2], "{cv}");
-    let printed = String::from_utf8_lossy(&out.stdout);
     assert!(printed.contains("cross-validated (2 folds, 4 runs"), "{printed}");
     // Out of fold, per speed: each left-out run judged by the twin and by the curve fit of
     // the same fit's training runs (its copy among them, so the fit meets it exactly).
@@ -1219,6 +1229,46 @@ fn calibrate_cross_validates_on_runs_each_fit_did_not_see() {
     assert!(
         printed.contains("twin vs fit") && printed.lines().any(|l| l.starts_with("0.30 m/s")),
         "{printed}"
+    );
+}
+
+#[test]
+fn calibrate_fits_a_term_it_is_asked_to_add_and_refuses_one_it_does_not_know() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/robotino");
+    // Two camera runs cut to their first 72 samples (2.2 s), as above: a fit that is quick.
+    let logs: Vec<_> = ["exp144.csv", "exp156.csv"]
+        .iter()
+        .map(|name| {
+            let to = dir.path().join(name);
+            let text = std::fs::read_to_string(root.join(name)).unwrap();
+            std::fs::write(&to, text.split_inclusive('\n').take(75).collect::<String>()).unwrap();
+            to
+        })
+        .collect();
+    let params = dir.path().join("params.json");
+    let err = refused_calibration_with(&params, &logs, &["--fit-also", "floor.mu"]);
+    assert!(
+        err.contains(
+            "--fit-also floor.mu: not a term the fit can add; the terms are floor.slip_ratio, floor.roller_bias"
+        ),
+        "{err}"
+    );
+    assert!(!params.exists(), "no parameter file from a refused recipe");
+    let (p, _) = calibrated_with(&params, &logs, &["--fit-also", "floor.roller_bias"]);
+    let values = p["values"].as_array().unwrap();
+    let names: Vec<&str> = values.iter().map(|v| v[0].as_str().unwrap()).collect();
+    // After the shipped floor terms, before the spreads.
+    let at = names
+        .iter()
+        .position(|n| *n == "floor.roller_bias")
+        .expect("the added term is fitted");
+    assert_eq!(names[at - 1], "wheels.radius", "{names:?}");
+    let bias = values[at][1].as_f64().unwrap();
+    assert!((-0.9..=0.9).contains(&bias), "{bias}");
+    assert!(
+        !names.contains(&"floor.slip_ratio"),
+        "only the term asked for: {names:?}"
     );
 }
 

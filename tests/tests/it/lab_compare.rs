@@ -85,7 +85,7 @@ fn bad_logs_fail_alone_and_say_where() {
 fn vendored_fit() -> &'static omni_scenes::lab_log::calibration::CalibratedParams {
     use omni_scenes::lab_log::calibration::calibrate;
     static FIT: std::sync::OnceLock<omni_scenes::lab_log::calibration::CalibratedParams> = std::sync::OnceLock::new();
-    FIT.get_or_init(|| calibrate(&vendored_runs(), &load_profile("robotino").unwrap()).unwrap())
+    FIT.get_or_init(|| calibrate(&vendored_runs(), &load_profile("robotino").unwrap(), &[]).unwrap())
 }
 
 /// The two Robotino runs vendored in `tests/data/robotino`.
@@ -102,7 +102,7 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
     let runs = vendored_runs();
     let profile = load_profile("robotino").unwrap();
     let a = vendored_fit();
-    let b = calibrate(&runs, &profile).unwrap();
+    let b = calibrate(&runs, &profile, &[]).unwrap();
     assert_eq!(
         serde_json::to_string(a).unwrap(),
         serde_json::to_string(&b).unwrap(),

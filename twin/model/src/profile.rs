@@ -70,6 +70,17 @@ pub struct Floor {
     /// wheel's scales with its normal load.
     #[serde(default)]
     pub grip_force: f64,
+    /// How far the slip curve follows the slip ratio rather than the slip speed ([0, 1];
+    /// default 0): the stiffness is `C / (1 - w + w u / 0.2 m/s)` at a rim or ground speed
+    /// `u` (the larger), so at 1 the force depends on `s / u` alone, as a tyre's does.
+    #[serde(default)]
+    pub slip_ratio: f64,
+    /// How much more the rollers resist a slide outward along the axle than inward
+    /// ([-0.9, 0.9]; default 0): the viscous roller resistance is `R (1 + b)` while the
+    /// contact slides outward, `R (1 - b)` inward, so a robot need not drive back as it
+    /// drove forth.
+    #[serde(default)]
+    pub roller_bias: f64,
     /// What does not repeat from run to run, drawn once per robot and run from the seed
     /// ([`RobotProfile::drawn`]): the standard deviation of the centre of mass's offset in
     /// each axis (m, [0, 0.05]; default 0), which turns the robot as it drives.
@@ -342,6 +353,8 @@ impl RobotProfile {
         check("floor.slip_stiffness", self.floor.slip_stiffness, 0.0, 1e6, true)?;
         check("floor.roller_resistance", self.floor.roller_resistance, 0.0, 1e4, false)?;
         check("floor.grip_force", self.floor.grip_force, 0.0, 1e4, false)?;
+        check("floor.slip_ratio", self.floor.slip_ratio, 0.0, 1.0, false)?;
+        check("floor.roller_bias", self.floor.roller_bias, -0.9, 0.9, false)?;
         check("floor.load_spread", self.floor.load_spread, 0.0, 0.05, false)?;
         check("floor.grip_spread", self.floor.grip_spread, 0.0, 0.5, false)?;
         check("floor.turn_spread", self.floor.turn_spread, 0.0, 0.2, false)?;
