@@ -250,17 +250,18 @@ impl TractionRows {
         }
     }
 
-    /// How far below the rim speed (m/s) wheel `k`'s linear row aims so that its force
-    /// follows the curve at slip `s0` and wheel speed `u` (m/s, the larger of rim and
-    /// ground): `s0 - (G / C) tanh(C' s0 / G)`, with `C'` the stiffness at `u`
-    /// ([`Floor::slip_ratio`]); 0 for a straight line of the row's own stiffness.
-    fn curve_offset(&self, k: usize, s0: f64, u: f64) -> f64 {
+    /// How far below the rim speed `rim` (m/s) wheel `k`'s linear row aims so that its
+    /// force follows the curve at slip `s0`: `s0 - (G / C) tanh(C' s0 / G)`, with `C'` the
+    /// stiffness at the larger of rim and ground speed `u` ([`Floor::slip_ratio`]); 0 for
+    /// a straight line of the row's own stiffness.
+    fn curve_offset(&self, k: usize, s0: f64, rim: f64) -> f64 {
         let (c, g) = self.curve[k];
         if !(c > 0.0 && s0.is_finite()) {
             return 0.0;
         }
         if self.slip_ratio > 0.0 {
             let w = self.slip_ratio;
+            let u = rim.abs().max((rim - s0).abs());
             let at_u = c / (1.0 - w + w * u.max(SLIP_RATIO_FLOOR) / SLIP_RATIO_SPEED);
             let force = if g > 0.0 { g * (at_u * s0 / g).tanh() } else { at_u * s0 };
             s0 - force / c
@@ -292,8 +293,7 @@ impl TractionRows {
         // step's axle speed `v_a`, which gives `-R v_a - b R |v_a|`.
         let mut aim = [0.0; ROWS];
         for i in 0..3 {
-            let u = rim_speeds[i].abs().max((rim_speeds[i] - slip0[i]).abs());
-            aim[i] = rim_speeds[i] - self.curve_offset(i, slip0[i], u);
+            aim[i] = rim_speeds[i] - self.curve_offset(i, slip0[i], rim_speeds[i]);
             if self.roller_bias != 0.0 {
                 let axle = contact_speed(v, wz, i + 3);
                 if axle.is_finite() {

@@ -497,7 +497,8 @@ fn simplex_search(problem: Stage, x0: &[f64], iterations: u64) -> Result<(Vec<f6
 fn fit(
     stage: &str,
     what: &str,
-    (problem, from): (Stage, &[f64]),
+    problem: Stage,
+    from: &[f64],
     iterations: u64,
     grid: usize,
 ) -> Result<(RobotProfile, StageReport, Vec<f64>), FitError> {
@@ -607,15 +608,13 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) ->
         let (q, r, _) = fit(
             "motor",
             "mean square motor speed error ((rad/s)^2 at the motor), twin replay",
-            (
-                Stage {
-                    runs: &with_speeds,
-                    base: &p,
-                    bounds: &MOTOR,
-                    cost: motor_cost,
-                },
-                &[],
-            ),
+            Stage {
+                runs: &with_speeds,
+                base: &p,
+                bounds: &MOTOR,
+                cost: motor_cost,
+            },
+            &[],
             120,
             3,
         )?;
@@ -635,7 +634,7 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) ->
             };
             let grid = if from.is_empty() { 3 } else { 0 };
             let name = if grid == 0 { "floor, added terms" } else { "floor" };
-            fit(name, COST, (problem, from), 120, grid)
+            fit(name, COST, problem, from, 120, grid)
         };
         let (q, r, best) = stage(&p, &FLOOR, &[])?;
         let shipped_cost = r.final_cost;
@@ -700,7 +699,7 @@ mod tests {
             bounds: &FLOOR,
             cost: |_, _| f64::NAN,
         };
-        let err = fit("floor", "test", (stage, &[]), 5, 0).unwrap_err();
+        let err = fit("floor", "test", stage, &[], 5, 0).unwrap_err();
         assert!(
             matches!(err, FitError::NotConverged { ref stage, .. } if stage == "floor"),
             "{err}"

@@ -277,7 +277,8 @@ pub fn compare_command(
 pub fn calibrate_command(
     profile: &RobotProfile,
     files: &[PathBuf],
-    (folds, also): (usize, &[ExtraTerm]),
+    folds: usize,
+    also: &[ExtraTerm],
     scale: CameraScale,
     out: &Path,
 ) -> Result<(CalibratedParams, Option<CrossValidation>, Vec<FailedRun>), String> {
@@ -485,7 +486,7 @@ pub fn calibrate_main(
         }
     };
     let started = std::time::Instant::now();
-    match calibrate_command(&p, files, (folds, &also), scale, out) {
+    match calibrate_command(&p, files, folds, &also, scale, out) {
         Ok((params, cv, failed)) => {
             report_failures(&failed);
             for s in &params.fit {
