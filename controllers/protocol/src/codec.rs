@@ -244,6 +244,7 @@ pub fn decode(datagram: &[u8], key: &LabKey) -> Result<Packet, DecodeError> {
                 2 => RunCommand::Stop,
                 3 => RunCommand::Reset,
                 4 => RunCommand::Step,
+                5 => RunCommand::Listening,
                 _ => return Err(DecodeError::Undefined("the run command")),
             };
             r.zero(7, "run control reserved bytes")?;
@@ -521,7 +522,7 @@ pub(crate) mod tests {
         );
         let run = encode(&one_of_each()[4], &key);
         assert_eq!(
-            decode(&resealed(&run, HEADER_LEN, 5), &key),
+            decode(&resealed(&run, HEADER_LEN, 6), &key),
             Err(DecodeError::Undefined("the run command"))
         );
         // A broadcast without a mission carries zeros there.
@@ -536,9 +537,15 @@ pub(crate) mod tests {
     fn every_run_command_and_a_broadcast_without_a_mission_read_back() {
         let key = test_key();
         let h = header();
-        let mut packets: Vec<Packet> = [RunCommand::Start, RunCommand::Stop, RunCommand::Reset, RunCommand::Step]
-            .map(|command| Packet::RunControl(h, RunControl { command, at: 2.0 }))
-            .to_vec();
+        let mut packets: Vec<Packet> = [
+            RunCommand::Start,
+            RunCommand::Stop,
+            RunCommand::Reset,
+            RunCommand::Step,
+            RunCommand::Listening,
+        ]
+        .map(|command| Packet::RunControl(h, RunControl { command, at: 2.0 }))
+        .to_vec();
         if let Packet::Broadcast(h, mut b) = one_of_each()[1] {
             b.mission = None;
             packets.push(Packet::Broadcast(h, b));
@@ -547,7 +554,7 @@ pub(crate) mod tests {
             assert_eq!(decode(&encode(p, &key), &key).as_ref(), Ok(p));
         }
         // Without a mission every mission field is zero: a formation index alone is refused.
-        let quiet = encode(&packets[4], &key);
+        let quiet = encode(&packets[5], &key);
         assert_eq!(
             decode(&resealed(&quiet, HEADER_LEN + 58, 1), &key),
             Err(DecodeError::Undefined("the mission flag"))

@@ -149,6 +149,10 @@ pub enum RunCommand {
     /// with the wheel command stamped `at` (after the tick's broadcast). The first one
     /// starts a run in lockstep; a robot's clock then moves only with them.
     Step = 4,
+    /// From a robot to its lab: its program is up and takes packets at the address this
+    /// came from. A robot whose configured port is 0 (the OS's choice) sends it until the
+    /// run starts, so that a world that started it learns where it listens.
+    Listening = 5,
 }
 
 /// Start, stop or reset of a run.

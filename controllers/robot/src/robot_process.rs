@@ -10,7 +10,7 @@ use omni_logs::agent_log::{agents_header, write_tick};
 use omni_logs::csv_writer::CsvWriter;
 use omni_logs::quantiles::quantiles;
 use omni_protocol::agent_wire::{broadcast_of, message_of};
-use omni_protocol::{Header, Inbox, LAB, Outgoing, Packet, RunCommand, WheelCommand};
+use omni_protocol::{Header, Inbox, LAB, Outgoing, Packet, RunCommand, RunControl, WheelCommand};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -96,6 +96,10 @@ const FINE_WAIT_S: f64 = 0.012;
 
 /// The step of that last stretch (s): how late a packet in it may be taken.
 const FINE_STEP_S: f64 = 0.0002;
+
+/// How often a robot on a port the OS chose tells its lab where it listens before the
+/// run starts (s).
+const LISTENING_EVERY_S: f64 = 0.1;
 
 /// The longest a wait goes without looking whether a signal came (s).
 const SIGNAL_POLL_S: f64 = 0.05;
@@ -345,9 +349,14 @@ impl RobotProcess {
         let begun = Instant::now();
         let mut early = Vec::new();
         let mut buf = [0u8; 2048];
+        let mut said: Option<Instant> = None;
         while begun.elapsed().as_secs_f64() < wait {
             if self.interrupted() {
                 return Ok(false);
+            }
+            if said.is_none_or(|at| at.elapsed().as_secs_f64() >= LISTENING_EVERY_S) {
+                self.say_listening();
+                said = Some(Instant::now());
             }
             let left = (wait - begun.elapsed().as_secs_f64()).clamp(1e-3, SIGNAL_POLL_S);
             // Before the start nothing is lost by a failed read: it is tried again.
@@ -379,6 +388,21 @@ impl RobotProcess {
         }
         self.report.before_start += early.len() as u64;
         Ok(false)
+    }
+
+    /// Tells the lab where this process listens, when its configured port is 0: the
+    /// port the OS chose is known to nobody else (a world that started it waits for this).
+    fn say_listening(&mut self) {
+        let Some(lab) = self.cfg.lab.filter(|_| self.cfg.listen.port() == 0) else {
+            return;
+        };
+        let control = RunControl {
+            command: RunCommand::Listening,
+            at: 0.0,
+        };
+        let bytes = self.out.frame(Packet::RunControl(Header::default(), control));
+        // Not there yet is no failure: it is said again.
+        let _ = self.socket.send_to(&bytes, lab);
     }
 
     /// One datagram within `timeout` (s) into `buf`, with its sender; `None` when none came
@@ -498,7 +522,8 @@ impl RobotProcess {
                 RunCommand::Reset => return Some(EpisodeEnd::Reset),
                 // The lab repeats its start while the run goes; the clock is already set.
                 // A step outside lockstep is no one's: a wall-clock run keeps its time.
-                RunCommand::Start | RunCommand::Step => {}
+                // Listening is a robot's word, not the lab's.
+                RunCommand::Start | RunCommand::Step | RunCommand::Listening => {}
             },
             _ => {}
         }

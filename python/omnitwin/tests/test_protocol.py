@@ -4,7 +4,7 @@ a receiver must drop, counted by reason."""
 import socket
 
 from omnitwin.config import RobotConfig
-from omnitwin.protocol import LAB, POSE, RUN_CONTROL, START, STEP, Link, SeqWindow, frame, tag
+from omnitwin.protocol import HEADER, LAB, LISTENING, POSE, RUN_CONTROL, START, STEP, Link, SeqWindow, frame, tag
 
 KEY = bytes(range(32))
 RUN, EPOCH, SEQ = 0x01020304, 0x65000000, 7
@@ -103,3 +103,35 @@ def test_strangers_other_runs_and_other_addresses_are_counted_and_dropped(tmp_pa
         "out_of_range": 1,
     }
     link.close()
+
+
+def test_a_robot_on_a_port_of_the_os_s_choice_tells_the_lab_where_it_listens(tmp_path):
+    lab = _HELD[0]
+    lab.settimeout(2.0)
+    link = Link(config(tmp_path))
+    link.say_listening()
+    link.say_listening()  # within 0.1 s of the first: not sent again
+    data, source = lab.recvfrom(2048)
+    assert source == link.sock.getsockname()
+    _, _, kind, run, sender, _, _, _ = HEADER.unpack_from(data)
+    assert (kind, run, sender) == (RUN_CONTROL, RUN, 2)
+    assert data[HEADER.size] == LISTENING
+    assert tag(KEY, data[:-16]) == data[-16:]
+    lab.settimeout(0.3)
+    try:
+        extra = lab.recvfrom(2048)
+    except socket.timeout:
+        extra = None
+    assert extra is None, "said once per 0.1 s"
+    link.close()
+    # Without a lab to tell there is no one to say it to.
+    alone = config(tmp_path)
+    alone.lab = None
+    quiet = Link(alone)
+    quiet.say_listening()
+    try:
+        said = lab.recvfrom(2048)
+    except socket.timeout:
+        said = None
+    assert said is None
+    quiet.close()

@@ -1,5 +1,6 @@
 //! The programs of the robots outside the twin, started by the world itself
-//! (`--controller-cmd`): each robot's configuration on ports the OS chose, under a key of
+//! (`--controller-cmd`): each robot's configuration on a port the OS chooses (the robot
+//! says which when it is up: no port is reserved and let go for it), under a key of
 //! the run's own, the command started once per robot, watched (an exit before the run's
 //! end is the run's failure, with its status and the last lines it wrote) and stopped at
 //! the end.
@@ -8,7 +9,7 @@ use omni_protocol::LabKey;
 use omni_robot::robot_config::BodyConfig;
 use omni_scene::Scene;
 use std::io::{Read, Seek, SeekFrom};
-use std::net::{SocketAddr, UdpSocket};
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -27,15 +28,6 @@ pub struct ControllerProcesses {
     scratch: tempfile::TempDir,
 }
 
-/// A free port on `host` for each of `robots` robots, from the OS: held together while
-/// they are read, so that no two are the same; the robots bind them a moment later.
-pub fn free_addresses(host: std::net::IpAddr, robots: usize) -> std::io::Result<Vec<SocketAddr>> {
-    let held: Vec<UdpSocket> = (0..robots)
-        .map(|_| UdpSocket::bind(SocketAddr::new(host, 0)))
-        .collect::<Result<_, _>>()?;
-    held.iter().map(UdpSocket::local_addr).collect()
-}
-
 impl ControllerProcesses {
     /// Whether `command` can start a robot's program, or why not.
     pub fn check_command(command: &str) -> Result<(), String> {
@@ -50,7 +42,8 @@ impl ControllerProcesses {
     /// Starts `command` (a shell command; `{config}` its robot's configuration file,
     /// `{robot}` its number from 1, `{out}` its output folder `out/robot-K`) for each of
     /// `robots` (from 0) of `scene`, talking to the world at `world` under `key`, robot
-    /// `k` listening at `listen[k]`.
+    /// `k` listening at `listen[k]` (port 0: the OS's choice, which the robot tells the
+    /// world).
     pub fn start(
         command: &str,
         scene: &Scene,

@@ -2,7 +2,7 @@
 //! `world`, `sweep` and `soak` share, and one run of a scene with those programs started
 //! on ports of its own, so that runs side by side (`--jobs`, shards) never meet.
 
-use super::controller_processes::{ControllerProcesses, free_addresses};
+use super::controller_processes::ControllerProcesses;
 use omni_protocol::LabKey;
 use omni_runner::external::{ExternalOptions, WorldSocket, bind_world, run_external_watched};
 use omni_runner::runner::{Fidelity, RunOptions, RunReport};
@@ -106,17 +106,19 @@ impl OutsidePlan {
 
 /// The ports and key of a run whose robots' programs the world starts itself.
 pub struct OwnLab {
-    /// Where each robot of the scene listens (from 0), from the OS.
+    /// Where each robot of the scene listens (from 0): port 0 on the lab's host, the OS's
+    /// choice, which each robot's program tells the world when it is up.
     pub robot_addresses: Vec<SocketAddr>,
     /// This run's own key.
     pub key: LabKey,
 }
 
 impl OwnLab {
-    /// Free ports on `host` for `scene`'s robots and a fresh key.
+    /// Ports of the OS's choice on `host` for `scene`'s robots and a fresh key. No port
+    /// is reserved for a robot and let go: another socket could take it before the robot
+    /// binds it.
     pub fn open(scene: &Scene, host: IpAddr) -> Result<Self, String> {
-        let robot_addresses =
-            free_addresses(host, scene.robots.len()).map_err(|e| format!("ports for the robots on {host}: {e}"))?;
+        let robot_addresses = vec![SocketAddr::new(host, 0); scene.robots.len()];
         let key = LabKey::generate().map_err(|e| e.to_string())?;
         Ok(Self { robot_addresses, key })
     }

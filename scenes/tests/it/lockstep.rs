@@ -132,10 +132,13 @@ fn a_controller_that_exits_fails_the_run_with_its_status_and_last_words_and_the_
 fn a_controller_that_never_answers_times_out_naming_the_robot_and_the_tick() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    // Listens where its configuration says, and never answers.
-    let mute = "python3 -c \"import json, socket, sys, time; c = json.load(open(sys.argv[1])); h, p = c['listen'].rsplit(':', 1); s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind((h, int(p))); time.sleep(30)\" {config}";
+    // Listens where its configuration says, tells the world so, and never answers.
+    let mute = format!(
+        "python3 -c \"import sys, time; sys.path.insert(0, sys.argv[2]); from omnitwin.config import RobotConfig; from omnitwin.protocol import Link; link = Link(RobotConfig.load(sys.argv[1])); [(link.say_listening(), time.sleep(0.1)) for _ in range(300)]\" {{config}} {}",
+        repo().join("python/omnitwin/src").display()
+    );
     let began = std::time::Instant::now();
-    let o = world(&out, "dynamic", mute, &["--tick-timeout", "0.5"]);
+    let o = world(&out, "dynamic", &mute, &["--tick-timeout", "0.5"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(
         text(&o).contains("gave no wheel command for its tick at t = 0.000 s within 0.5 s"),

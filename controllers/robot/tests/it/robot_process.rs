@@ -234,3 +234,70 @@ fn a_robot_that_is_never_started_ends_without_moving() {
     };
     assert_eq!(c.wheel_speeds, [0.0; 3]);
 }
+
+/// Regression: the world reserved each robot's port, let it go and started the program,
+/// and another socket could take the port in between (`Address already in use`). A
+/// robot on a port of the OS's choice now tells its lab where it listens, until the run
+/// starts, and the world waits for that word.
+#[test]
+fn a_robot_on_a_port_of_the_os_s_choice_says_where_it_listens_until_the_start() {
+    let (lab, body) = (socket(), socket());
+    let dir = tempfile::tempdir().unwrap();
+    let process = process(1, &body, (Vec::new(), Some(lab.local_addr().unwrap())), 5.0, dir.path());
+    let robot = process.local_addr();
+    let running = std::thread::spawn(move || process.run(5.0, None).unwrap());
+    let mut buf = [0u8; 256];
+    let listening = |buf: &mut [u8], within: Duration| {
+        let until = Instant::now() + within;
+        while Instant::now() < until {
+            if let Ok((n, from)) = lab.recv_from(buf)
+                && let Ok(Packet::RunControl(h, r)) = decode(&buf[..n], &key())
+                && r.command == RunCommand::Listening
+            {
+                assert_eq!((from, h.run, h.sender), (robot, RUN, 0));
+                return Some(Instant::now());
+            }
+        }
+        None
+    };
+    let first = listening(&mut buf, Duration::from_secs(2)).expect("a word that it listens");
+    let second = listening(&mut buf, Duration::from_secs(2)).expect("said again until the start");
+    assert!(
+        second - first >= Duration::from_millis(60),
+        "{:?} apart",
+        second - first
+    );
+    let header = |seq| Header {
+        run: RUN,
+        sender: LAB,
+        epoch: 1,
+        seq,
+    };
+    let control = |command| RunControl { command, at: 0.0 };
+    lab.send_to(
+        &encode(&Packet::RunControl(header(1), control(RunCommand::Start)), &key()),
+        robot,
+    )
+    .unwrap();
+    // Its first tick's wheel command says it started: what it said before is queued by
+    // then, and after it the robot says nothing more.
+    let until = Instant::now() + Duration::from_secs(2);
+    while !matches!(
+        body.recv(&mut buf).map(|n| decode(&buf[..n], &key())),
+        Ok(Ok(Packet::WheelCommand(..)))
+    ) {
+        assert!(Instant::now() < until, "no tick after the start");
+    }
+    while lab.recv(&mut buf).is_ok() {}
+    assert_eq!(
+        listening(&mut buf, Duration::from_millis(400)).map(|_| ()),
+        None,
+        "nothing after the start"
+    );
+    lab.send_to(
+        &encode(&Packet::RunControl(header(2), control(RunCommand::Stop)), &key()),
+        robot,
+    )
+    .unwrap();
+    assert_eq!(running.join().unwrap().ending, Ending::Stopped);
+}

@@ -22,7 +22,9 @@ BODIES = {
     WHEEL_STATE: struct.Struct("<ddddddd"),  # stamp, 3 shaft speeds, 3 wheel angles
     RUN_CONTROL: struct.Struct("<B7xd"),  # command, reserved, at
 }
-START, STOP, RESET, STEP = 1, 2, 3, 4
+START, STOP, RESET, STEP, LISTENING = 1, 2, 3, 4, 5
+# How often (s) a robot on a port of the OS's choice tells the lab it listens, until the start.
+LISTENING_EVERY = 0.1
 # How many sequence numbers behind the newest are still told apart from duplicates.
 WINDOW = 64
 # Poses this far (m) beyond the arena's walls are still taken (a camera's noise at a wall).
@@ -84,6 +86,9 @@ class Link:
         self.me = cfg.robot
         self.sock = socket.socket(socket.AF_INET6 if ":" in cfg.listen[0] else socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(cfg.listen)
+        # A port of the OS's choice is known to nobody else: the lab hears it from us.
+        self.announce = cfg.listen[1] == 0 and cfg.lab is not None
+        self._said = -math.inf
         self.body = cfg.body
         self.peers = cfg.peers
         self.lab = cfg.lab
@@ -114,6 +119,14 @@ class Link:
     def send_wheels(self, stamp, wheel_speeds, servo_commands):
         """A wheel command stamped `stamp` (s of run time) to the body."""
         self.send(WHEEL_COMMAND, self.body, stamp, *wheel_speeds, *servo_commands)
+
+    def say_listening(self):
+        """Tells the lab where this socket listens, when its configured port was 0 (a world
+        that started this program waits for it before the run)."""
+        now = time.monotonic()
+        if self.announce and now - self._said >= LISTENING_EVERY:
+            self.send(RUN_CONTROL, self.lab, LISTENING, 0.0)
+            self._said = now
 
     def send_broadcast(self, stamp, pose, velocity, yaw_rate):
         """This robot's estimate and commanded velocity to every peer."""

@@ -79,6 +79,7 @@ class Robot:
         came within `wait` s."""
         begun, early = time.monotonic(), []
         while time.monotonic() - begun < wait:
+            self.link.say_listening()
             p = self.link.receive(0.1)
             if p is None:
                 continue

@@ -21,6 +21,8 @@ impl Bridge<'_> {
             Arrival::Command { robot, .. } | Arrival::Broadcast { robot, .. } | Arrival::Refused { robot } => robot,
             Arrival::Pose { pose } => return self.take_lab_pc_pose(world, pose),
             Arrival::Run { control } => return self.take_run_control(control.command),
+            // The socket takes these itself (`WorldSocket::receive_one`).
+            Arrival::Listening { .. } => return,
         };
         let Some(Some(o)) = self.outside.get_mut(robot) else {
             self.ignored += 1;
@@ -91,7 +93,7 @@ impl Bridge<'_> {
                     None => world.resource_mut::<AgentOutbox>().0.push(message),
                 }
             }
-            Arrival::Pose { .. } | Arrival::Run { .. } => {}
+            Arrival::Pose { .. } | Arrival::Run { .. } | Arrival::Listening { .. } => {}
         }
     }
 
@@ -121,8 +123,9 @@ impl Bridge<'_> {
         self.ended_by = match command {
             RunCommand::Stop => Ending::Stop,
             RunCommand::Reset => Ending::Reset,
-            // Steps are the world's own; a start while running one it already heard.
-            RunCommand::Start | RunCommand::Step => return,
+            // Steps are the world's own; a start while running one it already heard;
+            // listening is a robot's word.
+            RunCommand::Start | RunCommand::Step | RunCommand::Listening => return,
         };
     }
 

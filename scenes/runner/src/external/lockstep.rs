@@ -30,6 +30,18 @@ pub const LISTEN_WAIT_S: f64 = 60.0;
 /// How often a robot not yet listening is probed again.
 const PROBE_EVERY: Duration = Duration::from_millis(2);
 
+/// What came from outside before the first tick, with its run time (s).
+type Early = Vec<(super::Arrival, f64)>;
+
+/// A socket connected to `addr` that hears within [`PROBE_EVERY`] whether it was refused.
+fn probe_socket(addr: std::net::SocketAddr) -> std::io::Result<std::net::UdpSocket> {
+    let local = if addr.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" };
+    let s = std::net::UdpSocket::bind(local)?;
+    s.connect(addr)?;
+    s.set_read_timeout(Some(PROBE_EVERY))?;
+    Ok(s)
+}
+
 /// The lockstep's state: the tick asked, who has yet to answer, what they broadcast.
 #[derive(Debug)]
 pub struct Lockstep {
@@ -84,11 +96,16 @@ impl Bridge<'_> {
         app: &mut App,
         watch: &mut dyn FnMut() -> Option<String>,
     ) -> std::io::Result<()> {
-        if let Err(why) = self.await_listening(watch) {
-            eprintln!("error: {why}");
-            self.failure = Some(why);
-            self.ended_by = Ending::Failed;
-            return Ok(());
+        match self.await_listening(watch)? {
+            Ok(early) => early
+                .into_iter()
+                .for_each(|(a, now)| self.take(app.world_mut(), a, now)),
+            Err(why) => {
+                eprintln!("error: {why}");
+                self.failure = Some(why);
+                self.ended_by = Ending::Failed;
+                return Ok(());
+            }
         }
         loop {
             let clock = *app.world().resource::<SimClock>();
@@ -147,41 +164,60 @@ impl Bridge<'_> {
         }
     }
 
-    /// Waits until every robot outside has its socket open, so that its first tick's mail
-    /// reaches it whole: an empty datagram to a port nobody holds is refused at once on
-    /// this machine (ICMP port unreachable), one that somebody holds is not (it counts it
-    /// as malformed).
-    fn await_listening(&self, watch: &mut dyn FnMut() -> Option<String>) -> Result<(), String> {
+    /// Waits until every robot outside listens, so that its first tick's mail reaches it
+    /// whole, and gives back what else came meanwhile. A robot on a port the OS chose
+    /// says so ([`RunCommand::Listening`]); one on a known port is probed: an empty
+    /// datagram to a port nobody holds is refused at once on this machine (ICMP port
+    /// unreachable), one that somebody holds is not (it counts it as malformed).
+    fn await_listening(&mut self, watch: &mut dyn FnMut() -> Option<String>) -> std::io::Result<Result<Early, String>> {
         let began = Instant::now();
+        let mut early = Vec::new();
         for r in (0..self.outside.len()).filter(|&r| self.outside[r].is_some()) {
-            let Some(addr) = self.socket.robot_address(r) else {
-                continue;
-            };
-            let local = if addr.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" };
-            let probe = std::net::UdpSocket::bind(local)
-                .and_then(|s| s.connect(addr).map(|()| s))
-                .and_then(|s| s.set_read_timeout(Some(PROBE_EVERY)).map(|()| s))
-                .map_err(|e| format!("probing robot {} at {addr}: {e}", r + 1))?;
+            let mut probe = None;
             loop {
-                let _ = probe.send(&[]);
-                let mut buf = [0u8; 1];
-                match probe.recv(&mut buf) {
-                    Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {}
-                    _ => break,
+                let late = began.elapsed().as_secs_f64() > LISTEN_WAIT_S;
+                match self.socket.robot_address(r) {
+                    None if late => {
+                        return Ok(Err(format!(
+                            "robot {} did not say where it listens within {LISTEN_WAIT_S} s: a program on port 0 sends the lab run control 5 (listening) until its start (docs/protocol.md)",
+                            r + 1
+                        )));
+                    }
+                    // Its word comes through the socket, which learns the address.
+                    None => {
+                        if let Some(a) = self.socket.receive_one(Instant::now() + PROBE_EVERY)? {
+                            early.push(a);
+                        }
+                    }
+                    Some(addr) => {
+                        let p = match probe.take() {
+                            Some(p) => p,
+                            None => match probe_socket(addr) {
+                                Ok(p) => p,
+                                Err(e) => return Ok(Err(format!("probing robot {} at {addr}: {e}", r + 1))),
+                            },
+                        };
+                        let _ = p.send(&[]);
+                        let mut buf = [0u8; 1];
+                        if !matches!(p.recv(&mut buf), Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused) {
+                            break;
+                        }
+                        if late {
+                            return Ok(Err(format!(
+                                "robot {} is not listening at {addr} after {LISTEN_WAIT_S} s: start its controller",
+                                r + 1
+                            )));
+                        }
+                        probe = Some(p);
+                        std::thread::sleep(PROBE_EVERY);
+                    }
                 }
                 if let Some(why) = watch() {
-                    return Err(why);
+                    return Ok(Err(why));
                 }
-                if began.elapsed().as_secs_f64() > LISTEN_WAIT_S {
-                    return Err(format!(
-                        "robot {} is not listening at {addr} after {LISTEN_WAIT_S} s: start its controller",
-                        r + 1
-                    ));
-                }
-                std::thread::sleep(PROBE_EVERY);
             }
         }
-        Ok(())
+        Ok(Ok(early))
     }
 
     /// The robots outside and on the floor (from 0, in order), with their tick schedules.

@@ -36,7 +36,9 @@ pub struct ExternalOptions {
     /// The twin's socket: the bodies' wheel commands and the robots' broadcasts arrive
     /// here (`omnitwin robot-config` points each robot's body and peers at it).
     pub listen: SocketAddr,
-    /// Where each robot of the scene listens (from 0).
+    /// Where each robot of the scene listens (from 0). Port 0 is a robot whose program
+    /// binds a port of the OS's choice and says which ([`RunCommand::Listening`]): the
+    /// world sends it nothing until then.
     pub robot_addresses: Vec<SocketAddr>,
     /// The run id.
     pub run: u32,

@@ -44,6 +44,14 @@ pub enum Arrival {
         /// Start, stop or reset.
         control: RunControl,
     },
+    /// Robot `robot`'s program is up at `from` (its configured port was 0): the socket
+    /// learns its address from it and hands it to no caller.
+    Listening {
+        /// Robot (from 0).
+        robot: usize,
+        /// Where it listens.
+        from: SocketAddr,
+    },
     /// Robot `robot`'s wheel command, authentic but with speeds no wheel can take (not
     /// finite, out of range): refused, and counted by the inbox.
     Refused {
@@ -61,6 +69,8 @@ pub struct WorldSocket {
     out: Outgoing,
     receiving: Receiving,
     clock: Arc<Mutex<RunClock>>,
+    /// The robots' words that they listen, taken: not the run's packets.
+    words: u64,
 }
 
 /// Who takes what arrives.
@@ -177,6 +187,7 @@ impl WorldSocket {
             out: Outgoing::new(limits.run, LAB, key),
             receiving,
             clock,
+            words: 0,
         })
     }
 
@@ -212,8 +223,16 @@ impl WorldSocket {
         clock.episode += 1;
     }
 
-    /// Packets by what the inbox made of them.
+    /// Packets by what the inbox made of them; the robots' words that they listen are
+    /// not counted (how many a robot says before the run depends on how soon the others
+    /// are up, and two lockstep runs would differ by it).
     pub fn counts(&self) -> DropCounts {
+        let mut c = self.all_counts();
+        c.accepted = c.accepted.saturating_sub(self.words);
+        c
+    }
+
+    fn all_counts(&self) -> DropCounts {
         match &self.receiving {
             Receiving::Caller { inbox, .. } => inbox.counts,
             Receiving::Thread {
@@ -238,8 +257,32 @@ impl WorldSocket {
     }
 
     /// The next arrival of this episode, with the run time it arrived at (s), as soon as
-    /// it comes; `None` once `deadline` passed without one.
+    /// it comes; `None` once `deadline` passed without one. A robot's word that it
+    /// listens is taken here: the robot's address, if it was not known, is where it came
+    /// from.
     pub fn receive_one(&mut self, deadline: Instant) -> io::Result<Option<(Arrival, f64)>> {
+        loop {
+            match self.next_arrival(deadline)? {
+                Some((Arrival::Listening { robot, from }, _)) => {
+                    self.words += 1;
+                    self.learn(robot, from);
+                }
+                other => return Ok(other),
+            }
+        }
+    }
+
+    /// Robot `robot` listens at `from`, if where it listens was not known (port 0): the
+    /// first word stands, so that nothing later moves a robot's packets elsewhere.
+    fn learn(&mut self, robot: usize, from: SocketAddr) {
+        if let Some(a) = self.robots.get_mut(robot)
+            && a.port() == 0
+        {
+            *a = from;
+        }
+    }
+
+    fn next_arrival(&mut self, deadline: Instant) -> io::Result<Option<(Arrival, f64)>> {
         let episode_now = self.clock.lock().expect("no panic").episode;
         match &mut self.receiving {
             Receiving::Thread {
@@ -289,8 +332,11 @@ impl WorldSocket {
     }
 
     fn send(&self, bytes: &[u8], to: SocketAddr) {
-        // A robot not up (yet, or any more) is no reason to stop the world.
-        let _ = self.socket.send_to(bytes, to);
+        // A robot whose port is not known yet hears nothing; one not up (yet, or any
+        // more) is no reason to stop the world.
+        if to.port() != 0 {
+            let _ = self.socket.send_to(bytes, to);
+        }
     }
 
     /// The lab PC's pose of robot `pose.robot`, to it.
@@ -315,9 +361,10 @@ impl WorldSocket {
         self.send(&bytes, addr);
     }
 
-    /// Where robot `robot` (from 0) listens.
+    /// Where robot `robot` (from 0) listens; `None` while it is not known (its port was
+    /// left to the OS and it has not said which yet).
     pub fn robot_address(&self, robot: usize) -> Option<SocketAddr> {
-        self.robots.get(robot).copied()
+        self.robots.get(robot).copied().filter(|a| a.port() != 0)
     }
 
     /// Run control `command` at run time `at` (s), to robot `to`.
@@ -453,6 +500,10 @@ fn arrival_of(inbox: &mut Inbox, datagram: &[u8], from: SocketAddr, now: f64) ->
         }),
         Some(Packet::CameraPose(h, pose)) if h.sender == LAB => Some(Arrival::Pose { pose }),
         Some(Packet::RunControl(h, control)) if h.sender == LAB => Some(Arrival::Run { control }),
+        Some(Packet::RunControl(h, control)) if control.command == RunCommand::Listening => Some(Arrival::Listening {
+            robot: h.sender as usize,
+            from,
+        }),
         // Nothing else is for the world: wheel states come from it, and only the lab
         // sends poses and run control.
         Some(_) => {
@@ -465,5 +516,99 @@ fn arrival_of(inbox: &mut Inbox, datagram: &[u8], from: SocketAddr, now: f64) ->
             }
             _ => None,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use omni_protocol::{Origin, ValueRanges};
+
+    const RUN: u32 = 7;
+
+    fn key() -> LabKey {
+        LabKey::new([7; 32])
+    }
+
+    /// A world of two robots on ports of the OS's choice, each taken from loopback only.
+    fn world() -> WorldSocket {
+        let limits = InboxLimits {
+            run: RUN,
+            robots: 2,
+            max_age_s: 5.0,
+            max_ahead_s: 0.5,
+            ranges: ValueRanges::LOOSE,
+        };
+        let here = SocketAddr::from(([127, 0, 0, 1], 0));
+        let sources = (0..2)
+            .map(|k| SourceRule {
+                sender: k,
+                kinds: Vec::new(),
+                from: vec![Origin::Host(here.ip())],
+            })
+            .collect();
+        WorldSocket::bind(
+            here,
+            vec![here; 2],
+            (limits, key(), sources),
+            Instant::now(),
+            ReceiveOn::Caller,
+        )
+        .unwrap()
+    }
+
+    fn listening(out: &mut Outgoing) -> Vec<u8> {
+        let control = RunControl {
+            command: RunCommand::Listening,
+            at: 0.0,
+        };
+        out.frame(Packet::RunControl(Header::default(), control))
+    }
+
+    fn soon() -> Instant {
+        Instant::now() + Duration::from_millis(200)
+    }
+
+    #[test]
+    fn a_robot_s_address_is_learned_from_its_word_once_and_never_from_a_stranger() {
+        let mut w = world();
+        let at = w.local_addr().unwrap();
+        assert_eq!(w.robot_address(1), None, "not known before its word");
+        let robot = UdpSocket::bind("127.0.0.1:0").unwrap();
+        // A stranger's word (another key) teaches nothing.
+        let mut stranger = Outgoing::new(RUN, 1, LabKey::new([9; 32]));
+        robot.send_to(&listening(&mut stranger), at).unwrap();
+        assert_eq!(w.receive_one(soon()).unwrap(), None);
+        assert_eq!((w.robot_address(1), w.counts().unauthenticated), (None, 1));
+        let mut own = Outgoing::new(RUN, 1, key());
+        robot.send_to(&listening(&mut own), at).unwrap();
+        assert_eq!(
+            w.receive_one(soon()).unwrap(),
+            None,
+            "taken by the socket, not handed on"
+        );
+        assert_eq!(w.robot_address(1), Some(robot.local_addr().unwrap()));
+        assert_eq!(w.robot_address(0), None);
+        // A second word from elsewhere does not move it.
+        let other = UdpSocket::bind("127.0.0.1:0").unwrap();
+        other.send_to(&listening(&mut own), at).unwrap();
+        assert_eq!(w.receive_one(soon()).unwrap(), None);
+        assert_eq!(w.robot_address(1), Some(robot.local_addr().unwrap()));
+        assert_eq!(w.counts().accepted, 0, "the words are not the run's packets");
+        // What the world sends now reaches it.
+        w.send_run(1, RunCommand::Start, 0.0);
+        let mut buf = [0u8; 256];
+        robot.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+        let n = robot.recv(&mut buf).unwrap();
+        assert!(matches!(
+            omni_protocol::decode(&buf[..n], &key()),
+            Ok(Packet::RunControl(
+                _,
+                RunControl {
+                    command: RunCommand::Start,
+                    ..
+                }
+            ))
+        ));
     }
 }
