@@ -42,6 +42,36 @@ fn probe_socket(addr: std::net::SocketAddr) -> std::io::Result<std::net::UdpSock
     Ok(s)
 }
 
+/// Probes robot `r` at `addr` until its port is open, at most [`LISTEN_WAIT_S`] from
+/// `began`: an empty datagram to a port nobody holds is refused at once on this machine
+/// (ICMP port unreachable), one that somebody holds is not (it counts it as malformed).
+fn probe_until_open(
+    r: usize,
+    addr: std::net::SocketAddr,
+    began: Instant,
+    watch: &mut dyn FnMut() -> Option<String>,
+) -> Result<(), String> {
+    let probe = probe_socket(addr).map_err(|e| format!("probing robot {} at {addr}: {e}", r + 1))?;
+    loop {
+        let _ = probe.send(&[]);
+        let mut buf = [0u8; 1];
+        match probe.recv(&mut buf) {
+            Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {}
+            _ => return Ok(()),
+        }
+        if let Some(why) = watch() {
+            return Err(why);
+        }
+        if began.elapsed().as_secs_f64() > LISTEN_WAIT_S {
+            return Err(format!(
+                "robot {} is not listening at {addr} after {LISTEN_WAIT_S} s: start its controller",
+                r + 1
+            ));
+        }
+        std::thread::sleep(PROBE_EVERY);
+    }
+}
+
 /// The lockstep's state: the tick asked, who has yet to answer, what they broadcast.
 #[derive(Debug)]
 pub struct Lockstep {
@@ -165,59 +195,48 @@ impl Bridge<'_> {
     }
 
     /// Waits until every robot outside listens, so that its first tick's mail reaches it
-    /// whole, and gives back what else came meanwhile. A robot on a port the OS chose
-    /// says so ([`RunCommand::Listening`]); one on a known port is probed: an empty
-    /// datagram to a port nobody holds is refused at once on this machine (ICMP port
-    /// unreachable), one that somebody holds is not (it counts it as malformed).
+    /// whole, and gives back what else came meanwhile: a robot on a port the OS chose
+    /// says where it listens ([`RunCommand::Listening`]), one on a known port is probed.
     fn await_listening(&mut self, watch: &mut dyn FnMut() -> Option<String>) -> std::io::Result<Result<Early, String>> {
         let began = Instant::now();
         let mut early = Vec::new();
-        for r in (0..self.outside.len()).filter(|&r| self.outside[r].is_some()) {
-            let mut probe = None;
-            loop {
-                let late = began.elapsed().as_secs_f64() > LISTEN_WAIT_S;
-                match self.socket.robot_address(r) {
-                    None if late => {
-                        return Ok(Err(format!(
-                            "robot {} did not say where it listens within {LISTEN_WAIT_S} s: a program on port 0 sends the lab run control 5 (listening) until its start (docs/protocol.md)",
-                            r + 1
-                        )));
-                    }
-                    // Its word comes through the socket, which learns the address.
-                    None => {
-                        if let Some(a) = self.socket.receive_one(Instant::now() + PROBE_EVERY)? {
-                            early.push(a);
-                        }
-                    }
-                    Some(addr) => {
-                        let p = match probe.take() {
-                            Some(p) => p,
-                            None => match probe_socket(addr) {
-                                Ok(p) => p,
-                                Err(e) => return Ok(Err(format!("probing robot {} at {addr}: {e}", r + 1))),
-                            },
-                        };
-                        let _ = p.send(&[]);
-                        let mut buf = [0u8; 1];
-                        if !matches!(p.recv(&mut buf), Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused) {
-                            break;
-                        }
-                        if late {
-                            return Ok(Err(format!(
-                                "robot {} is not listening at {addr} after {LISTEN_WAIT_S} s: start its controller",
-                                r + 1
-                            )));
-                        }
-                        probe = Some(p);
-                        std::thread::sleep(PROBE_EVERY);
-                    }
-                }
-                if let Some(why) = watch() {
-                    return Ok(Err(why));
-                }
+        let outside: Vec<usize> = (0..self.outside.len()).filter(|&r| self.outside[r].is_some()).collect();
+        for r in outside {
+            let listening = match self.socket.robot_address(r) {
+                None => self.await_word(r, began, watch, &mut early)?,
+                Some(addr) => probe_until_open(r, addr, began, watch),
+            };
+            if let Err(why) = listening {
+                return Ok(Err(why));
             }
         }
         Ok(Ok(early))
+    }
+
+    /// Takes what arrives until robot `r` said where it listens (the socket learns it),
+    /// keeping the rest in `early`; at most [`LISTEN_WAIT_S`] from `began`.
+    fn await_word(
+        &mut self,
+        r: usize,
+        began: Instant,
+        watch: &mut dyn FnMut() -> Option<String>,
+        early: &mut Early,
+    ) -> std::io::Result<Result<(), String>> {
+        while self.socket.robot_address(r).is_none() {
+            if began.elapsed().as_secs_f64() > LISTEN_WAIT_S {
+                return Ok(Err(format!(
+                    "robot {} did not say where it listens within {LISTEN_WAIT_S} s: a program on port 0 sends its lab run control 5 (listening) until the start (docs/protocol.md)",
+                    r + 1
+                )));
+            }
+            if let Some(a) = self.socket.receive_one(Instant::now() + WATCH_EVERY)? {
+                early.push(a);
+            }
+            if let Some(why) = watch() {
+                return Ok(Err(why));
+            }
+        }
+        Ok(Ok(()))
     }
 
     /// The robots outside and on the floor (from 0, in order), with their tick schedules.
