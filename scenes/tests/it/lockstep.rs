@@ -107,6 +107,36 @@ fn two_lockstep_runs_of_python_robots_are_alike() {
     twice_alike("dynamic", &cmd, &["--duration", "6"]);
 }
 
+/// Regression: the world reserved each robot's port from the OS, let it go and started
+/// the program, and under load another socket took it first (`Address already in use`).
+#[test]
+fn the_world_s_own_programs_bind_ports_of_the_os_s_choice_and_say_which() {
+    let dir = tempfile::tempdir().unwrap();
+    let seen = dir.path().join("configs");
+    std::fs::create_dir(&seen).unwrap();
+    let cmd = format!(
+        "cp {{config}} {}/robot-{{robot}}.json && exec {} --config {{config}} --out {{out}}",
+        seen.display(),
+        robot_program().display()
+    );
+    let o = world(&dir.path().join("run"), "dynamic", &cmd, &["--duration", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    for k in 1..=4 {
+        let c: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(seen.join(format!("robot-{k}.json"))).unwrap()).unwrap();
+        let listen = c["listen"].as_str().unwrap();
+        assert!(
+            listen.ends_with(":0"),
+            "robot {k} is given {listen}, not a port of its own choice"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("run/summary.json")).unwrap()).unwrap();
+    for r in summary["external"]["robots"].as_array().unwrap() {
+        assert!(r["commands"].as_u64().unwrap() >= 5, "every robot was reached: {r}");
+    }
+}
+
 #[test]
 fn a_controller_that_exits_fails_the_run_with_its_status_and_last_words_and_the_logs_stay() {
     let dir = tempfile::tempdir().unwrap();
