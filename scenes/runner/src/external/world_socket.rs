@@ -332,16 +332,13 @@ impl WorldSocket {
     }
 
     fn send(&self, bytes: &[u8], to: SocketAddr) {
-        // A robot whose port is not known yet hears nothing; one not up (yet, or any
-        // more) is no reason to stop the world.
-        if to.port() != 0 {
-            let _ = self.socket.send_to(bytes, to);
-        }
+        // A robot not up (yet, or any more) is no reason to stop the world.
+        let _ = self.socket.send_to(bytes, to);
     }
 
     /// The lab PC's pose of robot `pose.robot`, to it.
     pub fn send_pose(&mut self, pose: CameraPose) {
-        let Some(&to) = self.robots.get(pose.robot as usize) else {
+        let Some(to) = self.robot_address(pose.robot as usize) else {
             return;
         };
         let bytes = self.out.frame(Packet::CameraPose(Header::default(), pose));
@@ -353,7 +350,7 @@ impl WorldSocket {
     /// the sender's ticks (as receivers' windows expect) and repeats for a repeated
     /// broadcast.
     pub fn send_broadcast(&mut self, to: usize, sender: usize, b: Broadcast) {
-        let Some(&addr) = self.robots.get(to) else { return };
+        let Some(addr) = self.robot_address(to) else { return };
         let seq = (b.stamp.max(0.0) * 1e4) as u32;
         let bytes = self
             .out
@@ -362,14 +359,14 @@ impl WorldSocket {
     }
 
     /// Where robot `robot` (from 0) listens; `None` while it is not known (its port was
-    /// left to the OS and it has not said which yet).
+    /// left to the OS and it has not said which yet): nothing is framed or sent to it.
     pub fn robot_address(&self, robot: usize) -> Option<SocketAddr> {
         self.robots.get(robot).copied().filter(|a| a.port() != 0)
     }
 
     /// Run control `command` at run time `at` (s), to robot `to`.
     pub fn send_run(&mut self, to: usize, command: RunCommand, at: f64) {
-        let Some(&addr) = self.robots.get(to) else { return };
+        let Some(addr) = self.robot_address(to) else { return };
         self.send_run_to(&[addr], command, at, 1);
     }
 
