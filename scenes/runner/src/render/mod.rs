@@ -3,6 +3,7 @@
 //! written as `last_frame.png` and an animated `video.gif`. With the `window` feature the
 //! same view is shown in a window (`--render window`).
 
+pub mod status_line;
 pub mod top_view;
 
 #[cfg(feature = "window")]
@@ -14,6 +15,7 @@ use crate::runner::VideoSettings;
 use bevy::prelude::*;
 use bevy::render::view::window::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::ExitCondition;
+use status_line::StatusLine;
 use std::sync::{Arc, Mutex};
 use top_view::{ViewMapping, ViewState, ViewTarget};
 
@@ -68,8 +70,9 @@ impl Plugin for OffscreenPlugin {
         app.insert_resource(ViewTarget(handle))
             .init_resource::<CapturedFrames>()
             .init_resource::<CaptureRequest>()
+            .init_resource::<StatusLine>()
             .add_systems(Startup, move |mut commands: Commands| {
-                top_view::setup(&mut commands, Some(h2.clone()), w, h)
+                top_view::setup(&mut commands, Some(h2.clone()))
             })
             .add_systems(Update, top_view::draw)
             .add_systems(Last, capture);
@@ -90,6 +93,7 @@ fn capture(
     target: Res<ViewTarget>,
     frames: Res<CapturedFrames>,
     mut request: ResMut<CaptureRequest>,
+    status: Res<StatusLine>,
 ) {
     if !request.now {
         return;
@@ -98,10 +102,14 @@ fn capture(
     let n = request.requested;
     request.requested += 1;
     let store = frames.0.clone();
+    // The line of the update the frame shows; the read-back arrives an update or two later.
+    let line = status.0.clone();
     commands
         .spawn(Screenshot::image(target.0.clone()))
         .observe(move |captured: On<ScreenshotCaptured>| {
-            if let Some(data) = captured.image.data.clone() {
+            if let Some(mut data) = captured.image.data.clone() {
+                let (w, h) = (captured.image.width(), captured.image.height());
+                status_line::stamp(&mut data, w, h, 4, &line);
                 store.lock().expect("frame store").push((n, data));
             }
         });

@@ -1,7 +1,8 @@
 //! The top-down view drawn with bevy's renderer: arena, obstacles with their `d_o` circles,
 //! the target, each robot as its triangle with its markers and pattern dots, trajectories,
-//! formation links, active avoidance tasks in red, and the mission state and time as text.
+//! formation links and active avoidance tasks in red (the status line is stamped on the frame).
 
+use super::status_line::StatusLine;
 use crate::runner::RunScene;
 use crate::runner::clock::SimClock;
 use crate::runner::robot::{Controller, RobotIndex, TrueState};
@@ -73,33 +74,18 @@ pub struct ViewState {
     dots: Vec<Vec<([f64; 2], f64, Color)>>,
 }
 
-/// The mission line at the top of the view.
-#[derive(Component)]
-pub struct StatusText;
-
 fn colour(c: Colour) -> Color {
     let [r, g, b] = c.camera_rgb();
     Color::srgb_u8(r, g, b)
 }
 
-/// Spawns the camera rendering into `target` (the primary window when `None`) and the
-/// status text.
-pub fn setup(commands: &mut Commands, target: Option<Handle<Image>>, _w: u32, h: u32) {
+/// Spawns the camera rendering into `target` (the primary window when `None`).
+pub fn setup(commands: &mut Commands, target: Option<Handle<Image>>) {
     match target {
         Some(image) => commands.spawn((Camera2d, RenderTarget::Image(image.into()))),
         None => commands.spawn(Camera2d),
     };
     commands.insert_resource(ClearColor(Color::srgb_u8(245, 245, 240)));
-    commands.spawn((
-        StatusText,
-        Text2d::new(""),
-        TextFont {
-            font_size: FontSize::Px(20.0),
-            ..default()
-        },
-        TextColor(Color::srgb_u8(20, 20, 20)),
-        Transform::from_xyz(0.0, h as f32 / 2.0 - 18.0, 1.0),
-    ));
 }
 
 impl ViewState {
@@ -135,7 +121,7 @@ pub fn draw(
     scene: Res<RunScene>,
     view: ResMut<ViewState>,
     robots: Query<(&RobotIndex, &TrueState, &Controller)>,
-    mut text: Query<&mut Text2d, With<StatusText>>,
+    mut status: ResMut<StatusLine>,
     mut gizmos: Gizmos,
 ) {
     let view = view.into_inner();
@@ -213,12 +199,5 @@ pub fn draw(
             }
         }
     }
-    if let Ok(mut t) = text.single_mut() {
-        t.0 = format!(
-            "{}   t = {:5.1} s   mission: {}",
-            scene.name,
-            clock.time(),
-            leader_state.unwrap_or("-")
-        );
-    }
+    status.set_if_neq(StatusLine::of(&scene.name, clock.time(), leader_state));
 }

@@ -1,6 +1,7 @@
 //! `--render window`: the same top-down view in a window on an X11 display, the run paced
 //! at real time; closing the window ends the run early with its logs complete.
 
+use super::status_line::{self, StatusLine};
 use super::top_view::{self, ViewMapping, ViewState};
 use crate::runner::clock::SimClock;
 use crate::runner::{Fidelity, RunError, RunOptions, RunReport, RunScene, finish_run, populate, recorder::Recorder};
@@ -49,10 +50,11 @@ pub fn build_window_app(scene: &Scene, fidelity: Fidelity, recorder: Option<Reco
     drop(hold);
     app.insert_resource(ViewMapping::fit(scene, w, h))
         .insert_resource(ViewState::new(scene))
+        .init_resource::<StatusLine>()
         .add_systems(Startup, move |mut commands: Commands| {
-            top_view::setup(&mut commands, None, w, h)
+            top_view::setup(&mut commands, None)
         })
-        .add_systems(Update, (top_view::draw, note_close))
+        .add_systems(Update, (top_view::draw, show_status.after(top_view::draw), note_close))
         .add_systems(Last, finish);
     let mut app = populate(app, scene, fidelity, recorder)?;
     // Paced at real time; a slow frame slows the run rather than making it jump.
@@ -72,6 +74,16 @@ struct WindowRun {
     result: Arc<Mutex<Option<Result<RunReport, RunError>>>>,
     /// The last frame has been asked for; exit once it is saved or after a few updates.
     waiting: Option<(Arc<Mutex<bool>>, u32)>,
+}
+
+/// The status line as the window's title, set when it changes.
+fn show_status(status: Res<StatusLine>, mut windows: Query<&mut Window>) {
+    if !status.is_changed() {
+        return;
+    }
+    for mut window in &mut windows {
+        window.title = format!("omnitwin: {}", status.0);
+    }
 }
 
 fn note_close(mut requests: MessageReader<WindowCloseRequested>, mut run: ResMut<WindowRun>) {
@@ -102,14 +114,19 @@ fn finish(world: &mut World) {
     let saved = Arc::new(Mutex::new(false));
     let path = opts.out_dir.join("last_frame.png");
     let flag = saved.clone();
+    let line = world
+        .get_resource::<StatusLine>()
+        .map(|s| s.0.clone())
+        .unwrap_or_default();
     world
         .spawn(Screenshot::primary_window())
         .observe(move |captured: On<ScreenshotCaptured>| {
-            let ok = captured
-                .image
-                .clone()
-                .try_into_dynamic()
-                .is_ok_and(|img| img.to_rgb8().save(&path).is_ok());
+            let ok = captured.image.clone().try_into_dynamic().is_ok_and(|img| {
+                let mut rgb = img.to_rgb8();
+                let (w, h) = rgb.dimensions();
+                status_line::stamp(&mut rgb, w, h, 3, &line);
+                rgb.save(&path).is_ok()
+            });
             *flag.lock().expect("frame flag") = ok;
         });
     let mut run = world.resource_mut::<WindowRun>();
