@@ -19,6 +19,7 @@
 //! are evaluated in a fixed order.
 
 use super::lab_run::LabRun;
+use super::profile_digest::profile_digest;
 use super::replay;
 use super::run_metrics::{commanded_distance, steady_wheel_speed_mse, track_error};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
@@ -207,6 +208,11 @@ pub struct CalibratedParams {
     pub profile: String,
     /// Field (as `floor.mu`) and value, in the profile's units.
     pub values: Vec<(String, f64)>,
+    /// [`profile_digest`] of the fitted twin (the profile the fit started from with the
+    /// values applied); [`CalibratedParams::apply`] refuses a profile whose result differs,
+    /// as a modified profile file of the same name gives. Files without it are not checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_digest: Option<String>,
     /// Runs fitted per stage, costs before and after.
     pub fit: Vec<StageReport>,
 }
@@ -350,7 +356,9 @@ pub fn at_bounds(params: &CalibratedParams) -> Vec<(String, f64, f64, f64)> {
 }
 
 impl CalibratedParams {
-    /// Applies the values to `profile` and checks the result.
+    /// Applies the values to `profile` and checks the result: the profile must be the one
+    /// the fit started from (by name, and by [`Self::profile_digest`] where the file has
+    /// it). On an error `profile` is left as it was.
     pub fn apply(&self, profile: &mut RobotProfile) -> Result<(), String> {
         if self.profile != profile.name {
             return Err(format!(
@@ -358,11 +366,24 @@ impl CalibratedParams {
                 self.profile, profile.name, self.profile
             ));
         }
+        let mut fitted = profile.clone();
         for (name, v) in &self.values {
-            let slot = field(profile, name).ok_or_else(|| format!("`{name}` is not a field the fit sets"))?;
+            let slot = field(&mut fitted, name).ok_or_else(|| format!("`{name}` is not a field the fit sets"))?;
             *slot = *v;
         }
-        profile.validate().map_err(|e| e.to_string())
+        if let Some(want) = &self.profile_digest
+            && *want != profile_digest(&fitted)
+        {
+            return Err(format!(
+                "fitted on another `{}` profile than this one (profile_digest {want}, here {}): a field the \
+                 fit does not set differs; give --profile the profile file the fit was made with",
+                self.profile,
+                profile_digest(&fitted)
+            ));
+        }
+        fitted.validate().map_err(|e| e.to_string())?;
+        *profile = fitted;
+        Ok(())
     }
 
     /// Reads a parameter file.
@@ -675,9 +696,17 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) ->
             values.push((b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)));
         }
     }
+    // The digest of the twin a reader makes of the file: the base with the values applied.
+    let mut fitted = profile.clone();
+    for (name, v) in &values {
+        if let Some(slot) = field(&mut fitted, name) {
+            *slot = *v;
+        }
+    }
     Ok(CalibratedParams {
         profile: profile.name.clone(),
         values,
+        profile_digest: Some(profile_digest(&fitted)),
         fit: fit_reports,
     })
 }

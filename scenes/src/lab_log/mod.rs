@@ -14,6 +14,7 @@ pub mod floor_table;
 pub mod lab_run;
 pub mod log_error;
 pub mod motor_response;
+pub mod profile_digest;
 pub mod replay;
 pub mod robotino_log;
 pub mod run_comparison;

@@ -125,6 +125,38 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
     assert!(a.apply(&mut other).unwrap_err().contains("use --profile robotino"));
 }
 
+/// The bug: values fitted with a modified profile file of the same name were applied to
+/// the built-in profile without a word (the twin then missed its runs by three times).
+#[test]
+fn params_fitted_on_a_modified_profile_file_are_refused_on_the_built_in_one() {
+    use omni_scenes::lab_log::profile_digest::profile_digest;
+    let built_in = load_profile("robotino").unwrap();
+    // What calibrate writes: the digest of the profile it started from, values applied.
+    let mut old = vendored_fit().clone();
+    let digest = old.profile_digest.take().expect("calibrate writes the digest");
+    let mut fitted = built_in.clone();
+    old.apply(&mut fitted).unwrap();
+    assert_eq!(digest, profile_digest(&fitted));
+    // The same values as a fit with a profile file that sets `floor.slip_ratio` writes them.
+    let mut modified = built_in.clone();
+    modified.floor.slip_ratio = 1.0;
+    let mut fitted_modified = modified.clone();
+    old.apply(&mut fitted_modified).unwrap();
+    let mut fit = old.clone();
+    fit.profile_digest = Some(profile_digest(&fitted_modified));
+    let mut p = built_in.clone();
+    let err = fit.apply(&mut p).unwrap_err();
+    assert!(err.contains("profile_digest") && err.contains("--profile"), "{err}");
+    assert_eq!(p, built_in, "a refused file changes nothing");
+    // On the profile it was fitted with, it applies; so does a file without the digest.
+    let mut m = modified.clone();
+    fit.apply(&mut m).unwrap();
+    assert_eq!(m.floor.slip_ratio, 1.0);
+    old.apply(&mut p).unwrap();
+    let text = serde_json::to_string(&old).unwrap();
+    assert!(!text.contains("profile_digest"), "an old file stays as it was written");
+}
+
 #[test]
 fn the_drive_dead_time_is_read_off_the_logs_and_calibrated_as_read() {
     use omni_scenes::lab_log::drive_delay::dead_time;

@@ -106,10 +106,27 @@ fn id_name(metadata: &serde_json::Value, id: &str) -> String {
         .unwrap()
 }
 
+/// The triple this machine builds for, from `rustc -vV`.
+fn host_triple() -> String {
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let out = std::process::Command::new(rustc).arg("-vV").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    text.lines()
+        .find_map(|l| l.strip_prefix("host: "))
+        .unwrap_or_else(|| panic!("no host line in rustc -vV: {text}"))
+        .to_string()
+}
+
+/// The bug: the graph was asked for every platform, offline, which needs the sources of
+/// crates no build here downloads (Android's and Windows' window backends), so the test
+/// failed on a fresh machine whose cargo had only built the workspace. The graph of this
+/// machine's platform is the one that is built.
 #[test]
 fn crates_reach_only_what_their_layer_says() {
     let out = std::process::Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--offline", "--manifest-path"])
+        .args(["metadata", "--format-version", "1", "--offline", "--filter-platform"])
+        .arg(host_triple())
+        .arg("--manifest-path")
         .arg(repo_root().join("Cargo.toml"))
         .output()
         .unwrap();
