@@ -366,20 +366,16 @@ impl CalibratedParams {
                 self.profile, profile.name, self.profile
             ));
         }
-        let mut fitted = profile.clone();
-        for (name, v) in &self.values {
-            let slot = field(&mut fitted, name).ok_or_else(|| format!("`{name}` is not a field the fit sets"))?;
-            *slot = *v;
-        }
-        if let Some(want) = &self.profile_digest
-            && *want != profile_digest(&fitted)
-        {
-            return Err(format!(
-                "fitted on another `{}` profile than this one (profile_digest {want}, here {}): a field the \
-                 fit does not set differs; give --profile the profile file the fit was made with",
-                self.profile,
-                profile_digest(&fitted)
-            ));
+        let fitted = with_values(profile, &self.values)?;
+        if let Some(want) = &self.profile_digest {
+            let here = profile_digest(&fitted);
+            if *want != here {
+                return Err(format!(
+                    "fitted on another `{}` profile than this one (profile_digest {want}, here {here}): a \
+                     field the fit does not set differs; give --profile the profile file the fit was made with",
+                    self.profile
+                ));
+            }
         }
         fitted.validate().map_err(|e| e.to_string())?;
         *profile = fitted;
@@ -412,6 +408,15 @@ impl CalibratedParams {
         }
         Ok(p)
     }
+}
+
+/// A copy of `base` with each named field set to its value.
+fn with_values(base: &RobotProfile, values: &[(String, f64)]) -> Result<RobotProfile, String> {
+    let mut p = base.clone();
+    for (name, v) in values {
+        *field(&mut p, name).ok_or_else(|| format!("`{name}` is not a field the fit sets"))? = *v;
+    }
+    Ok(p)
 }
 
 /// Applies coordinates `x` of `bounds` to a copy of `base`.
@@ -697,12 +702,8 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) ->
         }
     }
     // The digest of the twin a reader makes of the file: the base with the values applied.
-    let mut fitted = profile.clone();
-    for (name, v) in &values {
-        if let Some(slot) = field(&mut fitted, name) {
-            *slot = *v;
-        }
-    }
+    // Every value is a field of a DC-motor profile (the only kind `calibrate` takes).
+    let fitted = with_values(profile, &values).map_err(|_| FitError::Unsupported(profile.name.clone()))?;
     Ok(CalibratedParams {
         profile: profile.name.clone(),
         values,

@@ -114,10 +114,7 @@ fn finish(world: &mut World) {
     let saved = Arc::new(Mutex::new(false));
     let path = opts.out_dir.join("last_frame.png");
     let flag = saved.clone();
-    let line = world
-        .get_resource::<StatusLine>()
-        .map(|s| s.0.clone())
-        .unwrap_or_default();
+    let line = world.resource::<StatusLine>().0.clone();
     world
         .spawn(Screenshot::primary_window())
         .observe(move |captured: On<ScreenshotCaptured>| {
