@@ -208,9 +208,10 @@ pub struct CalibratedParams {
     pub profile: String,
     /// Field (as `floor.mu`) and value, in the profile's units.
     pub values: Vec<(String, f64)>,
-    /// [`profile_digest`] of the fitted twin (the profile the fit started from with the
-    /// values applied); [`CalibratedParams::apply`] refuses a profile whose result differs,
-    /// as a modified profile file of the same name gives. Files without it are not checked.
+    /// [`unfitted_digest`] of the profile the fit started from: the digest of every field
+    /// `values` does not name. [`CalibratedParams::apply`] refuses a profile whose digest
+    /// differs, as a modified profile file of the same name gives; the values themselves
+    /// may be edited. Files without it are not checked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub profile_digest: Option<String>,
     /// Runs fitted per stage, costs before and after.
@@ -368,7 +369,7 @@ impl CalibratedParams {
         }
         let fitted = with_values(profile, &self.values)?;
         if let Some(want) = &self.profile_digest {
-            let here = profile_digest(&fitted);
+            let here = unfitted_digest(profile, &self.values)?;
             if *want != here {
                 return Err(format!(
                     "fitted on another `{}` profile than this one (profile_digest {want}, here {here}): a \
@@ -408,6 +409,15 @@ impl CalibratedParams {
         }
         Ok(p)
     }
+}
+
+/// The digest of what a parameter file's `values` leave of `profile`: every field the fit
+/// does not set, those it sets held at 0. A file whose values are edited (as
+/// `scripts/coverage-scan` scales its spreads) still applies; one fitted on a profile that
+/// differs anywhere else does not.
+pub fn unfitted_digest(profile: &RobotProfile, values: &[(String, f64)]) -> Result<String, String> {
+    let held: Vec<(String, f64)> = values.iter().map(|(name, _)| (name.clone(), 0.0)).collect();
+    with_values(profile, &held).map(|p| profile_digest(&p))
 }
 
 /// A copy of `base` with each named field set to its value.
@@ -701,13 +711,12 @@ pub fn calibrate(runs: &[LabRun], profile: &RobotProfile, also: &[ExtraTerm]) ->
             values.push((b.name.to_string(), field(&mut p, b.name).map_or(f64::NAN, |v| *v)));
         }
     }
-    // The digest of the twin a reader makes of the file: the base with the values applied.
     // Every value is a field of a DC-motor profile (the only kind `calibrate` takes).
-    let fitted = with_values(profile, &values).map_err(|_| FitError::Unsupported(profile.name.clone()))?;
+    let digest = unfitted_digest(profile, &values).map_err(|_| FitError::Unsupported(profile.name.clone()))?;
     Ok(CalibratedParams {
         profile: profile.name.clone(),
         values,
-        profile_digest: Some(profile_digest(&fitted)),
+        profile_digest: Some(digest),
         fit: fit_reports,
     })
 }

@@ -1,5 +1,6 @@
-//! A parameter file's mark of the whole twin it was fitted as: a digest of every profile
-//! field, so that values fitted on a modified profile are not applied to another one.
+//! A profile's mark: a digest of every field, with which a parameter file names the
+//! profile it was fitted on, so that values fitted on a modified profile are not applied
+//! to another one.
 
 use omni_twin::profile::RobotProfile;
 use omni_twin::seed::fnv1a;

@@ -129,21 +129,17 @@ fn calibration_is_reproducible_physical_and_better_than_the_start() {
 /// the built-in profile without a word (the twin then missed its runs by three times).
 #[test]
 fn params_fitted_on_a_modified_profile_file_are_refused_on_the_built_in_one() {
-    use omni_scenes::lab_log::profile_digest::profile_digest;
+    use omni_scenes::lab_log::calibration::unfitted_digest;
     let built_in = load_profile("robotino").unwrap();
-    // What calibrate writes: the digest of the profile it started from, values applied.
+    // What calibrate writes: the digest of the fields its values do not set.
     let mut old = vendored_fit().clone();
     let digest = old.profile_digest.take().expect("calibrate writes the digest");
-    let mut fitted = built_in.clone();
-    old.apply(&mut fitted).unwrap();
-    assert_eq!(digest, profile_digest(&fitted));
+    assert_eq!(digest, unfitted_digest(&built_in, &old.values).unwrap());
     // The same values as a fit with a profile file that sets `floor.slip_ratio` writes them.
     let mut modified = built_in.clone();
     modified.floor.slip_ratio = 1.0;
-    let mut fitted_modified = modified.clone();
-    old.apply(&mut fitted_modified).unwrap();
     let mut fit = old.clone();
-    fit.profile_digest = Some(profile_digest(&fitted_modified));
+    fit.profile_digest = Some(unfitted_digest(&modified, &old.values).unwrap());
     let mut p = built_in.clone();
     let err = fit.apply(&mut p).unwrap_err();
     assert!(err.contains("profile_digest") && err.contains("--profile"), "{err}");
@@ -155,6 +151,25 @@ fn params_fitted_on_a_modified_profile_file_are_refused_on_the_built_in_one() {
     old.apply(&mut p).unwrap();
     let text = serde_json::to_string(&old).unwrap();
     assert!(!text.contains("profile_digest"), "an old file stays as it was written");
+}
+
+/// The bug: `scripts/coverage-scan` scales a parameter file's spreads, and every scale but
+/// 1 was refused as fitted on another profile (the digest covered the fitted values too).
+#[test]
+fn a_parameter_file_with_its_values_edited_still_applies() {
+    let built_in = load_profile("robotino").unwrap();
+    let mut edited = vendored_fit().clone();
+    assert!(edited.profile_digest.is_some());
+    let mu = edited
+        .values
+        .iter_mut()
+        .find(|(n, _)| n == "floor.mu")
+        .expect("the fit sets floor.mu");
+    mu.1 *= 1.01;
+    let want = mu.1;
+    let mut p = built_in.clone();
+    edited.apply(&mut p).unwrap();
+    assert_eq!(p.floor.mu, want);
 }
 
 #[test]
