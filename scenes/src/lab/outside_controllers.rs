@@ -26,6 +26,10 @@ pub struct OutsideArgs {
     /// before the run fails naming the robot and the tick.
     #[arg(long, default_value_t = omni_runner::external::DEFAULT_TICK_TIMEOUT_S)]
     pub tick_timeout: f64,
+    /// In lockstep, how long the first tick waits for every robot outside to listen (s
+    /// of wall time) before the run fails naming the robot.
+    #[arg(long, default_value_t = omni_runner::external::DEFAULT_LISTEN_WAIT_S)]
+    pub listen_timeout: f64,
 }
 
 /// Robots outside, each run in lockstep with its own programs (for `sweep` and `soak`).
@@ -37,6 +41,8 @@ pub struct OutsidePlan {
     pub controller_cmd: String,
     /// `--tick-timeout` (s).
     pub tick_timeout: f64,
+    /// `--listen-timeout` (s).
+    pub listen_timeout: f64,
 }
 
 impl OutsideArgs {
@@ -44,6 +50,7 @@ impl OutsideArgs {
     /// is outside; an error names the flag to add or fix.
     pub fn plan(&self) -> Result<Option<OutsidePlan>, String> {
         omni_runner::external::check_clock(Fidelity::Full, Some(self.tick_timeout))?;
+        omni_runner::external::check_seconds("--listen-timeout", self.listen_timeout)?;
         match (self.external.trim(), &self.controller_cmd) {
             ("none", None) => Ok(None),
             ("none", Some(_)) => {
@@ -59,6 +66,7 @@ impl OutsideArgs {
                     external: self.external.clone(),
                     controller_cmd: cmd.clone(),
                     tick_timeout: self.tick_timeout,
+                    listen_timeout: self.listen_timeout,
                 }))
             }
         }
@@ -90,6 +98,7 @@ impl OutsidePlan {
             lab_pc: None,
             episode: 1,
             lockstep: Some(self.tick_timeout),
+            listen_wait_s: self.listen_timeout,
         };
         let mut socket = own.bind(scene, &ext)?;
         let mut programs = own.start(&self.controller_cmd, scene, &ext, &socket, &opts.out_dir)?;

@@ -124,13 +124,15 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
             Err(e) => return fail(e),
         },
     };
-    let timeout = args.body_timeout;
-    if !(timeout.is_finite() && timeout > 0.0 && timeout <= omni_runner::external::MAX_BODY_TIMEOUT_S) {
-        return fail(format!(
-            "--body-timeout {}: give seconds in (0, {}]",
-            omni_logs::number_text::short(timeout),
-            omni_runner::external::MAX_BODY_TIMEOUT_S
-        ));
+    let waits = [
+        ("--body-timeout", args.body_timeout),
+        ("--listen-timeout", args.outside.listen_timeout),
+    ];
+    if let Err(why) = waits
+        .iter()
+        .try_for_each(|(flag, s)| omni_runner::external::check_seconds(flag, *s))
+    {
+        return fail(why);
     }
     let mut ext = ExternalOptions {
         robots,
@@ -146,6 +148,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         lab_pc,
         episode: 1,
         lockstep: args.lockstep.then_some(tick_timeout),
+        listen_wait_s: args.outside.listen_timeout,
     };
     let out_dir = args
         .out

@@ -158,28 +158,52 @@ fn a_controller_that_exits_fails_the_run_with_its_status_and_last_words_and_the_
     assert!(out.join("poses.csv").is_file());
 }
 
-#[test]
-fn a_controller_that_never_answers_times_out_naming_the_robot_and_the_tick() {
+/// Runs `cmd` in lockstep with `wait` (a flag and its seconds) and checks that the run
+/// fails saying `says`, its programs killed rather than waited for, its logs kept.
+fn fails_in_time(cmd: &str, wait: [&str; 2], says: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
+    let began = std::time::Instant::now();
+    let o = world(&out, "dynamic", cmd, &wait);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains(says), "{}", text(&o));
+    assert!(
+        began.elapsed().as_secs_f64() < 20.0,
+        "the programs were killed, not waited for"
+    );
+    assert!(out.join("summary.json").is_file());
+}
+
+#[test]
+fn a_controller_that_never_answers_times_out_naming_the_robot_and_the_tick() {
     // Listens where its configuration says, tells the world so, and never answers.
     let mute = format!(
         "python3 -c \"import sys, time; sys.path.insert(0, sys.argv[2]); from omnitwin.config import RobotConfig; from omnitwin.protocol import Link; link = Link(RobotConfig.load(sys.argv[1])); [(link.say_listening(), time.sleep(0.1)) for _ in range(300)]\" {{config}} {}",
         repo().join("python/omnitwin/src").display()
     );
-    let began = std::time::Instant::now();
-    let o = world(&out, "dynamic", &mute, &["--tick-timeout", "0.5"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let says = "gave no wheel command for its tick at t = 0.000 s within 0.5 s";
+    fails_in_time(&mute, ["--tick-timeout", "0.5"], says);
+}
+
+/// The bug: a program that never said where it listens held the run for a fixed 60 s,
+/// which no test could wait for and no user could shorten.
+#[test]
+fn a_controller_that_never_says_where_it_listens_fails_the_run_naming_the_robot() {
+    // Runs, but never tells the world its port.
+    let silent = "python3 -c 'import sys, time; time.sleep(30)' {config}";
+    let says = "robot 1 did not say where it listens within 0.5 s (--listen-timeout)";
+    fails_in_time(silent, ["--listen-timeout", "0.5"], says);
+    // A wait that is no wait is refused before anything starts.
+    let dir = tempfile::tempdir().unwrap();
+    let refused = dir.path().join("refused");
+    let o = world(&refused, "dynamic", silent, &["--listen-timeout", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(
-        text(&o).contains("gave no wheel command for its tick at t = 0.000 s within 0.5 s"),
+        text(&o).contains("--listen-timeout 0: give seconds in (0, 3600]"),
         "{}",
         text(&o)
     );
-    assert!(
-        began.elapsed().as_secs_f64() < 20.0,
-        "the mute programs were killed, not waited for"
-    );
-    assert!(out.join("summary.json").is_file());
+    assert!(!refused.exists());
 }
 
 #[test]

@@ -23,10 +23,6 @@ use std::time::{Duration, Instant};
 /// looked at again (whether one exited).
 const WATCH_EVERY: Duration = Duration::from_millis(20);
 
-/// How long a lockstep run waits for the robots outside to be listening before its
-/// first tick (s).
-pub const LISTEN_WAIT_S: f64 = 60.0;
-
 /// How often a robot not yet listening is probed again.
 const PROBE_EVERY: Duration = Duration::from_millis(2);
 
@@ -42,13 +38,13 @@ fn probe_socket(addr: std::net::SocketAddr) -> std::io::Result<std::net::UdpSock
     Ok(s)
 }
 
-/// Probes robot `r` at `addr` until its port is open, at most [`LISTEN_WAIT_S`] from
-/// `began`: an empty datagram to a port nobody holds is refused at once on this machine
+/// Probes robot `r` at `addr` until its port is open, at most `wait` from `began`: an empty datagram to a port nobody holds is refused at once on this machine
 /// (ICMP port unreachable), one that somebody holds is not (it counts it as malformed).
 fn probe_until_open(
     r: usize,
     addr: std::net::SocketAddr,
     began: Instant,
+    wait: Duration,
     watch: &mut dyn FnMut() -> Option<String>,
 ) -> Result<(), String> {
     let probe = probe_socket(addr).map_err(|e| format!("probing robot {} at {addr}: {e}", r + 1))?;
@@ -62,10 +58,11 @@ fn probe_until_open(
         if let Some(why) = watch() {
             return Err(why);
         }
-        if began.elapsed().as_secs_f64() > LISTEN_WAIT_S {
+        if began.elapsed() > wait {
             return Err(format!(
-                "robot {} is not listening at {addr} after {LISTEN_WAIT_S} s: start its controller",
-                r + 1
+                "robot {} is not listening at {addr} after {} s (--listen-timeout): start its controller",
+                r + 1,
+                omni_logs::number_text::short(wait.as_secs_f64())
             ));
         }
         std::thread::sleep(PROBE_EVERY);
@@ -85,17 +82,21 @@ pub struct Lockstep {
     timeout: Duration,
     /// The last tick asked: an update that did not step (bevy's first) asks it not again.
     asked_tick: Option<u64>,
+    /// How long the first tick waits for every robot outside to listen.
+    listen_wait: Duration,
 }
 
 impl Lockstep {
-    /// For `robots` robots, waiting `timeout_s` (s) for each tick's answers.
-    pub fn new(robots: usize, timeout_s: f64) -> Self {
+    /// For `robots` robots, waiting `timeout_s` (s) for each tick's answers and
+    /// `listen_wait_s` (s) for the robots to listen before the first.
+    pub fn new(robots: usize, timeout_s: f64, listen_wait_s: f64) -> Self {
         Self {
             at: f64::NAN,
             awaiting: vec![false; robots],
             heard: Vec::new(),
             timeout: Duration::from_secs_f64(timeout_s),
             asked_tick: None,
+            listen_wait: Duration::from_secs_f64(listen_wait_s),
         }
     }
 
@@ -199,12 +200,13 @@ impl Bridge<'_> {
     /// says where it listens ([`RunCommand::Listening`]), one on a known port is probed.
     fn await_listening(&mut self, watch: &mut dyn FnMut() -> Option<String>) -> std::io::Result<Result<Early, String>> {
         let began = Instant::now();
+        let wait = self.lockstep.as_ref().map_or(Duration::ZERO, |l| l.listen_wait);
         let mut early = Vec::new();
         let outside: Vec<usize> = (0..self.outside.len()).filter(|&r| self.outside[r].is_some()).collect();
         for r in outside {
             let listening = match self.socket.robot_address(r) {
-                None => self.await_word(r, began, watch, &mut early)?,
-                Some(addr) => probe_until_open(r, addr, began, watch),
+                None => self.await_word(r, began, wait, watch, &mut early)?,
+                Some(addr) => probe_until_open(r, addr, began, wait, watch),
             };
             if let Err(why) = listening {
                 return Ok(Err(why));
@@ -214,19 +216,21 @@ impl Bridge<'_> {
     }
 
     /// Takes what arrives until robot `r` said where it listens (the socket learns it),
-    /// keeping the rest in `early`; at most [`LISTEN_WAIT_S`] from `began`.
+    /// keeping the rest in `early`; at most `wait` from `began`.
     fn await_word(
         &mut self,
         r: usize,
         began: Instant,
+        wait: Duration,
         watch: &mut dyn FnMut() -> Option<String>,
         early: &mut Early,
     ) -> std::io::Result<Result<(), String>> {
         while self.socket.robot_address(r).is_none() {
-            if began.elapsed().as_secs_f64() > LISTEN_WAIT_S {
+            if began.elapsed() > wait {
                 return Ok(Err(format!(
-                    "robot {} did not say where it listens within {LISTEN_WAIT_S} s: a program on port 0 sends its lab run control 5 (listening) until the start (docs/protocol.md)",
-                    r + 1
+                    "robot {} did not say where it listens within {} s (--listen-timeout): a program on port 0 sends its lab run control 5 (listening) until the start (docs/protocol.md)",
+                    r + 1,
+                    omni_logs::number_text::short(wait.as_secs_f64())
                 )));
             }
             if let Some(a) = self.socket.receive_one(Instant::now() + WATCH_EVERY)? {
@@ -358,7 +362,7 @@ mod tests {
 
     #[test]
     fn a_command_answers_only_the_step_asked_of_its_robot() {
-        let mut l = Lockstep::new(3, 1.0);
+        let mut l = Lockstep::new(3, 1.0, 60.0);
         assert!(!l.asks(1, 0.0), "nothing asked yet");
         l.at = 0.5;
         l.awaiting[1] = true;

@@ -62,7 +62,15 @@ pub struct ExternalOptions {
     /// Lockstep on simulated time, waiting this long (s of wall time) for each tick's
     /// answers; `None` runs on the wall clock.
     pub lockstep: Option<f64>,
+    /// In lockstep, how long (s of wall time) the first tick waits for every robot
+    /// outside to listen: a program on port 0 to say where, one on a known port to open
+    /// it ([`DEFAULT_LISTEN_WAIT_S`] unless a command says otherwise).
+    pub listen_wait_s: f64,
 }
+
+/// How long a lockstep run waits by default for the robots outside to listen (s): a
+/// program starting an interpreter and its libraries takes seconds.
+pub const DEFAULT_LISTEN_WAIT_S: f64 = 60.0;
 
 /// How long a lockstep tick waits for its answers by default (s).
 pub const DEFAULT_TICK_TIMEOUT_S: f64 = 5.0;
@@ -257,13 +265,21 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
     if ext.robot_addresses.len() != n {
         return refuse(format!("{} robot addresses for {n} robots", ext.robot_addresses.len()));
     }
-    if !(ext.body_timeout_s.is_finite() && ext.body_timeout_s > 0.0 && ext.body_timeout_s <= MAX_BODY_TIMEOUT_S) {
-        return refuse(format!(
-            "--body-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
-            omni_logs::number_text::short(ext.body_timeout_s)
-        ));
+    check_seconds("--body-timeout", ext.body_timeout_s)
+        .and_then(|()| check_seconds("--listen-timeout", ext.listen_wait_s))
+        .or_else(refuse)
+}
+
+/// A wait of `s` seconds that command-line flag `flag` gives, or why it cannot be one:
+/// it must lie in (0, [`MAX_BODY_TIMEOUT_S`]].
+pub fn check_seconds(flag: &str, s: f64) -> Result<(), String> {
+    match s.is_finite() && s > 0.0 && s <= MAX_BODY_TIMEOUT_S {
+        true => Ok(()),
+        false => Err(format!(
+            "{flag} {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
+            omni_logs::number_text::short(s)
+        )),
     }
-    Ok(())
 }
 
 /// Whether robots outside can run at `fidelity` on this clock (`lockstep`: its tick
@@ -382,7 +398,7 @@ impl<'a> Bridge<'a> {
                 ..Default::default()
             },
             ended_by: Ending::End,
-            lockstep: ext.lockstep.map(|t| Lockstep::new(n, t)),
+            lockstep: ext.lockstep.map(|t| Lockstep::new(n, t, ext.listen_wait_s)),
             networked: app
                 .world()
                 .contains_resource::<crate::runner::lab_network::LabNetwork>(),
