@@ -38,8 +38,9 @@ fn probe_socket(addr: std::net::SocketAddr) -> std::io::Result<std::net::UdpSock
     Ok(s)
 }
 
-/// Probes robot `r` at `addr` until its port is open, at most `wait` from `began`: an empty datagram to a port nobody holds is refused at once on this machine
-/// (ICMP port unreachable), one that somebody holds is not (it counts it as malformed).
+/// Probes robot `r` at `addr` until its port is open, at most `wait` from `began`: an
+/// empty datagram to a port nobody holds is refused at once on this machine (ICMP port
+/// unreachable), one that somebody holds is not (it counts it as malformed).
 fn probe_until_open(
     r: usize,
     addr: std::net::SocketAddr,
