@@ -173,8 +173,9 @@ fn a_stranger_cannot_start_a_held_world_and_the_operator_still_can() {
         let start = forged(&bad, run, LAB, seq, run_control(RunCommand::Start, at));
         stranger.send_to(&start, twin).unwrap();
     }
-    std::thread::sleep(Duration::from_millis(800));
-    assert!(lines.try_recv().is_err(), "the world started on a stranger's word");
+    // No wait to see that nothing happens: the summary below counts both starts among
+    // the packets dropped unauthenticated, and the run control it obeyed as the
+    // operator's two alone, and the run starts on the operator's word.
     operator(&lab, "start");
     let started = wait_line(&lines, "world: started", Duration::from_secs(5));
     // The lab PC with the key: a good pose, and one at 1e308 (out of range); from the
