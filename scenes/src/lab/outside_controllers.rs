@@ -28,7 +28,7 @@ pub struct OutsideArgs {
     pub tick_timeout: f64,
     /// In lockstep, how long the first tick waits for every robot outside to listen (s
     /// of wall time) before the run fails naming the robot.
-    #[arg(long, default_value_t = omni_runner::external::DEFAULT_LISTEN_WAIT_S)]
+    #[arg(long, default_value_t = omni_runner::external::DEFAULT_LISTEN_TIMEOUT_S)]
     pub listen_timeout: f64,
 }
 
@@ -98,7 +98,7 @@ impl OutsidePlan {
             lab_pc: None,
             episode: 1,
             lockstep: Some(self.tick_timeout),
-            listen_wait_s: self.listen_timeout,
+            listen_timeout_s: self.listen_timeout,
         };
         let mut socket = own.bind(scene, &ext)?;
         let mut programs = own.start(&self.controller_cmd, scene, &ext, &socket, &opts.out_dir)?;

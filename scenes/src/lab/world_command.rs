@@ -148,7 +148,7 @@ pub fn world_main(args: WorldArgs) -> ExitCode {
         lab_pc,
         episode: 1,
         lockstep: args.lockstep.then_some(tick_timeout),
-        listen_wait_s: args.outside.listen_timeout,
+        listen_timeout_s: args.outside.listen_timeout,
     };
     let out_dir = args
         .out

@@ -89,15 +89,15 @@ pub struct Lockstep {
 
 impl Lockstep {
     /// For `robots` robots, waiting `timeout_s` (s) for each tick's answers and
-    /// `listen_wait_s` (s) for the robots to listen before the first.
-    pub fn new(robots: usize, timeout_s: f64, listen_wait_s: f64) -> Self {
+    /// `listen_timeout_s` (s) for the robots to listen before the first.
+    pub fn new(robots: usize, timeout_s: f64, listen_timeout_s: f64) -> Self {
         Self {
             at: f64::NAN,
             awaiting: vec![false; robots],
             heard: Vec::new(),
             timeout: Duration::from_secs_f64(timeout_s),
             asked_tick: None,
-            listen_wait: Duration::from_secs_f64(listen_wait_s),
+            listen_wait: Duration::from_secs_f64(listen_timeout_s),
         }
     }
 

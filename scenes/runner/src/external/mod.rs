@@ -64,13 +64,13 @@ pub struct ExternalOptions {
     pub lockstep: Option<f64>,
     /// In lockstep, how long (s of wall time) the first tick waits for every robot
     /// outside to listen: a program on port 0 to say where, one on a known port to open
-    /// it ([`DEFAULT_LISTEN_WAIT_S`] unless a command says otherwise).
-    pub listen_wait_s: f64,
+    /// it ([`DEFAULT_LISTEN_TIMEOUT_S`] unless a command says otherwise).
+    pub listen_timeout_s: f64,
 }
 
 /// How long a lockstep run waits by default for the robots outside to listen (s): a
 /// program starting an interpreter and its libraries takes seconds.
-pub const DEFAULT_LISTEN_WAIT_S: f64 = 60.0;
+pub const DEFAULT_LISTEN_TIMEOUT_S: f64 = 60.0;
 
 /// How long a lockstep tick waits for its answers by default (s).
 pub const DEFAULT_TICK_TIMEOUT_S: f64 = 5.0;
@@ -266,7 +266,7 @@ fn check(scene: &Scene, opts: &RunOptions, ext: &ExternalOptions) -> Result<(), 
         return refuse(format!("{} robot addresses for {n} robots", ext.robot_addresses.len()));
     }
     check_seconds("--body-timeout", ext.body_timeout_s)
-        .and_then(|()| check_seconds("--listen-timeout", ext.listen_wait_s))
+        .and_then(|()| check_seconds("--listen-timeout", ext.listen_timeout_s))
         .or_else(refuse)
 }
 
@@ -290,14 +290,11 @@ pub fn check_clock(fidelity: Fidelity, lockstep: Option<f64>) -> Result<(), Stri
             "--fidelity {}: on the wall clock the world runs full fidelity (the camera, the lab PC and the network); add --lockstep for dynamic",
             fidelity.name()
         )),
+        None => Ok(()),
         Some(_) if fidelity == Fidelity::Kinematic => {
             Err("robots outside the twin drive wheels: give --fidelity dynamic or full, not kinematic".into())
         }
-        Some(t) if !(t.is_finite() && t > 0.0 && t <= MAX_BODY_TIMEOUT_S) => Err(format!(
-            "--tick-timeout {}: give seconds in (0, {MAX_BODY_TIMEOUT_S}]",
-            omni_logs::number_text::short(t)
-        )),
-        _ => Ok(()),
+        Some(t) => check_seconds("--tick-timeout", t),
     }
 }
 
@@ -398,7 +395,7 @@ impl<'a> Bridge<'a> {
                 ..Default::default()
             },
             ended_by: Ending::End,
-            lockstep: ext.lockstep.map(|t| Lockstep::new(n, t, ext.listen_wait_s)),
+            lockstep: ext.lockstep.map(|t| Lockstep::new(n, t, ext.listen_timeout_s)),
             networked: app
                 .world()
                 .contains_resource::<crate::runner::lab_network::LabNetwork>(),
